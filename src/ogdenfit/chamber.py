@@ -1,0 +1,212 @@
+"""A thin spherical rubber chamber: pressure, volume and the limit points of p(lam).
+
+The chamber's stress-free radius is ``r0`` and its wall ``d0``; at stretch
+``lam = r/r0`` it holds ``p = (1 + c) (d0/r0) T(lam)`` with ``T = lam**-2 dpsi/dlam`` the
+law's thin-sphere tension and ``c`` an asymmetry factor (``c = 0`` for the reference chamber,
+Ben-Haim et al.). Its volume is ``V = 4/3 pi r0**3 lam**3``.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, replace
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import brentq
+
+from ogdenfit._validation import finite_scalar, positive_scalar
+
+logger = logging.getLogger(__name__)
+
+Array = NDArray[np.float64]
+
+#: default upper end of the limit-point search (a latex balloon bursts long before)
+DEFAULT_SEARCH_STRETCH = 50.0
+_GRID_POINTS = 4000
+
+
+@dataclass(frozen=True)
+class Extremum:
+    """One extremum of p(lam): stretch, pressure (Pa) and ``kind`` ("max" or "min")."""
+
+    lam: float
+    p: float
+    kind: Literal["max", "min"]
+
+
+@dataclass(frozen=True)
+class LimitPoints:
+    """The bistable window of a chamber's inflation curve.
+
+    Attributes
+    ----------
+    lam_a, p_a : float
+        Stretch and pressure (Pa) of the first local maximum (point A).
+    lam_b, p_b : float or None
+        Stretch and pressure (Pa) of the following local minimum (point B); ``None`` when
+        the curve falls for ever after A (neo-Hookean), i.e. there is no second stable branch.
+    extrema : tuple of Extremum
+        Every extremum found in the search range, in order of stretch (laws may have more
+        than two).
+    """
+
+    lam_a: float
+    p_a: float
+    lam_b: float | None
+    p_b: float | None
+    extrema: tuple[Extremum, ...] = ()
+
+    @property
+    def is_bistable(self) -> bool:
+        """True when both a maximum and a following minimum exist."""
+        return self.lam_b is not None
+
+    def __repr__(self) -> str:
+        b = (
+            f"lam_b={self.lam_b:.10g}, p_b={self.p_b:.10g}"
+            if self.lam_b is not None
+            else "lam_b=None, p_b=None"
+        )
+        more = f", {len(self.extrema)} extrema" if len(self.extrema) > 2 else ""
+        return f"LimitPoints(lam_a={self.lam_a:.10g}, p_a={self.p_a:.10g}, {b}{more})"
+
+
+@dataclass(frozen=True)
+class Chamber:
+    """Thin spherical chamber made of a hyperelastic law.
+
+    Parameters
+    ----------
+    law : HyperelasticLaw or FittedModel
+        Anything with the law interface (``tension``, ``tension_gradient``, ``max_stretch``).
+    r0 : float
+        Stress-free radius, m.
+    d0 : float
+        Stress-free wall thickness, m.
+    c : float, default 0.0
+        Asymmetry factor: ``p = (1 + c) (d0/r0) T(lam)``; must exceed -1.
+    """
+
+    law: Any
+    r0: float
+    d0: float
+    c: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "r0", positive_scalar(self.r0, "r0", "m"))
+        object.__setattr__(self, "d0", positive_scalar(self.d0, "d0", "m"))
+        c = finite_scalar(self.c, "c")
+        if c <= -1.0:
+            raise ValueError(
+                f"c must be > -1 (the pressure factor 1 + c must be positive); got {c!r}"
+            )
+        object.__setattr__(self, "c", c)
+        if not hasattr(self.law, "tension"):
+            raise ValueError(f"law must be a hyperelastic law or fitted model; got {self.law!r}")
+
+    # ------------------------------------------------------------------ scales
+    @property
+    def scale(self) -> float:
+        """Pressure per unit tension, ``(1 + c) d0 / r0`` (dimensionless)."""
+        return (1.0 + self.c) * self.d0 / self.r0
+
+    @property
+    def volume0(self) -> float:
+        """Stress-free volume ``4/3 pi r0**3``, m^3."""
+        return 4.0 / 3.0 * math.pi * self.r0**3
+
+    def with_law(self, law: Any) -> Chamber:
+        """The same geometry with another law."""
+        return replace(self, law=law)
+
+    # ------------------------------------------------------------------ p(lam)
+    def pressure(self, lam: ArrayLike) -> Array:
+        """Pressure at stretch ``lam``, Pa."""
+        return self.scale * self.law.tension(lam, 0)
+
+    def dpressure(self, lam: ArrayLike) -> Array:
+        """dp/dlam, Pa per unit stretch."""
+        return self.scale * self.law.tension(lam, 1)
+
+    def d2pressure(self, lam: ArrayLike) -> Array:
+        """d2p/dlam2, Pa per unit stretch squared."""
+        return self.scale * self.law.tension(lam, 2)
+
+    def pressure_gradient(self, lam: ArrayLike) -> Array:
+        """dp/d(law parameters), shape (n_params, n), in the law's vector order."""
+        return self.scale * self.law.tension_gradient(lam)
+
+    # ------------------------------------------------------------------ volume
+    def volume(self, lam: ArrayLike) -> Array:
+        """Volume ``4/3 pi (r0 lam)**3``, m^3."""
+        return self.volume0 * np.asarray(lam, dtype=float) ** 3
+
+    def stretch_from_volume(self, volume: ArrayLike) -> Array:
+        """Stretch of the chamber holding ``volume`` (m^3, > 0)."""
+        v = np.asarray(volume, dtype=float)
+        if np.any(~np.isfinite(v) | (v <= 0)):
+            bad = v[~np.isfinite(v) | (v <= 0)].ravel()[0]
+            raise ValueError(f"volume must be finite and > 0 (m^3); got {bad!r}")
+        return np.cbrt(v / self.volume0)
+
+    def dpressure_dvolume(self, lam: ArrayLike) -> Array:
+        """dF/dV at stretch ``lam``: ``dp/dlam / (4 pi r0**3 lam**2)``, Pa/m^3."""
+        lam_arr = np.asarray(lam, dtype=float)
+        return self.dpressure(lam_arr) / (4.0 * math.pi * self.r0**3 * lam_arr**2)
+
+    # ------------------------------------------------------------------ limit points
+    def limit_points(self, lam_max: float | None = None) -> LimitPoints | None:
+        """Extrema of p(lam) for ``1 <= lam <= lam_max``, by bracketed root finding.
+
+        dp/dlam is sampled on a fine logarithmic grid only to bracket its sign changes;
+        each root is then found with Brent's method to about machine precision
+        (relative ~1e-15 in lam).
+
+        Parameters
+        ----------
+        lam_max : float, optional
+            Upper end of the search (default 50, or just below lock-up for Gent).
+
+        Returns
+        -------
+        LimitPoints or None
+            None when p(lam) is monotone on the range.
+        """
+        upper = DEFAULT_SEARCH_STRETCH if lam_max is None else positive_scalar(lam_max, "lam_max")
+        lock = float(self.law.max_stretch("equibiaxial"))
+        if math.isfinite(lock):
+            upper = min(upper, 1.0 + (lock - 1.0) * (1.0 - 1e-9))
+        if upper <= 1.0:
+            raise ValueError(f"lam_max must be > 1; got {lam_max!r}")
+        grid = np.geomspace(1.0, upper, _GRID_POINTS)
+        slope = self.dpressure(grid)
+        sign = np.sign(slope)
+        extrema: list[Extremum] = []
+        for i in np.nonzero(sign[:-1] * sign[1:] < 0)[0]:
+            lam = float(
+                brentq(
+                    lambda x: float(self.dpressure(x)),
+                    grid[i],
+                    grid[i + 1],
+                    xtol=1e-300,
+                    rtol=4 * np.finfo(float).eps,
+                    maxiter=200,
+                )
+            )
+            kind: Literal["max", "min"] = "max" if slope[i] > 0 else "min"
+            extrema.append(Extremum(lam, float(self.pressure(lam)), kind))
+        maxima = [e for e in extrema if e.kind == "max"]
+        if not maxima:
+            return None
+        a = maxima[0]
+        b = next((e for e in extrema if e.kind == "min" and e.lam > a.lam), None)
+        return LimitPoints(
+            lam_a=a.lam,
+            p_a=a.p,
+            lam_b=None if b is None else b.lam,
+            p_b=None if b is None else b.p,
+            extrema=tuple(extrema),
+        )

@@ -1,0 +1,127 @@
+"""Gent's limiting-chain-extensibility law, ``W = -(mu Jm / 2) ln(1 - (I1 - 3)/Jm)``."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy.optimize import brentq
+
+from ogdenfit._validation import finite_scalar, positive_scalar
+from ogdenfit.laws.base import MODES, Array, ParamSpec, mode_exponents, power_sum_derivative
+from ogdenfit.laws.invariant import InvariantLaw
+
+
+@dataclass(frozen=True, repr=False)
+class Gent(InvariantLaw):
+    """Gent law.
+
+    Parameters
+    ----------
+    mu : float
+        Small-strain shear modulus, Pa (stable when > 0).
+    jm : float
+        Limiting value of ``I1 - 3`` (dimensionless, > 0). As ``jm -> inf`` the law tends
+        to neo-Hookean with modulus ``mu``.
+
+    Notes
+    -----
+    The stress grows without bound as ``I1 - 3 -> jm`` (lock-up). Any stretch at or beyond
+    lock-up raises ``ValueError`` rather than returning NaN; :meth:`max_stretch` gives the
+    lock-up stretch of each mode.
+
+    Limit points of the inflated sphere: ``T = 2 mu (lam**-1 - lam**-7) / (1 - x/jm)`` with
+    ``x = 2 lam**2 + lam**-4 - 3``. ``dT/dlam = 0`` is equivalent to
+    ``jm = g(lam) = x + (lam**-1 - lam**-7) x' / (lam**-2 - 7 lam**-8)`` for
+    ``lam > 7**(1/6)``, with ``x' = 4 (lam - lam**-5)``. The curve has a maximum and a minimum
+    iff ``jm > min g`` (:data:`BISTABILITY_JM`, about 17.64, at ``lam`` about 1.643) and is
+    monotone below it.
+    """
+
+    mu: float
+    jm: float
+    family = "gent"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mu", finite_scalar(self.mu, "mu", "Pa"))
+        object.__setattr__(self, "jm", positive_scalar(self.jm, "jm"))
+
+    @property
+    def param_specs(self) -> tuple[ParamSpec, ...]:
+        return (
+            ParamSpec("mu", "Pa", 0.0, 1e10, "small-strain shear modulus"),
+            ParamSpec("jm", "1", 1e-3, 1e6, "limiting value of I1 - 3 (lock-up)"),
+        )
+
+    def to_vector(self) -> Array:
+        return np.array([self.mu, self.jm])
+
+    def from_vector(self, x: ArrayLike) -> Gent:
+        mu, jm = self._vector_check(x)
+        return Gent(mu=mu, jm=jm)
+
+    @property
+    def shear_modulus(self) -> float:
+        return self.mu
+
+    def stability_violations(self) -> list[str]:
+        out = []
+        if not self.mu > 0:
+            out.append(f"mu = {self.mu:.6g} Pa must be > 0")
+        if not self.jm > 0:
+            out.append(f"jm = {self.jm:.6g} must be > 0")
+        return out
+
+    def max_stretch(self, mode: str = "equibiaxial") -> float:
+        exps = mode_exponents(mode)
+
+        def excess(lam: float) -> float:
+            return float(power_sum_derivative(np.array([lam]), 2.0 * exps, 0)[0]) - 3.0 - self.jm
+
+        upper = math.sqrt(self.jm + 3.0) + 1.0  # I1 >= lam**2 on every tension path
+        return float(brentq(excess, 1.0, upper, xtol=1e-15, rtol=4 * np.finfo(float).eps))
+
+    def _check_domain(self, lam: Array, exps: Array) -> None:
+        x = self._x(lam, exps)
+        bad = x >= self.jm
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            mode = next(k for k, v in MODES.items() if np.allclose(v, exps))
+            raise ValueError(
+                f"lam = {float(lam[i])!r} is at or beyond Gent lock-up in {mode} tension "
+                f"(I1 - 3 = {x[i]:.6g} >= jm = {self.jm:.6g}; lock-up stretch "
+                f"{self.max_stretch(mode):.10g})"
+            )
+
+    def _f(self, x: Array, order: int) -> Array:
+        gap = self.jm - x  # > 0 inside the domain
+        if order == 0:
+            return -0.5 * self.mu * self.jm * np.log1p(-x / self.jm)
+        if order == 1:
+            return 0.5 * self.mu * self.jm / gap
+        if order == 2:
+            return 0.5 * self.mu * self.jm / gap**2
+        return self.mu * self.jm / gap**3
+
+    def _f1_grad(self, x: Array) -> Array:
+        gap = self.jm - x
+        return np.vstack([0.5 * self.jm / gap, -0.5 * self.mu * x / gap**2])
+
+
+def _bistability_jm() -> float:
+    """Smallest jm for which the inflated Gent sphere has limit points (see class notes)."""
+    from scipy.optimize import minimize_scalar
+
+    def g(lam: float) -> float:
+        x = 2 * lam**2 + lam**-4 - 3
+        dx = 4 * (lam - lam**-5)
+        return x + (lam**-1 - lam**-7) * dx / (lam**-2 - 7 * lam**-8)
+
+    res = minimize_scalar(g, bracket=(1.45, 1.7, 2.5), tol=1e-12)
+    return float(res.fun)
+
+
+#: the inflated Gent sphere is bi-stable iff jm exceeds this (about 17.64)
+BISTABILITY_JM = _bistability_jm()

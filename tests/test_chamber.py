@@ -1,0 +1,141 @@
+"""Chambers: volume, pressure derivatives, limit points and their thresholds."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+import ogdenfit as of
+from ogdenfit.laws.gent import BISTABILITY_JM
+from ogdenfit.laws.mooney_rivlin import BISTABILITY_RATIO
+
+TRELOAR_OGDEN = of.Ogden(mu=[0.63e6, 0.0012e6, -0.01e6], alpha=[1.3, 5.0, -2.0])
+
+
+def test_volume_and_stretch_round_trip():
+    ch = of.Chamber(TRELOAR_OGDEN, r0=0.01, d0=3e-4)
+    lam = np.linspace(0.5, 8, 30)
+    v = ch.volume(lam)
+    np.testing.assert_allclose(v, 4 / 3 * math.pi * (0.01 * lam) ** 3, rtol=1e-14)
+    np.testing.assert_allclose(ch.stretch_from_volume(v), lam, rtol=1e-14)
+
+
+def test_dpressure_dvolume_matches_finite_difference_in_volume():
+    ch = of.Chamber(TRELOAR_OGDEN, r0=0.012, d0=2e-4, c=0.2)
+    lam = np.linspace(1.05, 5.0, 25)
+    v = ch.volume(lam)
+    h = 1e-6 * v
+    numeric = (
+        ch.pressure(ch.stretch_from_volume(v + h)) - ch.pressure(ch.stretch_from_volume(v - h))
+    ) / (2 * h)
+    np.testing.assert_allclose(ch.dpressure_dvolume(lam), numeric, rtol=1e-6)
+
+
+def test_asymmetry_scales_the_pressure():
+    base = of.Chamber(TRELOAR_OGDEN, r0=0.01, d0=3e-4)
+    lam = np.linspace(1, 5, 9)
+    np.testing.assert_allclose(
+        of.Chamber(TRELOAR_OGDEN, r0=0.01, d0=3e-4, c=0.3).pressure(lam),
+        1.3 * base.pressure(lam),
+        rtol=1e-14,
+    )
+
+
+def test_treloar_ogden_limit_points_are_roots_of_the_slope():
+    ch = of.Chamber(TRELOAR_OGDEN, r0=1.0, d0=1.0)
+    lp = ch.limit_points()
+    assert lp is not None and lp.is_bistable
+    assert 1.0 < lp.lam_a < lp.lam_b
+    assert lp.p_a > lp.p_b > 0
+    # an independent bracketed solve on each side of the window agrees to ~1e-12
+    for lam, lo, hi in ((lp.lam_a, 1.1, 2.0), (lp.lam_b, 3.0, 6.0)):
+        ref = brentq(lambda x: float(ch.dpressure(x)), lo, hi, xtol=1e-15, rtol=1e-15)
+        assert lam == pytest.approx(ref, rel=1e-12)
+        assert float(ch.pressure(lam)) == pytest.approx(float(ch.pressure(ref)), rel=1e-14)
+    # A is a maximum and B a minimum
+    h = 1e-3
+    assert ch.pressure(lp.lam_a) > max(ch.pressure(lp.lam_a - h), ch.pressure(lp.lam_a + h))
+    assert ch.pressure(lp.lam_b) < min(ch.pressure(lp.lam_b - h), ch.pressure(lp.lam_b + h))
+
+
+def test_limit_points_scale_with_wall_ratio_and_not_stretch():
+    a = of.Chamber(TRELOAR_OGDEN, r0=1.0, d0=1.0).limit_points()
+    b = of.Chamber(TRELOAR_OGDEN, r0=0.01, d0=3e-4, c=0.1).limit_points()
+    assert b.lam_a == pytest.approx(a.lam_a, rel=1e-12)
+    assert b.p_a == pytest.approx(a.p_a * 0.03 * 1.1, rel=1e-12)
+
+
+def test_monotone_curve_gives_none():
+    assert of.Chamber(of.MooneyRivlin(0.1e6, 0.05e6), r0=0.01, d0=1e-3).limit_points() is None
+
+
+@pytest.mark.parametrize("side", [-1, 1])
+def test_mooney_rivlin_threshold_from_both_sides(side):
+    """Bi-stable iff c01/c10 < k* = (t-7)/(t^(1/3)(t+5)), t = 19 + sqrt(396)."""
+    t = 19 + math.sqrt(396)
+    k_star = (t - 7) / (t ** (1 / 3) * (t + 5))
+    assert BISTABILITY_RATIO == pytest.approx(k_star, rel=1e-15)
+    ratio = k_star * (1 + side * 1e-3)
+    lp = of.Chamber(of.MooneyRivlin(c10=0.2e6, c01=0.2e6 * ratio), r0=0.01, d0=1e-3).limit_points()
+    if side < 0:
+        assert lp is not None and lp.is_bistable
+        # near the threshold both extrema close in on lam* = t^(1/6)
+        assert lp.lam_a < t ** (1 / 6) < lp.lam_b
+        assert lp.lam_b - lp.lam_a < 0.2
+    else:
+        assert lp is None
+
+
+@pytest.mark.parametrize("side", [-1, 1])
+def test_gent_threshold_from_both_sides(side):
+    """Bi-stable iff jm > min over lam of g(lam) (derivation in the Gent docstring)."""
+    jm = BISTABILITY_JM * (1 + side * 1e-3)
+    lp = of.Chamber(of.Gent(mu=0.3e6, jm=jm), r0=0.01, d0=1e-3).limit_points()
+    if side > 0:
+        assert lp is not None and lp.is_bistable
+        assert lp.lam_b - lp.lam_a < 0.2
+    else:
+        assert lp is None
+
+
+def test_gent_threshold_value_by_bisection_on_the_generic_search():
+    """The closed-form threshold agrees with bisection on 'has limit points'."""
+    lo, hi = 10.0, 30.0
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        has = of.Chamber(of.Gent(mu=0.3e6, jm=mid), r0=0.01, d0=1e-3).limit_points() is not None
+        lo, hi = (lo, mid) if has else (mid, hi)
+    assert 0.5 * (lo + hi) == pytest.approx(BISTABILITY_JM, rel=1e-4)
+
+
+def test_gent_pressure_grows_without_bound_towards_lock_up():
+    gent = of.Gent(mu=0.3e6, jm=30.0)
+    ch = of.Chamber(gent, r0=0.01, d0=1e-3)
+    lock = gent.max_stretch()
+    # 2 lam^2 + lam^-4 - 3 = jm at lock-up
+    assert 2 * lock**2 + lock**-4 - 3 == pytest.approx(30.0, rel=1e-13)
+    gaps = np.array([1e-2, 1e-4, 1e-6, 1e-8])
+    p = ch.pressure(lock * (1 - gaps))
+    assert np.all(np.isfinite(p)) and np.all(np.diff(p) > 0)
+    assert p[-1] > 1e5 * p[0] / 1e2
+    with pytest.raises(ValueError, match="lock-up"):
+        ch.pressure(lock)
+    with pytest.raises(ValueError, match="lock-up"):
+        ch.pressure([1.5, lock * 1.01])
+
+
+def test_every_extremum_is_reported_for_a_wiggly_law():
+    """A 4-term Ogden law (unstable terms allowed here) with max, min, max and min."""
+    law = of.Ogden(mu=[1e5, 3.4e3, -30.0, 1e-3], alpha=[2.0, 5.0, 7.0, 9.0])
+    ch = of.Chamber(law, r0=1.0, d0=1.0)
+    lp = ch.limit_points(lam_max=30.0)
+    grid = np.geomspace(1.0, 30.0, 400001)
+    s = np.sign(ch.dpressure(grid))
+    n_changes = int(np.sum(s[:-1] * s[1:] < 0))
+    assert n_changes >= 3
+    assert len(lp.extrema) == n_changes
+    kinds = [e.kind for e in lp.extrema]
+    assert all(k1 != k2 for k1, k2 in zip(kinds, kinds[1:], strict=False))

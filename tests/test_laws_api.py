@@ -1,0 +1,122 @@
+"""Registry, serialisation, stability conditions and bad input of laws and chambers."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import ogdenfit as of
+
+
+@pytest.mark.parametrize("name", of.laws.names())
+def test_registry_round_trip(name):
+    law = of.laws.get(name)
+    assert law.name == name
+    assert len(law.param_specs) == law.to_vector().size == len(law.param_names)
+    again = of.laws.from_dict(law.to_dict())
+    assert again == law
+    assert law.from_vector(law.to_vector()) == law
+    assert law.is_stable(), law.stability_violations()
+    lo = np.array([s.lower for s in law.param_specs])
+    hi = np.array([s.upper for s in law.param_specs])
+    assert np.all(lo <= law.to_vector()) and np.all(law.to_vector() <= hi)
+
+
+def test_registry_ogden_sizes():
+    for k in range(1, 7):
+        assert of.laws.get(f"ogden{k}").n_terms == k
+    assert of.laws.get("gent") == of.laws.get("Gent")
+    assert isinstance(of.laws.get("mooney_rivlin"), of.MooneyRivlin)
+
+
+def test_unknown_law_suggests_close_names():
+    with pytest.raises(ValueError, match=r"unknown law 'ogdn3'.*'ogden3'"):
+        of.laws.get("ogdn3")
+    with pytest.raises(ValueError, match="gent"):
+        of.laws.get("gnet")
+
+
+def test_from_dict_rejects_wrong_parameters():
+    with pytest.raises(ValueError, match=r"takes parameters \['mu', 'jm'\]"):
+        of.laws.from_dict({"law": "gent", "params": {"mu": 1.0}})
+    with pytest.raises(ValueError, match="'law' and 'params'"):
+        of.laws.from_dict({"name": "gent"})
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, math.nan, math.inf, -math.inf])
+def test_bad_stretch_names_argument_and_value(bad):
+    law = of.laws.get("ogden3")
+    with pytest.raises(ValueError, match=r"lam must be finite and > 0.*got"):
+        law.nominal_stress([1.0, bad, 2.0], "uniaxial")
+    with pytest.raises(ValueError, match="index 1"):
+        of.Chamber(law, r0=0.01, d0=1e-3).pressure([1.0, bad])
+
+
+def test_bad_mode():
+    with pytest.raises(
+        ValueError, match=r"mode must be one of \['equibiaxial', 'planar', 'uniaxial'\]"
+    ):
+        of.NeoHookean(1e5).nominal_stress(1.2, "biaxial")
+
+
+def test_bad_ogden_terms():
+    with pytest.raises(ValueError, match=r"same number of terms.*2 mu.*1 alpha"):
+        of.Ogden(mu=[1.0, 2.0], alpha=[2.0])
+    with pytest.raises(ValueError, match="mu must be a non-empty list"):
+        of.Ogden(mu=[], alpha=[])
+    with pytest.raises(ValueError, match=r"alpha\[1\] must be non-zero"):
+        of.Ogden(mu=[1.0, 2.0], alpha=[2.0, 0.0])
+    with pytest.raises(ValueError, match="alpha must be finite"):
+        of.Ogden(mu=[1.0], alpha=[math.nan])
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "arg"),
+    [
+        ({"r0": 0.0}, "r0"),
+        ({"r0": -1.0}, "r0"),
+        ({"d0": 0.0}, "d0"),
+        ({"d0": math.nan}, "d0"),
+        ({"c": -1.0}, "c"),
+    ],
+)
+def test_bad_chamber_geometry(kwargs, arg):
+    base = {"r0": 0.01, "d0": 1e-3}
+    base.update(kwargs)
+    with pytest.raises(ValueError, match=rf"^{arg} must"):
+        of.Chamber(of.laws.get("gent"), **base)
+
+
+@pytest.mark.parametrize("jm", [0.0, -5.0, math.inf])
+def test_bad_gent_jm(jm):
+    with pytest.raises(ValueError, match="jm must be"):
+        of.Gent(mu=1e5, jm=jm)
+
+
+def test_stability_conditions_say_which_fails():
+    assert of.Ogden(mu=[1e5, -1e3], alpha=[2.0, 3.0]).stability_violations() == [
+        "mu_2 * alpha_2 = -3000 Pa must be > 0"
+    ]
+    assert of.Ogden(mu=[0.63e6, 0.0012e6, -0.01e6], alpha=[1.3, 5.0, -2.0]).is_stable()
+    assert any("c01" in v for v in of.MooneyRivlin(1e5, -1e3).stability_violations())
+    assert any("c10 + c01" in v for v in of.MooneyRivlin(-1e5, 1e3).stability_violations())
+    assert of.Gent(mu=-1.0, jm=10).stability_violations() == ["mu = -1 Pa must be > 0"]
+    assert of.NeoHookean(-1.0).stability_violations()
+    # Yeoh: dW/dI1 = c10 + 2 c20 x + 3 c30 x^2 has minimum c10 - c20^2/(3 c30)
+    assert of.Yeoh(1e5, -1e4, 100.0).stability_violations()  # 1e5 - 1e8/300 < 0
+    assert of.Yeoh(1e5, -1e3, 100.0).is_stable()  # 1e5 - 1e6/300 > 0
+    assert of.Yeoh(1e5, -1.0, 0.0).stability_violations()
+
+
+def test_laws_are_frozen_and_hashable():
+    law = of.Gent(mu=1e5, jm=20.0)
+    with pytest.raises(AttributeError):
+        law.mu = 2.0  # type: ignore[misc]
+    assert hash(law) == hash(of.Gent(mu=1e5, jm=20.0))
+
+
+def test_vector_of_wrong_size():
+    with pytest.raises(ValueError, match=r"x must hold 6 values"):
+        of.laws.get("ogden3").from_vector([1.0, 2.0])
