@@ -26,7 +26,7 @@ _LAZY: dict[str, str] = {
     "compare_laws": "ogdenfit.fitting",
     "FitResult": "ogdenfit.results",
     "FittedModel": "ogdenfit.results",
-    "Posterior": "ogdenfit.results",
+    "Posterior": "ogdenfit.posterior",
     "load_model": "ogdenfit.results",
     "sample": "ogdenfit.sampling",
     "Chain": "ogdenfit.chain",
