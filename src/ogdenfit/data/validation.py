@@ -1,0 +1,121 @@
+"""Row checks shared by the loaders: collect bad rows, then raise or drop them with a warning."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ogdenfit.data.errors import DataError, list_rows, warn
+from ogdenfit.data.table import RawTable
+
+__all__ = ["RowProblems", "find_duplicates", "DuplicatePolicy"]
+
+DuplicatePolicy = Literal["drop", "keep", "raise"]
+
+
+@dataclass
+class RowProblems:
+    """Bad rows found so far, each with a reason (collected, then :meth:`resolve` d)."""
+
+    table: RawTable
+    reasons: list[tuple[str, NDArray[np.bool_]]] = field(default_factory=list)
+
+    def add(self, mask: NDArray[np.bool_], reason: str) -> None:
+        """Record that the rows in ``mask`` are bad because of ``reason``."""
+        mask = np.asarray(mask, dtype=bool)
+        if mask.any():
+            self.reasons.append((reason, mask))
+
+    def check_values(
+        self, values: NDArray[np.float64], header: str, *, positive: bool = False
+    ) -> None:
+        """Flag missing (NaN), infinite and, if ``positive``, non-positive values of a column."""
+        self.add(np.isnan(values), f"empty or NaN cell in column {header!r}")
+        self.add(np.isinf(values), f"infinite value in column {header!r}")
+        if positive:
+            with np.errstate(invalid="ignore"):
+                self.add(np.isfinite(values) & (values <= 0), f"value <= 0 in column {header!r}")
+
+    def resolve(self, drop_invalid: bool) -> NDArray[np.bool_]:
+        """Raise a :class:`DataError` listing every problem, or drop the rows with a warning.
+
+        Returns
+        -------
+        ndarray of bool
+            Rows to keep.
+        """
+        n = len(self.table)
+        keep = np.ones(n, dtype=bool)
+        if not self.reasons:
+            return keep
+        parts = []
+        for reason, mask in self.reasons:
+            labels = self.table.where(mask)
+            parts.append(f"{reason} at {list_rows(labels)}")
+            keep &= ~mask
+        text = "; ".join(parts)
+        if not drop_invalid:
+            raise DataError(
+                f"{self.table.name}: {text} (rows named by 1-based line in the file). Fix the "
+                "file, or pass drop_invalid=True to drop these rows with a warning"
+            )
+        dropped = int(n - keep.sum())
+        if not keep.any():
+            raise DataError(f"{self.table.name}: every row is invalid: {text}")
+        warn(f"{self.table.name}: dropped {dropped} of {n} rows: {text}")
+        return keep
+
+
+def find_duplicates(
+    columns: Sequence[NDArray[np.generic]],
+) -> tuple[NDArray[np.bool_], NDArray[np.intp]]:
+    """Rows equal (in every given column) to an earlier row.
+
+    Returns
+    -------
+    dup : ndarray of bool
+        True for a row that repeats an earlier one.
+    first : ndarray of int
+        For each row, the index of the first row equal to it.
+    """
+    n = len(columns[0]) if columns else 0
+    seen: dict[tuple[object, ...], int] = {}
+    dup = np.zeros(n, dtype=bool)
+    first = np.arange(n)
+    for i, key in enumerate(zip(*[c.tolist() for c in columns], strict=True)):
+        k = tuple("nan" if isinstance(v, float) and v != v else v for v in key)
+        if k in seen:
+            dup[i] = True
+            first[i] = seen[k]
+        else:
+            seen[k] = i
+    return dup, first
+
+
+def apply_duplicate_policy(
+    table: RawTable,
+    dup: NDArray[np.bool_],
+    first: NDArray[np.intp],
+    policy: DuplicatePolicy,
+) -> NDArray[np.bool_]:
+    """Drop (with a warning), keep, or raise on rows that repeat an earlier row exactly.
+
+    Returns the rows to keep.
+    """
+    if policy not in ("drop", "keep", "raise"):
+        raise ValueError(f"duplicates must be 'drop', 'keep' or 'raise'; got {policy!r}")
+    if not dup.any() or policy == "keep":
+        return np.ones(len(dup), dtype=bool)
+    pairs = [f"{table.labels[i]} repeats {table.labels[first[i]]}" for i in np.flatnonzero(dup)]
+    text = list_rows(pairs)
+    if policy == "raise":
+        raise DataError(f"{table.name}: duplicated rows: {text}")
+    warn(
+        f"{table.name}: dropped {int(dup.sum())} duplicated row(s) (identical to an earlier "
+        f"row in every column): {text}; pass duplicates='keep' to keep them"
+    )
+    return ~dup

@@ -1,0 +1,56 @@
+"""Write tidy frames as CSV with units in the headers and metadata in a comment line, atomically."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from ogdenfit._version import __version__
+from ogdenfit.data.table import META_PREFIX
+
+__all__ = ["write_csv"]
+
+
+def write_csv(
+    path: str | os.PathLike[str],
+    frame: pd.DataFrame,
+    headers: Mapping[str, str],
+    *,
+    title: str,
+    meta: Mapping[str, Any],
+    comments: Sequence[str] = (),
+) -> Path:
+    """Write ``frame`` to ``path`` (temp file + ``os.replace``), renaming columns to ``headers``.
+
+    Floats are written with full (round-trip) precision. The first lines are ``#`` comments:
+    a title, the provenance comments, and ``# ogdenfit-meta: {json}`` with ``meta``.
+
+    Returns
+    -------
+    pathlib.Path
+        The written path.
+    """
+    path = Path(path)
+    out = frame.rename(columns=dict(headers))
+    lines = [f"# {title} (written by ogdenfit {__version__})"]
+    lines += [f"# {c}" for c in comments]
+    lines.append(f"# {META_PREFIX} {json.dumps(dict(meta), sort_keys=True)}")
+    body = out.to_csv(index=False, lineterminator="\n")
+    text = "\n".join(lines) + "\n" + body
+    directory = path.parent if str(path.parent) else Path(".")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
