@@ -1,0 +1,104 @@
+"""Render a scene run into one self-contained HTML file and write it atomically."""
+
+from __future__ import annotations
+
+import logging
+import os
+import tempfile
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+from ogdenfit.stages.runner import RunResult
+
+__all__ = ["render", "write_report", "environment", "OutputError"]
+
+logger = logging.getLogger(__name__)
+
+
+class OutputError(ValueError):
+    """The report cannot be written where asked (it would overwrite an input, ...)."""
+
+
+def environment() -> Any:
+    """The Jinja2 environment of the report templates (strict: undefined names fail)."""
+    import jinja2
+
+    env = jinja2.Environment(
+        loader=jinja2.PackageLoader("ogdenfit.report", "templates"),
+        autoescape=True,
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+        keep_trailing_newline=True,
+    )
+    env.filters["seconds"] = _seconds
+    return env
+
+
+def _seconds(value: float) -> str:
+    v = float(value)
+    if v < 1.0:
+        return f"{v * 1e3:.0f} ms"
+    if v < 120:
+        return f"{v:.1f} s"
+    return f"{v / 60:.1f} min"
+
+
+def render(run: RunResult) -> str:
+    """The report of ``run`` as one HTML document (figures embedded, styles inline, no
+    scripts, no external URLs)."""
+    import ogdenfit
+
+    env = environment()
+    css = env.loader.get_source(env, "style.css")[0]
+    template = env.get_template("base.html.j2")
+    scene = run.scene
+    return template.render(
+        scene=scene,
+        sections=run.sections,
+        run=run,
+        css=css,
+        version=ogdenfit.__version__,
+        started=run.started.replace(microsecond=0).isoformat().replace("+00:00", " UTC"),
+    )
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def write_report(html: str, path: str | Path, protect: Iterable[Path] = ()) -> Path:
+    """Write ``html`` to ``path`` atomically (temporary file + ``os.replace``).
+
+    The parent directory is created. The report never replaces one of the ``protect`` files
+    (the scene's inputs).
+
+    Raises
+    ------
+    OutputError
+        When ``path`` is one of the protected inputs or an existing directory.
+    """
+    out = Path(path).expanduser()
+    resolved = out.resolve()
+    for p in protect:
+        if Path(p).resolve() == resolved:
+            raise OutputError(f"--out {path}: refusing to overwrite an input of the scene")
+    if resolved.is_dir():
+        raise OutputError(f"--out {path}: is a directory; give a file name such as report.html")
+    resolved.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{resolved.name}.", suffix=".tmp", dir=resolved.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
+            fh.write(html)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, resolved)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    logger.info("report written to %s (%d kB)", resolved, len(html.encode()) // 1024)
+    return resolved

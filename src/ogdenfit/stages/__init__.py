@@ -1,0 +1,43 @@
+"""Scene stages: one module per stage, registered in :data:`STAGE_NAMES`.
+
+Adding a stage is a local change: write ``ogdenfit/stages/<name>.py`` defining a
+:class:`~ogdenfit.stages.base.Stage` subclass instance called ``STAGE``, add the template
+partial ``ogdenfit/report/templates/sections/<name>.html.j2``, and list ``<name>`` below (the
+list order is the run order, so a stage comes after the stages it needs).
+
+Stage modules are light to import (their heavy imports live inside ``run``), so reading the
+registry to validate a scene costs nothing.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+
+from ogdenfit.stages.base import Section, Stage, StageContext, StageError
+
+#: registered stages, in run order
+STAGE_NAMES: tuple[str, ...] = (
+    "data",
+    "chamber",
+    "provenance",
+)
+
+__all__ = ["STAGE_NAMES", "Section", "Stage", "StageContext", "StageError", "get_stage"]
+
+
+@functools.cache
+def get_stage(name: str) -> Stage:
+    """The registered stage ``name``.
+
+    Raises
+    ------
+    ValueError
+        For a name that is not registered.
+    """
+    if name not in STAGE_NAMES:
+        raise ValueError(f"unknown stage {name!r}; registered: {', '.join(STAGE_NAMES)}")
+    stage = importlib.import_module(f"ogdenfit.stages.{name}").STAGE
+    if stage.name != name:
+        raise RuntimeError(f"module ogdenfit.stages.{name} defines stage {stage.name!r}")
+    return stage
