@@ -146,7 +146,7 @@ def path(name: str) -> Any:
     return node
 
 
-def load(name: str, **kwargs: Any) -> Any:
+def load(name: str, /, **kwargs: Any) -> Any:
     """Load a bundled dataset.
 
     Parameters

@@ -177,6 +177,9 @@ def _explicit(header: str, spec: Spec, index: int | None) -> Match:
     if spec.is_text:
         return Match(header, spec.key, index, None, None)
     fam, problem = _family(unit, spec)
+    if problem is not None and fam is None and problem.startswith("unknown unit"):
+        # "Lam (video)" named explicitly: the bracket is part of the name, not a unit
+        return Match(header, spec.key, index, None, None)
     if problem is not None:
         raise DataError(f"column {header!r} (given for {spec.key}): {problem}")
     return Match(header, spec.key, index, unit, fam)
@@ -333,15 +336,17 @@ def missing_message(
 ) -> str:
     """Error text for a missing column: what was expected, what is present, close matches."""
     present = _present(headers)
+    taken = {m.header for m in matched.values()}
     pool: dict[str, str] = {}
     for h in headers:
-        pool[normalise(split_header(h)[0])] = h
+        if h not in taken:  # a header already read as another quantity is no close match
+            pool[normalise(split_header(h)[0])] = h
     close: list[str] = []
     for alias in aliases:
         for hit in difflib.get_close_matches(alias, list(pool), n=3, cutoff=0.6):
             if pool[hit] not in close:
                 close.append(pool[hit])
-        for h in headers:
+        for h in pool.values():
             if alias in normalise(split_header(h)[0]) and h not in close:
                 close.append(h)
     parts = [f"{source}: no {what} column (looked for names like {', '.join(aliases[:6])})"]

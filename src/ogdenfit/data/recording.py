@@ -612,7 +612,7 @@ def load_recording(
         ]
         raise DataError(
             f"{tname}: time must increase strictly from row to row: {list_rows(pairs, 3)} "
-            "(rows named by 1-based line in the file)"
+            f"{table.row_note}"
         )
     if inflow is None:
         if len(tt) < 2:

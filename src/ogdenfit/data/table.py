@@ -76,6 +76,16 @@ class RawTable:
     labels: NDArray[np.str_] = field(repr=False)
     delimiter: str | None = None
 
+    @property
+    def row_note(self) -> str:
+        """How rows are numbered in messages, e.g. ``"(line = 1-based line of the file)"``."""
+        first = str(self.labels[0]) if len(self.labels) else ""
+        if first.startswith("line"):
+            return "(line = 1-based line number in the file, counting comment and header lines)"
+        if first.startswith("sheet row"):
+            return "(sheet row = 1-based row number in the spreadsheet)"
+        return "(index = the DataFrame's index label)"
+
     def __len__(self) -> int:
         return len(self.labels)
 
@@ -121,7 +131,7 @@ class RawTable:
                 hint = "; if the file uses a decimal comma, pass decimal=','"
             raise DataError(
                 f"{self.name}, column {header!r}: not a number at {examples}{more} "
-                f"(rows named by 1-based line in the file){hint}"
+                f"{self.row_note}{hint}"
             )
         return values
 

@@ -119,6 +119,12 @@ def parse_unit(text: str) -> Any:
     stripped = text.strip()
     if stripped.lower() in _DIMENSIONLESS_TOKENS:
         return ureg.Quantity(1.0, "dimensionless")
+    try:
+        float(stripped)
+    except ValueError:
+        pass
+    else:  # "1000" is a scale, not a unit: refuse rather than silently scale the column
+        raise DataError(f"unit {text!r} is a bare number; write a unit such as 'kPa' or '-'")
     candidates = [stripped.replace("µ", "u").replace("μ", "u")]
     # "m3", "mm3/s": a digit glued to a unit name is an exponent (not for H2O, Hg, ...)
     candidates.append(re.sub(r"(?<=[A-Za-z])(\d+)", r"**\1", candidates[0]))

@@ -60,7 +60,7 @@ class RowProblems:
         text = "; ".join(parts)
         if not drop_invalid:
             raise DataError(
-                f"{self.table.name}: {text} (rows named by 1-based line in the file). Fix the "
+                f"{self.table.name}: {text} {self.table.row_note}. Fix the "
                 "file, or pass drop_invalid=True to drop these rows with a warning"
             )
         dropped = int(n - keep.sum())
