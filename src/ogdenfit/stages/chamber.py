@@ -134,7 +134,8 @@ class ChamberStage(Stage):
                     raise reader.missing(key)
         if r0 is not None and d0 is not None and d0 >= r0:
             raise reader.where.at("d0").error(
-                f"must be smaller than r0 = {r0:g} m for a thin-walled chamber", d0
+                f"must be smaller than r0 = {r0:g} m for a thin-walled chamber",
+                reader.raw("d0"),
             )
         return ChamberConfig(law, name, calibrated, fit, r0, d0, c, lam_max)
 

@@ -1,0 +1,236 @@
+"""The HTML report: self-contained, sections exactly as the stages ran, atomic writes; plots."""
+
+from __future__ import annotations
+
+import base64
+import html.parser
+import re
+import struct
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import ogdenfit as of
+from ogdenfit import plots
+from ogdenfit.report.builder import OutputError, render, write_report
+from ogdenfit.scene import load_scene
+from ogdenfit.stages.base import Section, Table, fmt, fmt_pm
+from ogdenfit.stages.runner import run_scene
+
+SCENE = """
+[scene]
+title = "A <chamber> & its window"
+seed = 3
+
+[data]
+dataset = "synthetic_balloons"
+chambers = ["A"]
+
+[chamber]
+law = "ogden2"
+params = { mu = ["0.4 MPa", "7 kPa"], alpha = [1.3, 5.0] }
+r0 = "10 mm"
+d0 = "0.3 mm"
+"""
+
+
+class Page(html.parser.HTMLParser):
+    """Collects what a self-contained report must (not) contain."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.tags: list[tuple[str, dict[str, str | None]]] = []
+        self.sections: list[str] = []
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        self.tags.append((tag, a))
+        if tag == "section" and "data-stage" in a:
+            self.sections.append(a["data-stage"])
+
+
+def png_size(data: bytes) -> tuple[int, int]:
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", "not a PNG"
+    assert data[12:16] == b"IHDR"
+    return struct.unpack(">II", data[16:24])
+
+
+@pytest.fixture(scope="module")
+def scene_path(tmp_path_factory):
+    path = tmp_path_factory.mktemp("scene") / "window.toml"
+    path.write_text(textwrap.dedent(SCENE), encoding="utf-8")
+    return path
+
+
+@pytest.fixture(scope="module")
+def run(scene_path):
+    return run_scene(load_scene(scene_path))
+
+
+@pytest.fixture(scope="module")
+def page(run):
+    text = render(run)
+    parser = Page()
+    parser.feed(text)
+    return text, parser
+
+
+def test_sections_are_exactly_the_stages_that_ran(run, page):
+    _, parser = page
+    assert run.stage_names == ("data", "chamber", "provenance")
+    assert parser.sections == list(run.stage_names)
+
+
+def test_report_is_self_contained(page):
+    text, parser = page
+    assert not [t for t, _ in parser.tags if t == "script"], "no JavaScript"
+    for tag, attrs in parser.tags:
+        for key in ("src", "href", "srcset", "data", "action", "poster"):
+            value = attrs.get(key)
+            if value is not None:
+                assert value.startswith(("data:", "#")), f"<{tag} {key}={value[:60]!r}>"
+        if tag == "link":
+            assert attrs.get("rel") == "icon" and attrs["href"].startswith("data:")
+    assert not re.search(r"url\((?!['\"]?data:)", text), "CSS must not load anything"
+    assert "@import" not in text
+    assert "<style>" in text
+
+
+def test_every_image_is_a_decodable_png_of_its_stated_size(page, run):
+    _, parser = page
+    imgs = [a for t, a in parser.tags if t == "img"]
+    assert len(imgs) == sum(len(s.figures) for s in run.sections) >= 3
+    for a in imgs:
+        assert a["alt"]
+        head, b64 = a["src"].split(",", 1)
+        assert head == "data:image/png;base64"
+        w, h = png_size(base64.b64decode(b64, validate=True))
+        # 110 dpi PNG shown at its 96-dpi CSS size
+        assert abs(w / int(a["width"]) - 110 / 96) < 0.02
+        assert abs(h / int(a["height"]) - 110 / 96) < 0.02
+
+
+def test_text_is_escaped(page):
+    text, _ = page
+    assert "A &lt;chamber&gt; &amp; its window" in text
+    assert "<chamber>" not in text
+
+
+def test_limit_points_in_the_report_are_the_chambers(run):
+    # independent of the stage: the chamber straight from the laws
+    law = of.Ogden(mu=[0.4e6, 7e3], alpha=[1.3, 5.0])
+    lp = of.Chamber(law, r0=0.01, d0=3e-4).limit_points()
+    section = run.section("chamber")
+    table = next(t for t in section.tables if t.key == "limit-points")
+    assert table.rows[0][1] == fmt_pm(lp.lam_a, None)
+    assert table.rows[1][2] == fmt_pm(lp.p_b * 1e-3, None)
+    # the synthetic set's stored truth was made with this law (its note says so)
+    truth = of.datasets.truth("synthetic_balloons")["chambers"]["A"]
+    assert abs(lp.lam_a - truth["lam_a"]) < 1e-9 and abs(lp.p_b - truth["p_b_Pa"]) < 1e-6
+
+
+def test_provenance_lists_hashes_seed_and_versions(run):
+    prov = run.section("provenance")
+    facts = dict(prov.facts)
+    assert facts["seed"] == "3" and len(facts["scene SHA-256"]) == 64
+    inputs = next(t for t in prov.tables if t.key == "inputs")
+    sha = [r[2] for r in inputs.rows if r[1].startswith("sha256")]
+    import hashlib
+
+    expected = hashlib.sha256(Path(of.datasets.path("synthetic_balloons")).read_bytes())
+    assert sha == [expected.hexdigest()]
+    versions = {r[0]: r for r in next(t for t in prov.tables if t.key == "versions").rows}
+    assert versions["numpy"][1] == np.__version__
+    assert versions["emcee"][2] == "no"  # not sampled: never imported
+
+
+def test_svg_figures_are_inline(scene_path):
+    scene = load_scene(scene_path, overrides={"report.figures": "svg"})
+    text = render(run_scene(scene))
+    parser = Page()
+    parser.feed(text)
+    assert not [t for t, _ in parser.tags if t == "img"]
+    assert text.count("<svg") >= 3 and "<?xml" not in text
+
+
+def test_write_is_atomic_and_never_overwrites_inputs(tmp_path, scene_path):
+    out = tmp_path / "deep" / "r.html"
+    assert write_report("<p>one</p>", out) == out.resolve()
+    write_report("<p>two</p>", out)
+    assert out.read_text() == "<p>two</p>"
+    assert [p.name for p in out.parent.iterdir()] == ["r.html"]  # no temporary left behind
+    before = scene_path.read_bytes()
+    with pytest.raises(OutputError, match="refusing to overwrite an input"):
+        write_report("<p>x</p>", scene_path, protect=[scene_path])
+    assert scene_path.read_bytes() == before
+    with pytest.raises(OutputError, match="is a directory"):
+        write_report("<p>x</p>", tmp_path)
+
+
+# ---------------------------------------------------------------------------- parts
+def test_table_rows_must_match_the_header():
+    with pytest.raises(ValueError, match="row 0 has 1 cells, expected 2"):
+        Table("t", "c", ("a", "b"), [("x",)])
+    s = Section("chamber", "T", tables=[Table("t", "c", ("a",), [(1.5,)])])
+    assert s.tables[0].rows == (("1.5",),)
+
+
+@pytest.mark.parametrize(
+    ("value", "err", "text"),
+    [
+        (1.3741, 0.0123, "1.374 ± 0.012"),
+        (16482.0, 37.0, "(1.6482 ± 0.0037)×10^4"),
+        (-2.0, 0.5, "−2.00 ± 0.50"),
+        (0.5, None, "0.5"),
+    ],
+)
+def test_value_with_uncertainty_formatting(value, err, text):
+    assert fmt_pm(value, err) == text
+
+
+def test_fmt_special_values():
+    assert fmt(None) == "–" and fmt(float("inf")) == "∞" and fmt(6.3e5) == "6.3×10^5"
+
+
+def test_plot_functions_take_ax_and_return_it():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from ogdenfit.report.figures import new_figure
+
+    ch = of.Chamber(of.laws.get("ogden3"), r0=0.01, d0=3e-4)
+    lp = ch.limit_points()
+    fig, ax = new_figure()
+    assert plots.inflation_curve(ch, ax) is ax
+    # the markers sit exactly on the limit points (in kPa)
+    marks = [ln for ln in ax.get_lines() if ln.get_marker() in ("o", "s")]
+    got = sorted(v for m in marks for v in (float(m.get_xdata()[0]), float(m.get_ydata()[0])))
+    want = sorted([lp.lam_a, lp.p_a / 1e3, lp.lam_b, lp.p_b / 1e3])
+    assert got == pytest.approx(want, rel=1e-12)
+    fig, ax = new_figure()
+    assert plots.nominal_stress_by_mode(ch.law, ax) is ax
+    fig, ax = new_figure()
+    assert plots.data_and_fit([1, 2], [3, 4], ax, curve=([1, 2], [3, 4])) is ax
+    fig, ax = new_figure()
+    assert plots.residuals([1, 2], [0.1, -0.1], ax) is ax
+    fig, ax = new_figure()
+    assert plots.trajectories([0, 1, 2], np.ones((3, 2)), ax, labels=["1", "2"]) is ax
+    fig, ax = new_figure()
+    assert plots.state_raster([0, 1, 2], ["00", "01", "11"], ax) is ax
+    fig, ax = new_figure()
+    recs = [
+        {"method": "a", "time": 0.1, "error": 1e-3, "sequence_ok": False},
+        {"method": "a", "time": 0.2, "error": 1e-5},
+    ]
+    assert plots.work_precision(recs, ax) is ax
+    fig, _ = new_figure(nrows=0)
+    axes = plots.corner(np.random.default_rng(1).normal(size=(400, 3)), ["a", "b", "c"], fig)
+    assert axes.shape == (3, 3) and not axes[0, 2].get_visible()
+    # ax=None: a new pyplot figure
+    import matplotlib.pyplot as plt
+
+    ax = plots.inflation_curve(ch)
+    assert ax.figure is not None
+    plt.close("all")
