@@ -229,3 +229,23 @@ def test_no_warnings_for_clean_bundled_files() -> None:
         warnings.simplefilter("error")
         of.load_calibration(TRELOAR)
         of.load_calibration(BALLOONS)
+
+
+def test_tidy_frame_reads_back_through_the_loader() -> None:
+    for source in (TRELOAR, BALLOONS):
+        data = of.load_calibration(source)
+        again = of.load_calibration(data.frame)  # value_Pa / sigma_Pa: unit suffix "Pa"
+        pd.testing.assert_frame_equal(again.frame, data.frame)
+
+
+def test_dataframe_rows_are_named_by_index_label() -> None:
+    df = pd.DataFrame({"stretch": [1.0, 1.1], "pressure [kPa]": [0.0, "x"]}, index=[10, 11])
+    with pytest.raises(DataError, match=r"index 11: 'x'.*index label"):
+        of.load_calibration(df)
+
+
+def test_geometry_for_unknown_chamber_is_an_error() -> None:
+    df = pd.DataFrame({"chamber": ["A", "A"], "stretch": [1.0, 1.2], "p [kPa]": [0.0, 1.0]})
+    assert of.load_calibration(df, r0={"A": "1 cm"}).chambers["A"].r0 == pytest.approx(0.01)
+    with pytest.raises(DataError, match=r"r0 given for chamber\(s\) 'a' that are not in the data"):
+        of.load_calibration(df, r0={"a": "1 cm"})

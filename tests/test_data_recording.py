@@ -182,3 +182,19 @@ def test_recording_constructor_validates_and_is_immutable() -> None:
         rec.time[0] = 3.0
     with pytest.raises(ValueError, match="increasing"):
         Recording(df.iloc[::-1].reset_index(drop=True))
+
+
+def test_tidy_frame_reads_back_through_the_loader() -> None:
+    df = pd.DataFrame(
+        {
+            "time_s": [0.0, 1.0, 2.5],
+            "inflow_m3_s": [1e-8, 1e-8, 0.0],
+            "stretch_1": [1.0, 1.1, 1.2],
+            "stretch_2": [1.0, 1.0, 1.05],
+            "pressure_1_Pa": [1.0, 2.0, 3.0],
+            "pump_volume_m3": [0.0, 1e-8, 2.5e-8],
+        }
+    )
+    rec = of.load_recording(df)
+    pd.testing.assert_frame_equal(rec.frame, df)
+    assert Recording(rec.frame).equals(rec)

@@ -914,7 +914,7 @@ def load_calibration(
     for i, src in enumerate(sources_list):
         table = read_table(src, sheet=sheet, delimiter=delimiter)
         if isinstance(src, pd.DataFrame):
-            default_id = name or (f"{i + 1}" if len(sources_list) > 1 else "1")
+            default_id = f"{i + 1}" if len(sources_list) > 1 else (name or "1")
         else:
             default_id = Path(src).stem
         parts.append(
@@ -935,8 +935,19 @@ def load_calibration(
         )
     if len(parts) == 1:
         out = parts[0]
-        return out if name is None else CalibrationData(out.frame, out.chambers, out.sources, name)
-    try:
-        return CalibrationData.concat(parts, name=name)
-    except ValueError as exc:
-        raise DataError(str(exc)) from None
+        if name is not None:
+            out = CalibrationData(out.frame, out.chambers, out.sources, name)
+    else:
+        try:
+            out = CalibrationData.concat(parts, name=name)
+        except ValueError as exc:
+            raise DataError(str(exc)) from None
+    for arg, value in (("r0", r0), ("d0", d0)):
+        if isinstance(value, Mapping):
+            unknown = [str(k) for k in value if str(k) not in out.chambers]
+            if unknown:
+                raise DataError(
+                    f"{arg} given for chamber(s) {', '.join(map(repr, unknown))} that are not in "
+                    f"the data (chambers: {', '.join(map(repr, out.chamber_ids))})"
+                )
+    return out

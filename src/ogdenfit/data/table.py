@@ -106,6 +106,11 @@ class RawTable:
             return raw.astype(float)
         if raw.dtype.kind == "b":
             raise DataError(f"{self.name}: column {header!r} holds booleans, not numbers")
+        if decimal == ".":
+            try:  # fast path: every cell is a plain number (or "nan"/"inf")
+                return raw.astype(float)
+            except (TypeError, ValueError):
+                pass
         texts = pd.Series(raw, dtype=object).map(lambda v: v.strip() if isinstance(v, str) else v)
         missing = texts.map(
             lambda v: (

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
+import pandas as pd
 from numpy.typing import NDArray
 
 from ogdenfit.data.errors import DataError, list_rows, warn
@@ -83,16 +84,15 @@ def find_duplicates(
         For each row, the index of the first row equal to it.
     """
     n = len(columns[0]) if columns else 0
-    seen: dict[tuple[object, ...], int] = {}
-    dup = np.zeros(n, dtype=bool)
+    if n == 0:
+        return np.zeros(0, dtype=bool), np.zeros(0, dtype=np.intp)
+    frame = pd.DataFrame({i: np.asarray(c) for i, c in enumerate(columns)})
+    dup = frame.duplicated(keep="first").to_numpy()  # NaN equals NaN here
     first = np.arange(n)
-    for i, key in enumerate(zip(*[c.tolist() for c in columns], strict=True)):
-        k = tuple("nan" if isinstance(v, float) and v != v else v for v in key)
-        if k in seen:
-            dup[i] = True
-            first[i] = seen[k]
-        else:
-            seen[k] = i
+    if dup.any():
+        group = frame.groupby(list(frame.columns), dropna=False, sort=False).ngroup().to_numpy()
+        _, first_of_group = np.unique(group, return_index=True)
+        first = first_of_group[group]
     return dup, first
 
 
