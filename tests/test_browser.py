@@ -159,11 +159,9 @@ class DevTools:
 
 
 def report_under_test(tmp_path: Path) -> tuple[Path, tuple[str, ...]]:
-    """The bundled default scene's report (small test budgets), or a small fallback."""
+    """The bundled default scene's report (its quick budgets), or a small fallback."""
     if "default" in bundled_scenes():
-        from test_cli_run import TEST_BUDGETS  # the documented small budgets of the tests
-
-        scene = load_scene(bundled_scene_path("default"), overrides=TEST_BUDGETS)
+        scene = load_scene(bundled_scene_path("default"), quick=True)
     else:
         path = tmp_path / "browser.toml"
         path.write_text(textwrap.dedent(FALLBACK_SCENE), encoding="utf-8")

@@ -214,6 +214,28 @@ def test_overrides_are_toml_values_applied_before_validation(tmp_path):
         load_scene(path, overrides={"chamber.c": -3})
 
 
+def test_an_override_never_adds_a_stage(tmp_path):
+    path = write(tmp_path, CHAMBER)
+    with pytest.raises(SceneError, match=r"--set data.dataset: the scene has no \[data\] table"):
+        load_scene(path, overrides={"data.dataset": "treloar1944"})
+
+
+def test_quick_budgets_come_from_the_scene_itself(tmp_path):
+    text = "[scene]\nquick = { chamber = { lam_max = 3.0 } }\n" + CHAMBER + "lam_max = 8.0\n"
+    path = write(tmp_path, text)
+    assert load_scene(path).configs["chamber"].lam_max == 8.0
+    scene = load_scene(path, quick=True, overrides={"chamber.c": 0.1})
+    assert scene.configs["chamber"].lam_max == 3.0 and scene.quick
+    assert dict(scene.overrides) == {"chamber.lam_max": 3.0, "chamber.c": 0.1}
+    bad = write(tmp_path, "[scene]\nquick = { sample = { steps = 10 } }\n" + CHAMBER, "b.toml")
+    with pytest.raises(
+        SceneError,
+        match=r"b.toml: \[scene\] quick: sample.steps: the scene "
+        r"has no \[sample\] table",
+    ):
+        load_scene(bad, quick=True)
+
+
 # ---------------------------------------------------------------------------- stages
 def test_a_stage_runs_exactly_when_its_table_is_present(tmp_path):
     scene = load_scene(write(tmp_path, CHAMBER))

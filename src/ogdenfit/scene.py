@@ -503,7 +503,10 @@ class Scene:
     dpi : int
         Resolution of PNG figures.
     overrides : mapping
-        ``--set`` overrides applied before validation (recorded in the provenance).
+        Values changed before validation (``[scene] quick`` budgets, then ``--set``);
+        recorded in the provenance.
+    quick : bool
+        Whether the scene's quick budgets were applied.
     """
 
     name: str
@@ -516,6 +519,7 @@ class Scene:
     figure_format: str = "png"
     dpi: int = 110
     overrides: Mapping[str, Any] = field(default_factory=dict)
+    quick: bool = False
 
     def stages(self) -> list[Stage]:
         """The stages this scene runs, in run order."""
@@ -603,19 +607,59 @@ def parse_overrides(items: Iterable[str]) -> dict[str, Any]:
     return out
 
 
-def _apply_overrides(data: dict[str, Any], overrides: Mapping[str, Any], file: str) -> None:
+def _apply_overrides(
+    data: dict[str, Any], overrides: Mapping[str, Any], file: str, origin: str = "--set"
+) -> None:
+    """Set ``{"table.key": value}`` in ``data``; the table must exist (or be [scene]/[report]):
+    an override changes a value, it never adds a stage."""
     for dotted, value in overrides.items():
         parts = dotted.split(".")
+        if len(parts) < 2:
+            raise SceneError(f"{file}: {origin} {dotted}: expected TABLE.KEY")
+        if parts[0] not in data and parts[0] not in (SCENE_TABLE, REPORT_TABLE):
+            raise SceneError(
+                f"{file}: {origin} {dotted}: the scene has no [{parts[0]}] table "
+                f"(overrides change values of tables in the scene; they do not add stages)"
+            )
         node = data
         for part in parts[:-1]:
             nxt = node.setdefault(part, {})
             if not isinstance(nxt, dict):
-                raise SceneError(f"{file}: --set {dotted}: {part!r} is not a table")
+                raise SceneError(f"{file}: {origin} {dotted}: {part!r} is not a table")
             node = nxt
         node[parts[-1]] = value
 
 
-def load_scene(path: str | Path, overrides: Mapping[str, Any] | None = None) -> Scene:
+def _flatten(table: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in table.items():
+        dotted = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            out.update(_flatten(value, dotted + "."))
+        else:
+            out[dotted] = value
+    return out
+
+
+def _quick_overrides(tables: Mapping[str, Any], file: str) -> dict[str, Any]:
+    head = tables.get(SCENE_TABLE, {})
+    quick = head.get("quick", {}) if isinstance(head, Mapping) else {}
+    if not isinstance(quick, Mapping):
+        raise Where(file, SCENE_TABLE, "quick").error(
+            "expected a table of smaller budgets, e.g. { sample = { steps = 200 } }", quick
+        )
+    flat = _flatten(quick)
+    for dotted in flat:
+        if len(dotted.split(".")) < 2:
+            raise Where(file, SCENE_TABLE, "quick").error(
+                f"{dotted!r} is not TABLE.KEY; write e.g. {{ sample = {{ steps = 200 }} }}", quick
+            )
+    return flat
+
+
+def load_scene(
+    path: str | Path, overrides: Mapping[str, Any] | None = None, *, quick: bool = False
+) -> Scene:
     """Read and validate a scene file.
 
     Parameters
@@ -623,8 +667,12 @@ def load_scene(path: str | Path, overrides: Mapping[str, Any] | None = None) -> 
     path : str or Path
         The TOML file (relative file names inside it are resolved against its directory).
     overrides : mapping, optional
-        ``{"table.key": value}`` applied before validation, e.g. ``{"sample.steps": 200}``
-        to run a bundled scene on a smaller budget (tests do this).
+        ``{"table.key": value}`` applied before validation (``ogdenfit run --set``), e.g.
+        ``{"sample.steps": 200}``. Only tables present in the scene (and [scene], [report])
+        can be changed: an override never adds a stage.
+    quick : bool
+        Apply the scene's own smaller budgets, ``[scene] quick = {...}``, before
+        ``overrides`` (``ogdenfit run --quick``; the tests run bundled scenes this way).
 
     Raises
     ------
@@ -653,6 +701,7 @@ def load_scene(path: str | Path, overrides: Mapping[str, Any] | None = None) -> 
         source=p.resolve(),
         source_sha256=hashlib.sha256(raw_bytes).hexdigest(),
         overrides=overrides,
+        quick=quick,
     )
 
 
@@ -665,6 +714,7 @@ def scene_from_dict(
     source: Path | None = None,
     source_sha256: str | None = None,
     overrides: Mapping[str, Any] | None = None,
+    quick: bool = False,
 ) -> Scene:
     """Validate a scene given as a dict (as TOML would parse it).
 
@@ -685,8 +735,13 @@ def scene_from_dict(
     from ogdenfit.stages import STAGE_NAMES, get_stage
 
     tables = _deepcopy(data)
+    applied: dict[str, Any] = {}
+    if quick:
+        applied.update(_quick_overrides(tables, file))
+        _apply_overrides(tables, applied, file, origin="[scene] quick:")
     overrides = dict(overrides or {})
     _apply_overrides(tables, overrides, file)
+    applied.update(overrides)
     base = Path(base_dir).resolve()
     where = Where(file)
 
@@ -704,6 +759,7 @@ def scene_from_dict(
     title = head.string("title", default=name)
     description = head.string("description", default="")
     seed = head.integer("seed", default=0, minimum=0, maximum=2**63 - 1)
+    head.raw("quick", default=None)  # checked by _quick_overrides
     head.finish()
 
     rep = TableReader(tables.get(REPORT_TABLE, {}), where.sub(REPORT_TABLE), base)
@@ -722,6 +778,11 @@ def scene_from_dict(
         if reader is not None:
             reader.finish()
         for need in stage.needs(config):
+            if need not in STAGE_NAMES:
+                raise SceneError(
+                    f"{file}: [{stage.table}] needs the stage {need!r}, which this version of "
+                    "ogdenfit does not have"
+                )
             if need not in present:
                 needed = get_stage(need).table
                 raise SceneError(
@@ -739,7 +800,8 @@ def scene_from_dict(
         configs=MappingProxyType(configs),
         figure_format=figure_format,
         dpi=dpi,
-        overrides=MappingProxyType(overrides),
+        overrides=MappingProxyType(applied),
+        quick=quick,
     )
 
 

@@ -13,6 +13,10 @@ import logging
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from ogdenfit.scene import Scene
 
 logger = logging.getLogger(__name__)
 
@@ -34,6 +38,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         metavar="TABLE.KEY=VALUE",
         help="override a scene value before validation, e.g. --set sample.steps=200 "
         "(TOML syntax; repeatable)",
+    )
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="use the scene's smaller budgets ([scene] quick = {...}) for a fast preview",
     )
     p.add_argument(
         "--check",
@@ -101,19 +110,15 @@ def run(args: argparse.Namespace) -> int:
     if args.list:
         return _list()
 
-    from ogdenfit.report.builder import OutputError, render, write_report
     from ogdenfit.scene import SceneError, load_scene, parse_overrides, resolve_scene_argument
-    from ogdenfit.stages.base import StageError
-    from ogdenfit.stages.runner import run_scene
 
     try:
         path = resolve_scene_argument(args.scene)
-        scene = load_scene(path, overrides=parse_overrides(args.overrides))
+        scene = load_scene(path, overrides=parse_overrides(args.overrides), quick=args.quick)
         out = Path(args.out) if args.out else Path("reports") / f"{scene.name}.html"
-        inputs = scene.inputs()
-        if out.expanduser().resolve() in inputs:
-            raise OutputError(f"--out {out}: refusing to overwrite an input of the scene")
-    except (SceneError, OutputError) as exc:
+        if out.expanduser().resolve() in scene.inputs():
+            raise SceneError(f"--out {out}: refusing to overwrite an input of the scene")
+    except SceneError as exc:
         print(f"ogdenfit run: error: {exc}", file=sys.stderr)
         return 2
 
@@ -122,23 +127,48 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if not quiet:
         print(f"scene {scene.name} ({path}): {', '.join(scene.stage_names)}", file=sys.stderr)
+    return run_loaded(scene, out, quiet=quiet)
+
+
+def run_loaded(scene: Scene, out: Path, *, quiet: bool = False, command: str = "run") -> int:
+    """Run a validated scene, write its report to ``out``; returns the exit status.
+
+    0: report written; 2: a problem with the scene or the output path; 1: a stage failed
+    (or an internal error; ``-vv`` logs the traceback); 130: interrupted. Errors are one
+    line on stderr.
+    """
+    from ogdenfit.report.builder import OutputError, render, write_report
+    from ogdenfit.scene import SceneError
+    from ogdenfit.stages.base import StageError
+    from ogdenfit.stages.runner import run_scene
 
     progress = not quiet and sys.stderr.isatty()
     t0 = time.perf_counter()
     try:
+        inputs = scene.inputs()
+        if out.expanduser().resolve() in inputs:
+            raise OutputError(f"--out {out}: refusing to overwrite an input of the scene")
         result = run_scene(scene, progress=progress)
         html = render(result)
         written = write_report(html, out, protect=inputs)
     except (SceneError, OutputError) as exc:
-        print(f"ogdenfit run: error: {exc}", file=sys.stderr)
+        print(f"ogdenfit {command}: error: {exc}", file=sys.stderr)
         return 2
     except StageError as exc:
         logger.debug("stage failure", exc_info=True)
-        print(f"ogdenfit run: error: {exc}", file=sys.stderr)
+        print(f"ogdenfit {command}: error: {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print("ogdenfit run: interrupted; no report written", file=sys.stderr)
+        print(f"ogdenfit {command}: interrupted; no report written", file=sys.stderr)
         return 130
+    except Exception as exc:  # a bug: still one clear line (traceback with -vv)
+        logger.debug("internal error", exc_info=True)
+        print(
+            f"ogdenfit {command}: internal error: {type(exc).__name__}: {exc} "
+            "(run with -vv for the traceback)",
+            file=sys.stderr,
+        )
+        return 1
     if not quiet:
         print(
             f"report: {written} ({len(result.sections)} sections, {time.perf_counter() - t0:.1f} s)"

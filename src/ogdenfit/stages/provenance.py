@@ -76,9 +76,10 @@ class ProvenanceStage(Stage):
             ("scene SHA-256", scene.source_sha256 or "–"),
             ("seed", str(scene.seed)),
             (
-                "overrides (--set)",
+                "overrides",
                 ", ".join(f"{k} = {_show(v)}" for k, v in scene.overrides.items()) or "none",
             ),
+            ("quick budgets (--quick)", "yes" if scene.quick else "no"),
             ("ogdenfit", ogdenfit.__version__),
             ("Python", f"{platform.python_version()} ({platform.python_implementation()})"),
             ("platform", platform.platform(terse=True)),

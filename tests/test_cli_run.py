@@ -1,0 +1,188 @@
+"""``ogdenfit run`` and ``ogdenfit report``: exit codes, outputs, only the stages a scene needs."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+from ogdenfit.cli import main
+from ogdenfit.scene import bundled_scene_path, bundled_scenes, load_scene
+
+CHAMBER_SCENE = """
+[scene]
+title = "One chamber"
+[data]
+dataset = "treloar1944"
+[chamber]
+law = "gent"
+r0 = "10 mm"
+d0 = "0.3 mm"
+"""
+
+#: modules a scene may only import when it has the stage that needs them
+HEAVY = [
+    "emcee",
+    "lmfit",
+    "ogdenfit.sampling",
+    "ogdenfit.posterior",
+    "ogdenfit.fitting",
+    "ogdenfit.chain",
+    "ogdenfit.simulate",
+]
+
+
+def scene_file(tmp_path: Path, text: str = CHAMBER_SCENE, name: str = "one.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(text), encoding="utf-8")
+    return path
+
+
+def run_cli(args: list[str], cwd: Path) -> subprocess.CompletedProcess[str]:
+    """``ogdenfit ARGS`` in a fresh interpreter; prints the heavy modules it imported."""
+    code = (
+        "import json, sys\n"
+        "from ogdenfit.cli import main\n"
+        f"rc = main({args!r})\n"
+        f"print('MODULES=' + json.dumps([m for m in {HEAVY!r} if m in sys.modules]))\n"
+        "sys.exit(rc)\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1] / "src")}
+    return subprocess.run(
+        [sys.executable, "-c", code], cwd=cwd, capture_output=True, text=True, env=env, timeout=120
+    )
+
+
+def modules(proc: subprocess.CompletedProcess[str]) -> list[str]:
+    line = next(ln for ln in proc.stdout.splitlines() if ln.startswith("MODULES="))
+    return json.loads(line.removeprefix("MODULES="))
+
+
+def sections(html: str) -> list[str]:
+    import re
+
+    return re.findall(r'<section id="[^"]+" class="stage" data-stage="([^"]+)"', html)
+
+
+# ---------------------------------------------------------------------------- running
+def test_a_scene_without_sampling_or_chain_imports_neither(tmp_path):
+    path = scene_file(tmp_path)
+    proc = run_cli(["run", str(path), "--out", "out/one.html", "-q"], tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert modules(proc) == []  # no emcee, no fitting, no chain, no simulator
+    html = (tmp_path / "out" / "one.html").read_text(encoding="utf-8")
+    assert sections(html) == ["data", "chamber", "provenance"]
+    assert proc.stderr == ""  # -q: nothing but errors
+
+
+def test_default_output_goes_to_reports_under_the_cwd(tmp_path, monkeypatch):
+    path = scene_file(tmp_path)
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    assert main(["run", str(path), "-q"]) == 0
+    assert (work / "reports" / "one.html").is_file()
+    assert [p.name for p in (work / "reports").iterdir()] == ["one.html"]  # no temp files
+
+
+def test_exit_codes_and_one_line_errors(tmp_path, capsys):
+    bad = scene_file(tmp_path, CHAMBER_SCENE.replace('"10 mm"', '"10 kPa"'), "bad.toml")
+    assert main(["run", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0
+    assert err.startswith("ogdenfit run: error: bad.toml: [chamber] r0 = '10 kPa'")
+    assert main(["run", str(tmp_path / "missing.toml")]) == 2
+    assert "scene file not found" in capsys.readouterr().err
+    assert main(["run", str(bad), "--check"]) == 2
+    good = scene_file(tmp_path)
+    assert main(["run", str(good), "--check"]) == 0
+    assert "stages: data, chamber, provenance" in capsys.readouterr().out
+
+
+def test_a_failing_stage_exits_1_with_its_name(tmp_path, capsys, monkeypatch):
+    from ogdenfit.stages import get_stage
+
+    stage = get_stage("chamber")
+
+    def broken(ctx):
+        raise RuntimeError("solver exploded")
+
+    monkeypatch.setattr(stage, "run", broken)
+    out = tmp_path / "r.html"
+    assert main(["run", str(scene_file(tmp_path)), "--out", str(out)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert err == "ogdenfit run: error: stage 'chamber' failed: RuntimeError: solver exploded"
+    assert not out.exists()  # nothing half-written
+
+
+def test_never_overwrites_an_input(tmp_path, capsys):
+    data = tmp_path / "inflation.csv"
+    data.write_text("stretch,pressure [kPa]\n1.0,0\n1.2,5\n1.5,8\n", encoding="utf-8")
+    path = scene_file(tmp_path, '[data]\nfile = "inflation.csv"\n', "mine.toml")
+    before = (path.read_bytes(), data.read_bytes())
+    assert main(["run", str(path), "--out", str(path)]) == 2
+    assert "refusing to overwrite an input" in capsys.readouterr().err
+    assert main(["run", str(path), "--out", str(data)]) == 2
+    assert (path.read_bytes(), data.read_bytes()) == before
+    out = tmp_path / "ok.html"
+    assert main(["run", str(path), "--out", str(out), "-q"]) == 0
+    assert sections(out.read_text(encoding="utf-8")) == ["data", "provenance"]
+
+
+def test_set_overrides_a_value(tmp_path):
+    out = tmp_path / "r.html"
+    assert (
+        main(
+            [
+                "run",
+                str(scene_file(tmp_path)),
+                "--out",
+                str(out),
+                "-q",
+                "--set",
+                "chamber.c=0.3",
+                "--set",
+                'scene.title="Changed"',
+            ]
+        )
+        == 0
+    )
+    html = out.read_text(encoding="utf-8")
+    assert "<h1>Changed</h1>" in html and "c = 0.3" in html
+
+
+def test_list_shows_stages_and_scenes(capsys):
+    assert main(["run", "--list"]) == 0
+    out = capsys.readouterr().out
+    assert "chamber" in out and "provenance" in out
+
+
+# ---------------------------------------------------------------------------- report command
+def test_report_command_prints_and_runs_its_scene(tmp_path, capsys):
+    args = ["report", "--law", "gent", "--r0", "10 mm", "--d0", "0.3 mm"]
+    assert main([*args, "--print-scene"]) == 0
+    toml_text = capsys.readouterr().out
+    import tomllib
+
+    assert tomllib.loads(toml_text)["chamber"] == {"law": "gent", "r0": "10 mm", "d0": "0.3 mm"}
+    out = tmp_path / "q.html"
+    assert main([*args, "--out", str(out), "-q"]) == 0
+    assert sections(out.read_text(encoding="utf-8")) == ["chamber", "provenance"]
+    assert main(["report"]) == 2
+
+
+# ---------------------------------------------------------------------------- bundled scenes
+@pytest.mark.parametrize("name", bundled_scenes())
+def test_bundled_scene_runs_with_exactly_its_sections(name, tmp_path):
+    scene = load_scene(bundled_scene_path(name), quick=True)
+    out = tmp_path / f"{name}.html"
+    t0 = time.perf_counter()
+    assert main(["run", name, "--quick", "--out", str(out), "-q"]) == 0
+    assert time.perf_counter() - t0 < 30
+    assert sections(out.read_text(encoding="utf-8")) == list(scene.stage_names)
