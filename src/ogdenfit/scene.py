@@ -64,6 +64,7 @@ UNIT_FAMILIES: dict[str, tuple[str, str, str]] = {
     "time": ("s", "second", "s, min, h"),
     "volume": ("m^3", "meter**3", "m^3, L, mL, uL"),
     "volume_rate": ("m^3/s", "meter**3/second", "m^3/s, mL/min, uL/s"),
+    "mass_rate": ("kg/s", "kilogram/second", "kg/s, g/min"),
     "viscosity": ("Pa*s", "pascal*second", "Pa*s, mPa*s, cP"),
     "density": ("kg/m^3", "kilogram/meter**3", "kg/m^3, g/cm^3, g/mL"),
     "dimensionless": ("1", "dimensionless", "a plain number"),
