@@ -48,7 +48,7 @@ class Crossing:
 def locate_crossings(
     t_fine: Array,
     g_fine: Array,
-    scalar: Callable[[float, int], float],
+    scalar: Callable[[float, int], float] | None,
     name: str,
     xtol: float,
 ) -> list[Crossing]:
@@ -60,8 +60,10 @@ def locate_crossings(
         Increasing times (step nodes and step midpoints).
     g_fine : ndarray, shape (M, K)
         Event functions at those times (NaN columns are ignored).
-    scalar : callable
-        ``scalar(t, k)``: event function ``k`` at any time ``t`` (dense output).
+    scalar : callable or None
+        ``scalar(t, k)``: event function ``k`` at any time ``t`` (dense output); None
+        locates by linear interpolation between the fine times (enough where only the
+        ordering of events matters, e.g. the stability episodes).
     name : str
         Threshold name recorded on each crossing.
     xtol : float
@@ -80,6 +82,8 @@ def locate_crossings(
             tc = ta
         elif gb == 0.0:
             tc = tb
+        elif scalar is None:
+            tc = ta + (tb - ta) * ga / (ga - gb)
         else:
             try:
                 tc = float(brentq(lambda t, k=k: scalar(t, int(k)), ta, tb, xtol=xtol, rtol=1e-12))

@@ -472,6 +472,66 @@ class Protocol:
         ]
         return cls(segs)
 
+    @classmethod
+    def inflate_hold_deflate(
+        cls,
+        chain: Chain,
+        rate: float = 1e-9,
+        hold: float = 2e4,
+        overshoot: float = 1.1,
+        floor_stretch: float = 1.25,
+    ) -> Protocol:
+        """The paper's protocol family: slow inflation, a hold, slow deflation.
+
+        Inflate at ``rate`` until the total volume is ``overshoot`` times the volume at
+        which the last chamber snaps (N - 1 chambers on the big branch at ``p_A`` plus one
+        at ``lam_A``), hold for ``hold`` s, deflate at ``-rate`` until every chamber could
+        sit at ``floor_stretch`` (total ``sum V0_i floor_stretch**3``).
+
+        Parameters
+        ----------
+        chain : Chain
+            Its chambers must be bistable (p(lam) with a maximum and a minimum).
+        rate : float, default 1e-9
+            Pump flow, m^3/s. "Slow" means a lag ``rate * R`` well below ``p_A``: for the
+            paper's chamber (r0 = 0.01 m, d0 = 3e-4 m) and tubes, 1e-9 m^3/s gives a lag of
+            1.5 % of ``p_A``.
+        hold : float, default 2e4
+            Hold at zero inflow, s.
+        overshoot : float, default 1.1
+            Margin on the inflation target (the lag delays the last snap).
+        floor_stretch : float, default 1.25
+            Stretch that sets the deflation target.
+        """
+        from scipy.optimize import brentq
+
+        r = positive_scalar(rate, "rate", "m^3/s")
+        big = []
+        small = []
+        for i, (ch, lp) in enumerate(zip(chain.chambers, chain.limit_points, strict=True)):
+            if lp is None or lp.lam_b is None:
+                raise ValueError(
+                    f"chamber {i + 1} is not bistable (its p(lam) has no maximum and minimum)"
+                )
+            hi = lp.lam_b * 2.0
+            while float(ch.pressure(hi)) < lp.p_a:
+                hi *= 1.5
+                if hi > 1e3:
+                    raise ValueError(f"chamber {i + 1}: p(lam) never returns to p_A")
+            lam_big = float(
+                brentq(lambda x, ch=ch, pa=lp.p_a: float(ch.pressure(x)) - pa, lp.lam_b, hi)
+            )
+            big.append(ch.volume0 * lam_big**3)
+            small.append(ch.volume0 * lp.lam_a**3)
+        v_last = sum(big) - max(big) + small[int(np.argmax(big))]
+        v_hi = positive_scalar(overshoot, "overshoot") * v_last
+        v_lo = float(np.sum(chain.volume0)) * positive_scalar(floor_stretch, "floor_stretch") ** 3
+        return (
+            cls.until_volume(r, v_hi)
+            + cls.hold(positive_scalar(hold, "hold", "s"))
+            + cls.until_volume(-r, v_lo)
+        )
+
     def __add__(self, other: Protocol) -> Protocol:
         if not isinstance(other, Protocol):
             return NotImplemented

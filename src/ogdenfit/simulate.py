@@ -20,7 +20,10 @@ from __future__ import annotations
 
 import logging
 import math
+import os
+import sys
 import time as _time
+import types
 import warnings
 import weakref
 from dataclasses import dataclass, field
@@ -644,7 +647,8 @@ def simulate(
     jit : bool, optional
         ``rodas4`` only: run the numba-compiled kernel (``True``), the numpy one
         (``False``), or the compiled one whenever numba is installed and every chamber's
-        law is a power sum (Ogden, Mooney-Rivlin, neo-Hookean) (``None``, default). Both
+        law is a power sum (Ogden, Mooney-Rivlin, neo-Hookean) (``None``, default; the
+        environment variable ``OGDENFIT_JIT=0`` turns the automatic choice off). Both
         implement the same method and agree to round-off.
 
     Returns
@@ -719,7 +723,7 @@ def simulate(
 
 
 def _use_jit(jit: bool | None, ode: ChainODE) -> bool:
-    if jit is False:
+    if jit is False or (jit is None and os.environ.get("OGDENFIT_JIT") == "0"):
         return False
     from ogdenfit import _ode_jit
 
@@ -1100,11 +1104,7 @@ def _analyse(
         )
         crossings += [type(c)(c.t, int(cols[c.chamber]), c.threshold, c.direction) for c in sub]
 
-    def s_scalar(t: float, _k: int) -> float:
-        v = dense(np.array([t]))[0]
-        return float(stability_indicator(ode.stiffness(v)))
-
-    s_cross = locate_crossings(t_fine, s_fine[:, None], s_scalar, "stability", xtol)
+    s_cross = locate_crossings(t_fine, s_fine[:, None], None, "stability", xtol)
     unstable = episodes(0.0, t_end, bool(s_fine[0] < 0), s_cross)
 
     transitions, labels0, windows = label_transitions(
@@ -1161,3 +1161,19 @@ def _pumped(pieces: tuple[Piece, ...], t: Array) -> Array:
         sel = idx == k
         out[sel] = before[k] + pieces[k].volume_in(t[sel])
     return out
+
+
+class _CallableModule(types.ModuleType):
+    """``ogdenfit.simulate`` is both this module and the function :func:`simulate`.
+
+    The package exposes ``of.simulate(chain, protocol)`` (the API contract); importing the
+    submodule ``ogdenfit.simulate`` (``from ogdenfit.simulate import ChainODE``) makes the
+    import system bind the *module* to that attribute of the package. Calling the module
+    calls the function, so both spellings work whatever was imported first.
+    """
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Trajectory:
+        return simulate(*args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableModule
