@@ -181,7 +181,7 @@ def test_table_rows_must_match_the_header():
     ("value", "err", "text"),
     [
         (1.3741, 0.0123, "1.374 ± 0.012"),
-        (16482.0, 37.0, "(1.6482 ± 0.0037)×10^4"),
+        (16482.0, 37.0, "(1.6482 ± 0.0037)×10⁴"),
         (-2.0, 0.5, "−2.00 ± 0.50"),
         (0.5, None, "0.5"),
     ],
@@ -191,7 +191,12 @@ def test_value_with_uncertainty_formatting(value, err, text):
 
 
 def test_fmt_special_values():
-    assert fmt(None) == "–" and fmt(float("inf")) == "∞" and fmt(6.3e5) == "6.3×10^5"
+    assert (
+        fmt(None) == "–"
+        and fmt(float("inf")) == "∞"
+        and fmt(6.3e5) == "6.3×10⁵"
+        and fmt(-2e-7) == "−2×10⁻⁷"
+    )
 
 
 def test_plot_functions_take_ax_and_return_it():

@@ -21,6 +21,7 @@ STAGE_NAMES: tuple[str, ...] = (
     "data",
     "chamber",
     "simulate",
+    "workprecision",
     "provenance",
 )
 

@@ -307,7 +307,7 @@ def fmt(value: float | None, digits: int = 4, unit: str = "") -> str:
     text = f"{v:.{digits}g}"
     if "e" in text:
         mant, exp = text.split("e")
-        text = f"{mant}×10^{int(exp)}"
+        text = f"{mant}×10{_sup(int(exp))}"
     text = text.replace("-", "−")
     return f"{text} {unit}".rstrip()
 
@@ -322,11 +322,18 @@ def fmt_pm(value: float, err: float | None, unit: str = "", digits: int = 2) -> 
         exp = int(math.log10(scale))
         v_s, e_s = v / 10**exp, e / 10**exp
         decimals = max(0, digits - 1 - math.floor(math.log10(e_s)))
-        text = f"({v_s:.{decimals}f} ± {e_s:.{decimals}f})×10^{exp}"
+        text = f"({v_s:.{decimals}f} ± {e_s:.{decimals}f})×10{_sup(exp)}"
     else:
         decimals = max(0, digits - 1 - math.floor(math.log10(e)))
         text = f"{v:.{decimals}f} ± {e:.{decimals}f}"
     return f"{text.replace('-', '−')} {unit}".rstrip()
+
+
+_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+
+def _sup(exponent: int) -> str:
+    return str(exponent).translate(_SUPERSCRIPT)
 
 
 def pairs(mapping: Mapping[str, Any] | Sequence[tuple[str, Any]]) -> tuple[tuple[str, str], ...]:
