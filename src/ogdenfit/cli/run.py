@@ -121,6 +121,14 @@ def run(args: argparse.Namespace) -> int:
     except SceneError as exc:
         print(f"ogdenfit run: error: {exc}", file=sys.stderr)
         return 2
+    except Exception as exc:  # a bug while validating: still one clear line
+        logger.debug("internal error", exc_info=True)
+        print(
+            f"ogdenfit run: internal error while reading the scene: {type(exc).__name__}: "
+            f"{exc} (run with -vv for the traceback)",
+            file=sys.stderr,
+        )
+        return 1
 
     if args.check:
         print(f"{path}: valid; stages: {', '.join(scene.stage_names)}")

@@ -15,6 +15,9 @@ Scene table::
       # { ramp = ["0 mL/min", "1 mL/min"], duration = "1 h" }
       # { inflow = "1 mL/min", until_volume = "300 mL" } # total chain volume
     ]
+    # or the paper's protocol family (ogdenfit.Protocol.inflate_hold_deflate):
+    # protocol = { family = "inflate-hold-deflate", rate = "0.06 mL/min", hold = "5 h",
+    #              overshoot = 1.1, floor_stretch = 1.25 }     # all but family optional
     initial_stretch = 1.0              # optional (default: stress-free)
     method = "rodas4"                  # optional: any of ogdenfit.simulate.METHODS
     rtol = 1e-6                        # optional (default: derived from the pressure lag)
@@ -49,27 +52,16 @@ class SegmentSpec:
     target: float | None = None  # m^3 (until_volume) or stretch (until_stretch)
     basis: str = "volume"
 
-    def describe(self) -> str:
-        """One line for the report."""
-        unit, scale = ("mL/min", 6e7) if self.basis == "volume" else ("g/min", 6e4)
-        if self.kind == "hold":
-            return f"hold {_duration(self.duration)}"
-        if self.kind == "step":
-            return f"{self.rate * scale:.4g} {unit} for {_duration(self.duration)}"
-        if self.kind == "ramp":
-            return (
-                f"ramp {self.rate * scale:.4g} → {self.end_rate * scale:.4g} {unit} over "
-                f"{_duration(self.duration)}"
-            )
-        if self.kind == "until_volume":
-            return (
-                f"{self.rate * scale:.4g} {unit} until the total volume is "
-                f"{self.target * 1e6:.4g} mL"
-            )
-        return (
-            f"{self.rate * scale:.4g} {unit} until the chambers hold N V₀ λ³ with "
-            f"λ = {self.target:.4g}"
-        )
+
+@dataclass(frozen=True)
+class FamilySpec:
+    """A protocol family of :class:`ogdenfit.Protocol` (today: ``inflate-hold-deflate``)."""
+
+    family: str
+    options: tuple[tuple[str, float], ...]
+
+
+FAMILIES = ("inflate-hold-deflate",)
 
 
 @dataclass(frozen=True)
@@ -81,7 +73,7 @@ class SimulateConfig:
     tubes: tuple[tuple[float, float], ...]  # (length, radius): one for all joints, or N-1
     viscosity: float
     density: float
-    protocol: tuple[SegmentSpec, ...]
+    protocol: tuple[SegmentSpec, ...] | FamilySpec
     initial_stretch: float | tuple[float, ...] | None
     method: str
     rtol: float | None
@@ -236,7 +228,10 @@ class SimulateStage(Stage):
             viscosity = f.number("viscosity", unit="viscosity", positive=True)
             density = f.number("density", default=1000.0, unit="density", positive=True)
             f.finish()
-        segs = [_segment(s) for s in reader.tables("protocol")]
+        if isinstance(reader.raw("protocol"), dict):
+            segs: tuple[SegmentSpec, ...] | FamilySpec = _family(reader.table("protocol"))
+        else:
+            segs = tuple(_segment(s) for s in reader.tables("protocol"))
         init = reader.raw("initial_stretch", default=None)
         if init is not None:
             if isinstance(init, list):
@@ -247,7 +242,7 @@ class SimulateStage(Stage):
         rtol = reader.number("rtol", default=None, positive=True, maximum=0.1)
         n_grid = reader.integer("grid", default=1001, minimum=2, maximum=100_000)
         return SimulateConfig(
-            n, asym, tuple(tubes), viscosity, density, tuple(segs), init, method, rtol, n_grid
+            n, asym, tuple(tubes), viscosity, density, segs, init, method, rtol, n_grid
         )
 
     def needs(self, config: SimulateConfig) -> tuple[str, ...]:
@@ -270,6 +265,8 @@ class SimulateStage(Stage):
         tubes = [Tube(length=a, radius=b) for a, b in cfg.tubes]
         fluid = Fluid(viscosity=cfg.viscosity, density=cfg.density)
         chain = Chain(chambers, tubes=tubes[0] if len(tubes) == 1 else (tubes or None), fluid=fluid)
+        if isinstance(cfg.protocol, FamilySpec):
+            return chain, Protocol.inflate_hold_deflate(chain, **dict(cfg.protocol.options))
         v0 = float(np.sum(chain.volume0))
         parts = []
         for seg in cfg.protocol:
@@ -450,8 +447,24 @@ class SimulateStage(Stage):
                 note="states are written with chamber 1 rightmost",
             )
         ]
-        proto_rows = [(str(i + 1), s.describe()) for i, s in enumerate(cfg.protocol)]
-        tables.append(Table("protocol", "Pump protocol", ("segment", "inflow"), proto_rows))
+        div = {"s": 1, "min": 60, "h": 3600}[t_unit]
+        proto_rows = []
+        for i, seg in enumerate(protocol.segments):
+            pieces = [pc for pc in traj.pieces if pc.segment == i]
+            start = fmt(pieces[0].t0 / div, 5) if pieces else "–"
+            end = fmt(min(pieces[-1].t1, traj.t_end) / div, 5) if pieces else "–"
+            proto_rows.append((str(i + 1), _describe(seg), start, end))
+        caption = "Pump protocol" + (
+            f" ({cfg.protocol.family})" if isinstance(cfg.protocol, FamilySpec) else ""
+        )
+        tables.append(
+            Table(
+                "protocol",
+                caption,
+                ("segment", "inflow", f"start [{t_unit}]", f"end [{t_unit}]"),
+                proto_rows,
+            )
+        )
         tube_rows = [
             (str(i + 1), fmt(tb.length, 4, "m"), fmt(tb.radius * 1e3, 4, "mm"), fmt(r, 4))
             for i, (tb, r) in enumerate(zip(chain.tubes, chain.resistances, strict=True))
@@ -514,6 +527,46 @@ class SimulateStage(Stage):
             value=SimulateValue(chain, protocol, traj, cfg.initial_stretch),
             extra={"states": states},
         )
+
+
+def _family(table: TableReader) -> FamilySpec:
+    family = table.string("family", choices=FAMILIES)
+    opts: list[tuple[str, float]] = []
+    if table.has("rate"):
+        rate, basis = _rate(table, "rate")
+        if basis != "volume" or rate <= 0:
+            raise table.where.at("rate").error(
+                "must be a positive volume flow (e.g. '0.06 mL/min')", table.raw("rate")
+            )
+        opts.append(("rate", rate))
+    hold = table.number("hold", default=None, unit="time", positive=True)
+    if hold is not None:
+        opts.append(("hold", hold))
+    over = table.number("overshoot", default=None, minimum=1.0)
+    if over is not None:
+        opts.append(("overshoot", over))
+    floor = table.number("floor_stretch", default=None, minimum=1.0)
+    if floor is not None:
+        opts.append(("floor_stretch", floor))
+    table.finish()
+    return FamilySpec(family, tuple(opts))
+
+
+def _describe(seg: Any) -> str:
+    """One line for a :class:`ogdenfit.chain.Segment`."""
+    unit, scale = ("mL/min", 6e7) if seg.basis == "volume" else ("g/min", 6e4)
+    if seg.kind == "until_volume":
+        return (
+            f"{seg.rate * scale:.4g} {unit} until the chain holds {seg.target_volume * 1e6:.4g} mL"
+        )
+    if seg.rate == seg.end_rate == 0.0:
+        return f"hold for {_duration(seg.duration)}"
+    if seg.rate == seg.end_rate:
+        return f"{seg.rate * scale:.4g} {unit} for {_duration(seg.duration)}"
+    return (
+        f"ramp {seg.rate * scale:.4g} → {seg.end_rate * scale:.4g} {unit} over "
+        f"{_duration(seg.duration)}"
+    )
 
 
 def _short(d: Any) -> Any:
