@@ -149,7 +149,10 @@ def simulate(c: tuple[float, ...], pieces, lam_a: float, lam_b: float):
     events = []
     for j in range(n):
         for thr, name in ((lam_a, "lam_a"), (lam_b, "lam_b")):
-            ev = lambda t, v, j=j, thr=thr: math.cbrt(v[j] / V0) - thr
+
+            def ev(t, v, j=j, thr=thr):
+                return math.cbrt(v[j] / V0) - thr
+
             ev.meta = (j, name)  # type: ignore[attr-defined]
             events.append(ev)
     v = np.full(n, V0)
