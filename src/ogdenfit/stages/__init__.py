@@ -19,6 +19,7 @@ from ogdenfit.stages.base import Section, Stage, StageContext, StageError
 #: registered stages, in run order
 STAGE_NAMES: tuple[str, ...] = (
     "data",
+    "calibrate",
     "chamber",
     "simulate",
     "workprecision",

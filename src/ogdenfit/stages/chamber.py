@@ -9,7 +9,11 @@ Scene table::
     r0 = "10 mm"                   # stress-free radius (m, or a length with units)
     d0 = "0.3 mm"                  # stress-free wall thickness
     c = 0.0                        # asymmetry factor, p = (1 + c) (d0/r0) T(lam)
+    fit = "gent"                   # with law = "calibrated": which fit (default: the best)
     lam_max = 6.0                  # right end of the plots (optional)
+
+With ``law = "calibrated"``, r0 and d0 default to the fitted reference chamber's (inflation
+data) and must be given when the calibration had only nominal-stress data.
 
 ``params`` takes the law's parameter names (``mu_1``, ``alpha_1``, ``c10``, ``jm`` ...) or, for
 Ogden laws, the lists ``mu`` and ``alpha``; values are SI numbers or quantity strings
@@ -39,7 +43,7 @@ class ChamberConfig:
     fit: str | None
     r0: float | None
     d0: float | None
-    c: float
+    c: float | None  # None: from the fit (law = "calibrated"), else 0
     lam_max: float | None
 
 
@@ -122,8 +126,8 @@ class ChamberStage(Stage):
             law = law_from_table(reader, name, params)
         r0 = reader.number("r0", default=None, unit="length", positive=True)
         d0 = reader.number("d0", default=None, unit="length", positive=True)
-        c = reader.number("c", default=0.0)
-        if c <= -1.0:
+        c = reader.number("c", default=None if calibrated else 0.0)
+        if c is not None and c <= -1.0:
             raise reader.where.at("c").error("must be > -1 (the factor 1 + c must be > 0)", c)
         lam_max = reader.number("lam_max", default=None, minimum=1.0)
         if lam_max is not None and lam_max <= 1.0:
@@ -182,7 +186,7 @@ class ChamberStage(Stage):
 
         uncertainty = {}
         if cfg.calibrated:
-            uncertainty = ctx.value("calibrate").limit_point_errors(cfg.fit) or {}
+            uncertainty = ctx.value("calibrate").limit_point_errors(cfg.fit, chamber)
 
         lam_max = cfg.lam_max
         fig, ax = new_figure(6.4, 4.0)
