@@ -217,9 +217,11 @@ def runs_test(signs: Array) -> tuple[int, float, float]:
     runs = 1 + int(np.sum(s[1:] != s[:-1]))
     n1 = int(np.sum(s > 0))
     n2 = n - n1
-    if n < 8 or n1 == 0 or n2 == 0:
-        expected = 2.0 * n1 * n2 / n + 1.0 if n else math.nan
-        return runs, expected, (math.nan if n < 8 else 1e-300 if n1 == 0 or n2 == 0 else math.nan)
+    if n < 8:
+        return runs, 2.0 * n1 * n2 / n + 1.0, math.nan
+    if n1 == 0 or n2 == 0:
+        # one sign throughout: as unlikely as n fair coins all alike
+        return runs, 1.0 + (n - 1) / 2.0, float(0.5 ** (n - 1))
     mu = 2.0 * n1 * n2 / n + 1.0
     var = 2.0 * n1 * n2 * (2.0 * n1 * n2 - n) / (n * n * (n - 1.0))
     z = (runs + 0.5 - mu) / math.sqrt(var)

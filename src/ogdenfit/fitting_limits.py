@@ -107,7 +107,7 @@ def limit_point_estimates(
             errs = dict(zip(keys, err.tolist(), strict=True))
             out.append(
                 LimitPointEstimate(
-                    chamber=c if slot == "*" or c != TENSION else f"{slot} {TENSION}",
+                    chamber=c if slot == "*" or c != TENSION else f"{TENSION} of {slot}",
                     r0=r0,
                     d0=d0 * un.scale if c != TENSION else d0,
                     c=asym,

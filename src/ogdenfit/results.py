@@ -681,7 +681,12 @@ class FitResult:
                     if lp.lam_b is not None
                     else "B: none (p falls for ever after A)"
                 )
-                lines.append(f"  {lp.chamber} (c = {lp.c:+.4g}): {a}; {b}")
+                label = (
+                    lp.chamber
+                    if lp.chamber.startswith("tension")
+                    else (f"{lp.chamber} (c = {lp.c:+.4g})")
+                )
+                lines.append(f"  {label}: {a}; {b}")
         lines.append("")
         if self.warnings:
             lines.append("warnings")

@@ -1,0 +1,125 @@
+"""``ogdenfit fit DATA --law ogden3 [--out model.json]``: fit a law and print the report.
+
+``DATA`` is a calibration file (any layout :func:`ogdenfit.load_calibration` reads) or the
+name of a bundled dataset (``treloar1944``, ``synthetic_balloons``). The exit code is 0 for a
+converged fit, 1 when the fit did not converge (the report says so) and 2 for bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    """Register the ``fit`` subcommand."""
+    p = sub.add_parser(
+        "fit",
+        help="fit a hyperelastic law to calibration data and print the report",
+        description="Least-squares calibration (lmfit) of a hyperelastic law; prints the report.",
+    )
+    p.add_argument("data", help="calibration file (CSV/TSV/Excel) or bundled dataset name")
+    p.add_argument("--law", default="ogden3", help="law name (default ogden3; see of.laws.names())")
+    p.add_argument("--out", help="write the fitted model as JSON here")
+    p.add_argument(
+        "--weighting",
+        default="auto",
+        choices=("auto", "absolute", "relative", "sigma"),
+        help="residual weights (default: the data's sigma when every point has one)",
+    )
+    p.add_argument(
+        "--branches",
+        default="both",
+        choices=("both", "loading", "unloading"),
+        help="which branches to fit (default both)",
+    )
+    p.add_argument("--starts", type=int, default=10, help="local fits of the multi-start stage")
+    p.add_argument("--seed", type=int, default=0, help="seed of the multi-start stage")
+    p.add_argument("--r0", type=float, help="stress-free radius of every chamber, m")
+    p.add_argument("--d0", type=float, help="stress-free wall thickness of every chamber, m")
+    p.add_argument("--kind", help="test kind when the file has no kind column")
+    p.add_argument("--reference", help="reference chamber (c = 0)")
+    p.add_argument("--no-asymmetry", action="store_true", help="no per-chamber asymmetry factors")
+    p.add_argument("--per-chamber-law", action="store_true", help="one law per chamber")
+    p.add_argument(
+        "--fit-scale", action="store_true", help="fit an overall scale on d0/r0 (needs stress data)"
+    )
+    p.add_argument(
+        "--fix",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="hold a parameter fixed (repeatable), e.g. --fix alpha_1=1.3",
+    )
+    p.set_defaults(func=run)
+
+
+def _fixed(items: list[str]) -> dict[str, float]:
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep:
+            raise ValueError(f"--fix needs NAME=VALUE; got {item!r}")
+        try:
+            out[name.strip()] = float(value)
+        except ValueError:
+            raise ValueError(f"--fix {item!r}: {value!r} is not a number") from None
+    return out
+
+
+def _load(data: str, kind: str | None):
+    from ogdenfit import datasets
+    from ogdenfit.data import load_calibration
+
+    if os.path.exists(data):
+        return load_calibration(data, kind=kind)
+    try:
+        known = datasets.names()
+    except Exception:  # pragma: no cover - datasets module always present
+        known = []
+    if data in known:
+        return datasets.load(data)
+    raise FileNotFoundError(
+        f"no file {data!r} and no bundled dataset of that name (bundled: {', '.join(known)})"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Fit, print the report, optionally save the model; 0 converged, 1 not converged."""
+    from ogdenfit.fitting import fit
+
+    data = _load(args.data, args.kind)
+    if (
+        args.out
+        and os.path.exists(args.data)
+        and Path(args.out).resolve() == Path(args.data).resolve()
+    ):
+        raise ValueError(f"--out {args.out!r} is the data file; refusing to overwrite the input")
+    res = fit(
+        args.law,
+        data,
+        weighting=args.weighting,
+        branches=args.branches,
+        starts=args.starts,
+        seed=args.seed,
+        r0=args.r0,
+        d0=args.d0,
+        reference=args.reference,
+        asymmetry=False if args.no_asymmetry else "auto",
+        per_chamber_law=args.per_chamber_law,
+        fit_scale=args.fit_scale,
+        fixed=_fixed(args.fix) or None,
+    )
+    print(res.report())
+    if args.out:
+        models = res.models
+        if len(models) == 1:
+            path = next(iter(models.values())).save(args.out)
+            print(f"\nfitted model written to {path}")
+        else:
+            out = Path(args.out)
+            for slot, m in models.items():
+                path = m.save(out.with_name(f"{out.stem}_{slot}{out.suffix or '.json'}"))
+                print(f"fitted model of {slot} written to {path}")
+    return 0 if res.success else 1

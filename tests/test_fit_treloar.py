@@ -1,0 +1,162 @@
+"""Treloar (1944), all three modes together: the classic calibration benchmark."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.optimize import least_squares
+
+import ogdenfit as of
+
+DATA = Path(__file__).resolve().parents[1] / "data" / "treloar1944.csv"
+#: Ogden (1972), Proc. R. Soc. A 326:565, fit of Treloar's data
+OGDEN_1972 = of.Ogden(mu=[0.618e6, 0.00118e6, -0.00981e6], alpha=[1.3, 5.0, -2.0])
+
+
+@pytest.fixture(scope="module")
+def treloar():
+    return of.load_calibration(DATA)
+
+
+@pytest.fixture(scope="module")
+def fits(treloar):
+    return {name: of.fit(name, treloar) for name in ("ogden3", "gent", "mooney-rivlin")}
+
+
+def _rms(law, data):
+    f = data.frame
+    pred = np.empty(len(f))
+    for mode in f["kind"].unique():
+        sel = (f["kind"] == mode).to_numpy()
+        pred[sel] = law.nominal_stress(f.loc[sel, "stretch"].to_numpy(), mode)
+    return float(np.sqrt(np.mean((pred - f["value_Pa"].to_numpy()) ** 2)))
+
+
+def _terms(law):
+    """Ogden terms as (alpha, mu) sorted by alpha: terms are interchangeable."""
+    return np.array(sorted(zip(law.alpha, law.mu, strict=True)))
+
+
+def test_ogden3_beats_ogdens_own_parameters(fits, treloar):
+    res = fits["ogden3"]
+    assert res.success and res.law.stability_violations() == []
+    assert res.rmse == pytest.approx(_rms(res.law, treloar), rel=1e-12)
+    assert res.rmse < _rms(OGDEN_1972, treloar)
+    assert res.n_data == 56 and {b.kind for b in res.blocks} == {
+        "uniaxial",
+        "equibiaxial",
+        "planar",
+    }
+
+
+def test_ogden3_optimum_is_not_improved_by_a_free_local_fit(fits, treloar):
+    """An unconstrained scipy fit from Ogden's parameters and from ours finds nothing better."""
+    f = treloar.frame
+    y = f["value_Pa"].to_numpy()
+
+    def resid(x):
+        law = of.Ogden(mu=x[:3], alpha=x[3:])
+        return np.concatenate(
+            [
+                law.nominal_stress(f.loc[f["kind"] == m, "stretch"].to_numpy(), m)
+                for m in f["kind"].unique()
+            ]
+        ) - np.concatenate([y[(f["kind"] == m).to_numpy()] for m in f["kind"].unique()])
+
+    best = fits["ogden3"].chi2
+    for x0 in (OGDEN_1972.to_vector(), fits["ogden3"].law.to_vector()):
+        other = least_squares(resid, x0, x_scale="jac", ftol=1e-12, xtol=1e-12, gtol=1e-12)
+        assert 2 * other.cost >= best * (1 - 1e-7)
+
+
+def test_gent_and_mooney_rivlin_are_stable_and_their_limits_visible(fits):
+    og = fits["ogden3"]
+    for name in ("gent", "mooney-rivlin"):
+        res = fits[name]
+        assert res.success and res.law.stability_violations() == []
+        assert np.all(np.isfinite(res.x))
+        # neither can follow all three modes: a much larger error, stated in the report
+        assert res.rmse > 2 * og.rmse
+        text = res.report()
+        assert "systematic residuals" in text
+        assert any(b.systematic for b in res.blocks)
+        assert f"RMSE {res.rmse:.6g} Pa" in text
+
+
+def test_mooney_rivlin_stability_bound_is_active_and_reported(fits, treloar):
+    """Unconstrained linear least squares wants c01 < 0 (unstable); the fit stops at c01 = 0."""
+    f = treloar.frame
+    law = of.MooneyRivlin(1.0, 1.0)
+    cols = []
+    for m in f["kind"].unique():
+        lam = f.loc[f["kind"] == m, "stretch"].to_numpy()
+        cols.append(law.nominal_stress_gradient(lam, m).T)
+    a = np.vstack(cols)
+    y = np.concatenate([f.loc[f["kind"] == m, "value_Pa"].to_numpy() for m in f["kind"].unique()])
+    c10, c01 = np.linalg.lstsq(a, y, rcond=None)[0]
+    assert c01 < 0 < c10
+    res = fits["mooney-rivlin"]
+    assert res.params["c01"] == pytest.approx(0.0, abs=1e-6 * res.params["c10"])
+    assert any("c01 is at the lower bound" in w and "c01 >= 0" in w for w in res.warnings)
+
+
+@pytest.mark.parametrize("name", ["ogden3", "gent", "mooney-rivlin", "yeoh"])
+@pytest.mark.parametrize("factor", [10.0, 0.1])
+def test_start_ten_times_away_reaches_the_same_optimum(treloar, fits, name, factor):
+    ref = fits[name] if name in fits else of.fit(name, treloar)
+    x = ref.law.to_vector() * factor
+    if name == "ogden3":
+        x[3:] = np.clip(x[3:], -29.0, 29.0)  # alpha beyond the +-30 bound is no law
+    start = ref.law.from_vector(x)
+    res = of.fit(start, treloar, starts=1)
+    assert res.success
+    assert res.chi2 == pytest.approx(ref.chi2, rel=1e-8)
+    if name == "ogden3":
+        np.testing.assert_allclose(_terms(res.law), _terms(ref.law), rtol=1e-4, atol=1e-3)
+    else:
+        np.testing.assert_allclose(
+            res.law.to_vector(),
+            ref.law.to_vector(),
+            rtol=1e-6,
+            atol=1e-6 * np.abs(ref.law.to_vector()).max(),
+        )
+
+
+def test_multistart_is_seeded_and_reproducible(treloar, fits):
+    a = of.fit("ogden3", treloar, seed=0)
+    np.testing.assert_array_equal(a.x, fits["ogden3"].x)
+    b = of.fit("ogden3", treloar, seed=np.random.default_rng(0))
+    np.testing.assert_array_equal(b.x, a.x)
+    assert a.multistart["n_starts"] == 10 and 1 <= a.multistart["n_at_best"] <= 10
+
+
+def test_compare_laws_ranks_by_aic(treloar):
+    table, results = of.compare_laws(
+        treloar,
+        laws=["neo-hookean", "mooney-rivlin", "gent", "ogden3"],
+        starts=4,
+        return_results=True,
+    )
+    assert list(table["aic"]) == sorted(table["aic"])
+    assert table.loc[0, "law"] == "ogden3" and table.loc[0, "delta_aic"] == 0
+    n_params = dict(zip(table["law"], table["n_params"], strict=True))
+    assert n_params == {"ogden3": 6, "gent": 2, "mooney-rivlin": 2, "neo-hookean": 1}
+    for col in ("rmse_Pa", "bic", "lam_a", "p_a_Pa", "lam_b"):
+        assert col in table
+    row = table.set_index("law").loc["gent"]
+    assert row["rmse_Pa"] == pytest.approx(results["gent"].rmse)
+    assert row["lam_a"] == pytest.approx(results["gent"].limit_points[0].lam_a)
+
+
+def test_relative_weighting_handles_the_zero_stress_point(treloar):
+    res = of.fit("ogden3", treloar, weighting="relative", starts=4)
+    assert res.success and np.all(np.isfinite(res.residuals))
+    assert "relative" in res.report() and res.covariance_scaled
+    # relative weights fit the small-strain points better than absolute ones
+    f = treloar.frame
+    small = (f["stretch"] > 1.0) & (f["stretch"] < 1.5)
+    t_abs, t_rel = of.fit("ogden3", treloar, starts=4).table(), res.table()
+    rel_err = lambda t: np.mean(np.abs(t.loc[small, "residual_Pa"] / t.loc[small, "value_Pa"]))  # noqa: E731
+    assert rel_err(t_rel) < rel_err(t_abs)
