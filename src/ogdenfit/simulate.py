@@ -74,6 +74,8 @@ RTOL_MIN = 1e-11
 RTOL_NO_LAG = 1e-6
 #: absolute tolerance per chamber, as a fraction of rtol times its stress-free volume
 ATOL_FRACTION = 1e-3
+#: relative slack of the deflation floor (round-off at rest on the floor is not a crossing)
+FLOOR_SLACK = 1e-9
 #: an unstable chain must not be stepped faster than this many e-folds of its growth bound
 UNSTABLE_STEP = 1.0
 
@@ -695,7 +697,8 @@ def simulate(
     v_total0 = float(np.sum(v0))
     pieces = protocol.resolve(chain.fluid, v_total0)
     tol = _tolerance(chain, protocol, v_total0, rtol, atol)
-    vmin = chain.volume0 * min_stretch**3
+    # the floor, less a relative 1e-9: round-off must not stop a chamber that rests at it
+    vmin = chain.volume0 * min_stretch**3 * (1.0 - FLOOR_SLACK)
 
     t_start = _time.perf_counter()
     if method == "rodas4":

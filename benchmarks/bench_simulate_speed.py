@@ -1,0 +1,107 @@
+"""Quick speed checks of ogdenfit.simulate (the simulator developer's own; not the
+work-precision harness).
+
+1. N = 2, DESIGN.md's protocol ``steps([(1e-8, 6e5), (0, 2e4), (-1e-8, 6e5)])`` and the slow
+   paper protocol (``Protocol.inflate_hold_deflate(rate=1e-9)``): wall time (median of
+   repeats, whole ``simulate()`` call) and the error of the state at a time grid against
+   Radau at rtol 1e-12, for rodas4 (numba and numpy), LSODA with the banded Jacobian and
+   RK45 without a Jacobian (the naive baseline).
+2. Cost against N (2 ... 200) on the slow paper protocol family and per step.
+
+Run: ``python benchmarks/bench_simulate_speed.py`` (about a minute on 2 cores).
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+import warnings
+
+import numpy as np
+
+import ogdenfit as of
+
+LAW = of.Ogden(mu=[0.63e6, 0.0012e6, -0.01e6], alpha=[1.3, 5.0, -2.0])
+CH = of.Chamber(LAW, r0=0.01, d0=3e-4)
+TUBE = of.Tube(0.4, 1.5e-3)
+GLY = of.Fluid(1.2, 1260.0)
+
+
+def chain(n: int) -> of.Chain:
+    return of.Chain([CH] * n, tubes=TUBE, fluid=GLY)
+
+
+def timed(fn, repeats: int) -> tuple[float, object]:
+    out = fn()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), out
+
+
+def grid_error(tr, ref, t) -> float:
+    a = tr.volumes_at(t)
+    b = ref.volumes_at(t)
+    return float(np.max(np.abs(a - b) / b))
+
+
+def part1() -> None:
+    protos = {
+        "DESIGN 1e-8": of.Protocol.steps([(1e-8, 6e5), (0.0, 2e4), (-1e-8, 6e5)]),
+        "paper slow 1e-9": of.Protocol.inflate_hold_deflate(chain(2), rate=1e-9),
+    }
+    runs = [
+        ("rodas4 numba (default)", {}, 20),
+        ("rodas4 numpy", {"jit": False}, 5),
+        ("LSODA banded J, rtol 1e-6", {"method": "LSODA", "rtol": 1e-6}, 3),
+        ("RK45 no J, rtol 1e-3", {"method": "RK45", "rtol": 1e-3, "jacobian": False}, 2),
+    ]
+    for pname, proto in protos.items():
+        ref = of.simulate(chain(2), proto, method="Radau", rtol=1e-12)
+        t = np.linspace(0, ref.t_end * 0.999, 2000)
+        print(f"\n{pname}: reference Radau rtol 1e-12, states {' '.join(ref.states())}")
+        base = None
+        rows = []
+        for label, kw, rep in runs:
+            wall, tr = timed(lambda kw=kw, p=proto: of.simulate(chain(2), p, **kw), rep)
+            err = grid_error(tr, ref, t)
+            rows.append((label, wall, err, tr.states() == ref.states(), tr.solver.n_steps, tr))
+            if label.startswith("RK45"):
+                base = wall
+        for label, wall, err, ok, steps, tr in rows:
+            print(
+                f"  {label:28s} {wall * 1e3:9.2f} ms  x{base / wall:7.1f}  grid err {err:8.2e}"
+                f"  steps {steps:6d}  sequence {'ok' if ok else 'WRONG'}"
+                f"  rtol {tr.tolerance.rtol:.2g}"
+            )
+
+
+def part2() -> None:
+    print("\ncost against N, fixed protocol: steps (1e-8 m^3/s, 2e4 s), hold 2e4 s, (-1e-8, 1e4 s)")
+    for n in (2, 5, 10, 20, 50, 100, 200):
+        c = chain(n)
+        proto = of.Protocol.steps([(1e-8, 2e4), (0.0, 2e4), (-1e-8, 1e4)])
+        wall, tr = timed(lambda c=c, proto=proto: of.simulate(c, proto), 5)
+        print(
+            f"  N = {n:3d}: {wall * 1e3:9.2f} ms, {tr.solver.n_steps:6d} steps, "
+            f"{wall / tr.solver.n_steps * 1e6:7.2f} us/step"
+        )
+    print("\ncost against N, paper protocol family at rate 3e-9 (2N transitions when slow enough)")
+    for n in (2, 5, 10, 20, 50, 100, 200):
+        c = chain(n)
+        proto = of.Protocol.inflate_hold_deflate(c, rate=3e-9)
+        wall, tr = timed(lambda c=c, proto=proto: of.simulate(c, proto), 3 if n <= 50 else 1)
+        print(
+            f"  N = {n:3d}: {wall * 1e3:9.1f} ms, {tr.solver.n_steps:6d} steps, "
+            f"{wall / tr.solver.n_steps * 1e6:7.2f} us/step, "
+            f"{len(tr.transitions()):4d} transitions,"
+            f" {'ok' if len(tr.states()) == 2 * n + 1 else 'SEQUENCE?'}"
+        )
+
+
+if __name__ == "__main__":
+    warnings.simplefilter("ignore", RuntimeWarning)
+    part1()
+    part2()
