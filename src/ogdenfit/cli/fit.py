@@ -36,6 +36,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--starts", type=int, default=10, help="local fits of the multi-start stage")
     p.add_argument("--seed", type=int, default=0, help="seed of the multi-start stage")
+    p.add_argument(
+        "--max-nfev", type=int, help="evaluation budget of each local fit (default: scipy's)"
+    )
     p.add_argument("--r0", type=float, help="stress-free radius of every chamber, m")
     p.add_argument("--d0", type=float, help="stress-free wall thickness of every chamber, m")
     p.add_argument("--kind", help="test kind when the file has no kind column")
@@ -110,6 +113,7 @@ def run(args: argparse.Namespace) -> int:
         per_chamber_law=args.per_chamber_law,
         fit_scale=args.fit_scale,
         fixed=_fixed(args.fix) or None,
+        max_nfev=args.max_nfev,
     )
     print(res.report())
     if args.out:

@@ -1,0 +1,146 @@
+"""FitResult and FittedModel: immutable, self-describing, versioned JSON, usable as a law."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+
+import ogdenfit as of
+from ogdenfit.results import SCHEMA_VERSION, FittedModel
+from test_fit_synth import balloon_data, ogden_tension
+
+
+@pytest.fixture(scope="module")
+def result():
+    data = balloon_data(
+        lambda lam: ogden_tension(lam, (4e5, 7e3), (1.3, 5.0)), np.random.default_rng(11), n_load=21
+    )
+    return of.fit("ogden2", data, starts=3)
+
+
+def test_result_contents(result):
+    names = ("mu_1", "mu_2", "alpha_1", "alpha_2", "c[B]", "c[C]", "c[D]")
+    assert result.names == names and result.success
+    assert set(result.params) == set(names) and set(result.stderr) == set(names)
+    cov = result.covar
+    assert list(cov.index) == list(names) and np.allclose(cov.to_numpy(), cov.to_numpy().T)
+    corr = result.correl.to_numpy()
+    np.testing.assert_allclose(np.diag(corr), 1.0)
+    assert np.all(np.abs(corr) <= 1 + 1e-12)
+    n, p = result.n_data, result.n_params
+    assert result.dof == n - p
+    assert result.chi2 == pytest.approx(float(result.residuals @ result.residuals))
+    assert result.redchi == pytest.approx(result.chi2 / (n - p))
+    assert result.aic == pytest.approx(result.chi2 + 2 * p)  # sigma known
+    assert result.bic == pytest.approx(result.chi2 + p * math.log(n))
+    table = result.table()
+    assert result.rmse == pytest.approx(np.sqrt(np.mean(table["residual_Pa"] ** 2)))
+    ss = np.sum((table["value_Pa"] - table["value_Pa"].mean()) ** 2)
+    assert result.r2 == pytest.approx(1 - np.sum(table["residual_Pa"] ** 2) / ss)
+    assert result.asymmetry["A"] == 0.0 and result.asymmetry["C"] == result.params["c[C]"]
+    lo, hi = result.interval(0.95)["mu_1"]
+    assert (hi - lo) / 2 == pytest.approx(1.959964 * result.stderr["mu_1"], rel=1e-6)
+
+
+def test_result_is_immutable(result):
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        result.chi2 = 0.0
+    for arr in (result.x, result.covariance, result.residuals, result.fitted):
+        with pytest.raises(ValueError):
+            arr[0] = 1.0
+    cov = result.covar
+    cov.iloc[0, 0] = -1.0  # a copy
+    assert result.covar.iloc[0, 0] > 0
+    with pytest.raises(TypeError):
+        result.models["x"] = None
+
+
+def test_report_states_policies_and_numbers(result):
+    text = result.report()
+    assert "converged" in text and "NOT" not in text
+    assert "not scaled: the per-point sigma are the measurement standard deviations" in text
+    assert f"chi2 {result.chi2:.6g}" in text and "AIC = chi2 + 2p" in text
+    for name in result.names:
+        assert name in text
+    assert "limit points" in text and "A: lam" in text
+    html = result._repr_html_()
+    assert html.startswith("<div") and "<table>" in html and "c[B]" in html
+
+
+def test_model_behaves_as_a_law(result):
+    model = result.model
+    law = model.law
+    lam = np.linspace(1.0, 4.0, 9)
+    assert model.name == "ogden2" and model.param_specs == law.param_specs
+    np.testing.assert_array_equal(model.tension(lam), law.tension(lam))
+    np.testing.assert_array_equal(model.tension(lam, 2), law.tension(lam, 2))
+    np.testing.assert_array_equal(model.tension_gradient(lam), law.tension_gradient(lam))
+    np.testing.assert_array_equal(
+        model.nominal_stress(lam, "planar"), law.nominal_stress(lam, "planar")
+    )
+    np.testing.assert_array_equal(model.energy(lam), law.energy(lam))
+    assert model.max_stretch() == math.inf and model.stability_violations() == []
+    ch = of.Chamber(model, r0=0.01, d0=3e-4)
+    np.testing.assert_array_equal(ch.pressure(lam), of.Chamber(law, 0.01, 3e-4).pressure(lam))
+    assert ch.limit_points().lam_a == pytest.approx(result.limit_points[0].lam_a, rel=1e-12)
+    c_ch = model.chamber("C")
+    assert c_ch.c == result.params["c[C]"] and c_ch.r0 == pytest.approx(0.0097)
+    assert set(model.chambers()) == {"A", "B", "C", "D"}
+    assert of.laws.from_dict(model.to_dict()).params == law.params
+
+
+def test_save_and_load_round_trip(result, tmp_path):
+    model = result.model
+    path = model.save(tmp_path / "sub" / "model.json")
+    assert [p.name for p in path.parent.iterdir()] == ["model.json"]  # no temp file left
+    back = of.load_model(path)
+    assert isinstance(back, FittedModel)
+    assert back.law.params == model.law.params
+    assert back.names == model.names
+    np.testing.assert_array_equal(back.covariance, model.covariance)
+    assert dict(back.asymmetry) == dict(model.asymmetry)
+    assert dict(back.geometry) == dict(model.geometry)
+    assert back.provenance["data_sha256"] == result.problem.observations.sha256
+    assert back.provenance["ogdenfit_version"] == of.__version__
+    assert back.fit["weighting"] == "sigma" and back.fit["success"] is True
+    doc = json.loads(path.read_text())
+    assert doc["schema_version"] == SCHEMA_VERSION and doc["law"] == "ogden2"
+
+
+def test_other_schema_version_and_other_files_are_refused(result, tmp_path):
+    doc = result.model.to_dict()
+    doc["schema_version"] = SCHEMA_VERSION + 1
+    path = tmp_path / "future.json"
+    path.write_text(json.dumps(doc))
+    with pytest.raises(ValueError, match=r"schema version 2, but ogdenfit .* reads version 1"):
+        of.load_model(path)
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps({"law": "gent", "params": {"mu": 1.0, "jm": 2.0}}))
+    with pytest.raises(ValueError, match="not an ogdenfit fitted-model file"):
+        of.load_model(other)
+    broken = tmp_path / "broken.json"
+    broken.write_text("{")
+    with pytest.raises(ValueError, match="not valid JSON"):
+        of.load_model(broken)
+    with pytest.raises(FileNotFoundError):
+        of.load_model(tmp_path / "missing.json")
+
+
+def test_per_chamber_laws_give_one_model_each():
+    rng = np.random.default_rng(3)
+    data = balloon_data(lambda lam: ogden_tension(lam, (4e5, 7e3), (1.3, 5.0)), rng, n_load=15)
+    res = of.fit("ogden2", data, per_chamber_law=True, starts=1)
+    assert set(res.models) == {"A", "B", "C", "D"}
+    assert "mu_1[B]" in res.names and not any(n.startswith("c[") for n in res.names)
+    with pytest.raises(ValueError, match="one law per chamber"):
+        _ = res.model
+    # each chamber's law absorbs its asymmetry: its tension is (1 + c) times the reference's
+    lam = np.linspace(1.2, 3.5, 8)
+    ratio = res.models["C"].law.tension(lam) / res.models["A"].law.tension(lam)
+    np.testing.assert_allclose(ratio, 1.3, rtol=0.03)
+    lp = {p.chamber: p for p in res.limit_points}
+    assert set(lp) == {"A", "B", "C", "D"}
