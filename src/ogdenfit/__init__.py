@@ -38,6 +38,9 @@ _LAZY: dict[str, str] = {
     "compare": "ogdenfit.compare",
 }
 
+#: public names that are submodules themselves (all others are attributes of their module)
+_SUBMODULES = frozenset({"laws", "datasets"})
+
 __all__ = [
     "__version__",
     "Chamber",
@@ -56,7 +59,7 @@ def __getattr__(name: str) -> Any:
     if module_name is None:
         raise AttributeError(f"module 'ogdenfit' has no attribute {name!r}")
     module = importlib.import_module(module_name)
-    value = module if module_name.endswith("." + name) else getattr(module, name)
+    value = module if name in _SUBMODULES else getattr(module, name)
     globals()[name] = value
     return value
 

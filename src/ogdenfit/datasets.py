@@ -89,6 +89,39 @@ _DATASETS: tuple[Dataset, ...] = (
         ),
         truth="synthetic_balloons_truth.json",
     ),
+    Dataset(
+        "chain2_slow",
+        "recordings/chain2_slow.csv",
+        "recording",
+        real=False,
+        summary=(
+            "2 identical paper chambers, slow inflate/hold/deflate, tracking and pressure noise, "
+            "irregular frames; made by scripts/make_synthetic_recordings.py"
+        ),
+        truth="recordings/chain2_slow_truth.json",
+    ),
+    Dataset(
+        "chain3_asym",
+        "recordings/chain3_asym.csv",
+        "recording",
+        real=False,
+        summary=(
+            "3 paper chambers, the middle one with asymmetry c = 0.3; same protocol and noise; "
+            "made by scripts/make_synthetic_recordings.py"
+        ),
+        truth="recordings/chain3_asym_truth.json",
+    ),
+    Dataset(
+        "chain5_slow",
+        "recordings/chain5_slow.csv",
+        "recording",
+        real=False,
+        summary=(
+            "5 identical paper chambers; same protocol and noise; "
+            "made by scripts/make_synthetic_recordings.py"
+        ),
+        truth="recordings/chain5_slow_truth.json",
+    ),
 )
 
 _REGISTRY: dict[str, Dataset] = {d.name: d for d in _DATASETS}

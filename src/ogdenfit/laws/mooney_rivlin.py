@@ -32,7 +32,7 @@ class MooneyRivlin(InvariantLaw):
     Stability: ``c10 + c01 > 0`` (positive shear modulus) and the Baker-Ericksen /
     strong-ellipticity conditions for all stretches, ``c10 >= 0`` and ``c01 >= 0``.
 
-    Limit points of the inflated sphere: ``T(lam) = 2 c10 (lam**-1 - lam**-7)(1 + k lam**2)``
+    Limit points of the inflated sphere: ``T(lam) = 4 c10 (lam**-1 - lam**-7)(1 + k lam**2)``
     with ``k = c01/c10``. ``dT/dlam = 0`` gives ``k = h(lam) = (lam**6 - 7)/(lam**8 + 5 lam**2)``;
     with ``s = lam**2``, ``h'(s) = 0`` reduces to ``t**2 - 38 t - 35 = 0`` for ``t = s**3``, so
     ``h`` peaks at ``t* = 19 + sqrt(396)`` (``lam = t***(1/6)`` about 1.841) with value
