@@ -178,11 +178,62 @@ def test_report_command_prints_and_runs_its_scene(tmp_path, capsys):
 
 
 # ---------------------------------------------------------------------------- bundled scenes
+#: what each bundled scene is for, hence the sections its report must hold (in order)
+EXPECTED_SECTIONS = {
+    "default": ["data", "calibrate", "chamber", "simulate", "provenance"],
+    "treloar": ["data", "calibrate", "chamber", "provenance"],
+    "balloons": ["data", "calibrate", "chamber", "provenance"],
+    "chain2": ["data", "calibrate", "chamber", "simulate", "provenance"],
+    "chain3": ["data", "calibrate", "chamber", "simulate", "provenance"],
+    "chain5": ["data", "calibrate", "chamber", "simulate", "provenance"],
+}
+
+#: the paper's two-chamber sequence (chamber 1 rightmost), and the N = 3 and 5 sequences of
+#: the same protocol family (documented by the simulator's tests)
+SEQUENCES = {
+    "chain2": ["00", "01", "11", "10", "00"],
+    "chain3": ["000", "001", "011", "111", "110", "100", "000"],
+    "chain5": [
+        "00000",
+        "00001",
+        "00011",
+        "00111",
+        "01111",
+        "11111",
+        "11110",
+        "11100",
+        "11000",
+        "10000",
+        "00000",
+    ],
+}
+
+
+def test_every_bundled_scene_is_expected():
+    assert sorted(bundled_scenes()) == sorted(EXPECTED_SECTIONS)
+
+
 @pytest.mark.parametrize("name", bundled_scenes())
 def test_bundled_scene_runs_with_exactly_its_sections(name, tmp_path):
+    import re
+
     scene = load_scene(bundled_scene_path(name), quick=True)
+    assert list(scene.stage_names) == EXPECTED_SECTIONS[name]
     out = tmp_path / f"{name}.html"
     t0 = time.perf_counter()
     assert main(["run", name, "--quick", "--out", str(out), "-q"]) == 0
     assert time.perf_counter() - t0 < 30
-    assert sections(out.read_text(encoding="utf-8")) == list(scene.stage_names)
+    html = out.read_text(encoding="utf-8")
+    assert sections(html) == EXPECTED_SECTIONS[name]
+    if name in SEQUENCES:
+        assert re.findall(r'<span class="state">([01]+)</span>', html) == SEQUENCES[name]
+
+
+def test_a_chain_scene_imports_the_simulator_but_not_emcee(tmp_path):
+    # the positive control of the module check: a chain scene does load the simulator
+    proc = run_cli(["run", "chain2", "--quick", "--out", "c.html", "-q"], tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    loaded = modules(proc)
+    assert "ogdenfit.simulate" in loaded and "ogdenfit.chain" in loaded
+    assert "lmfit" in loaded  # it calibrates
+    assert "emcee" not in loaded and "ogdenfit.sampling" not in loaded

@@ -40,6 +40,7 @@ COLORS = (
     "#F0E442",
 )
 _KPA = 1e-3
+_MARKERS = ("o", "^", "s", "D", "v")
 
 
 def _axes(ax: Any, figsize: tuple[float, float] = (6.4, 4.0)) -> Any:
@@ -233,6 +234,7 @@ def data_and_fit(
     xlabel: str = "stretch λ",
     ylabel: str = "",
     label: str = "fit",
+    markers: ArrayLike | None = None,
 ) -> Any:
     """Measured points and a fitted curve (or one curve per group).
 
@@ -248,6 +250,8 @@ def data_and_fit(
         A model curve per group.
     scale : float
         Factor applied to the y values (e.g. 1e-3 for kPa).
+    markers : array_like, optional
+        A second label per point (e.g. the branch) shown by the marker shape.
 
     Returns
     -------
@@ -257,23 +261,40 @@ def data_and_fit(
     xs, ys = np.asarray(x, dtype=float), np.asarray(observed, dtype=float) * scale
     labels = np.asarray(groups) if groups is not None else np.full(xs.shape, "")
     keys = list(dict.fromkeys(labels.tolist()))
+    shapes = np.asarray(markers) if markers is not None else np.full(xs.shape, "")
+    shape_keys = list(dict.fromkeys(shapes.tolist()))
     for i, key in enumerate(keys):
-        m = labels == key
-        ax.plot(
-            xs[m],
-            ys[m],
-            "o",
-            ms=3.5,
-            mfc="none",
-            color=_color(i),
-            label=str(key) if key != "" else "data",
-        )
+        for j, shape in enumerate(shape_keys):
+            m = (labels == key) & (shapes == shape)
+            if not m.any():
+                continue
+            first = j == 0 or not ((labels == key) & (shapes == shape_keys[0])).any()
+            ax.plot(
+                xs[m],
+                ys[m],
+                _MARKERS[j % len(_MARKERS)],
+                ms=3.5,
+                mfc="none",
+                color=_color(i),
+                label=(str(key) if key != "" else "data") if first else None,
+            )
         if curves and key in curves:
             cx, cy = curves[key]
             ax.plot(np.asarray(cx), np.asarray(cy) * scale, "-", lw=1.5, color=_color(i))
     if curve is not None:
         cx, cy = curve
         ax.plot(np.asarray(cx), np.asarray(cy) * scale, "-", lw=1.5, color="k", label=label)
+    if len(shape_keys) > 1:  # a legend entry per marker shape, in grey
+        for j, shape in enumerate(shape_keys):
+            ax.plot(
+                [],
+                [],
+                _MARKERS[j % len(_MARKERS)],
+                ms=3.5,
+                mfc="none",
+                color="#555555",
+                label=str(shape),
+            )
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.grid(True, alpha=0.3)

@@ -119,6 +119,25 @@ class CalibrateValue:
         return out
 
 
+def _import_lmfit_without_emcee() -> None:
+    """Import lmfit without letting it import emcee.
+
+    lmfit's minimizer imports emcee at import time, only to offer its optional ``emcee``
+    method (ogdenfit samples with emcee directly, in the sample stage). A scene without
+    sampling must not load emcee, so emcee is hidden while lmfit is first imported; lmfit then
+    simply reports that method unavailable. Nothing changes once either is already loaded.
+    """
+    import sys
+
+    if "lmfit" in sys.modules or "emcee" in sys.modules:
+        return
+    sys.modules["emcee"] = None  # type: ignore[assignment]  # makes `import emcee` fail
+    try:
+        import lmfit  # noqa: F401
+    finally:
+        del sys.modules["emcee"]
+
+
 def _law_key(name: str) -> str:
     from ogdenfit import laws
 
@@ -198,6 +217,8 @@ class CalibrateStage(Stage):
         from ogdenfit.fitting import compare_laws
 
         cfg: CalibrateConfig = ctx.config
+        if "sample" not in ctx.scene.stage_names:
+            _import_lmfit_without_emcee()
         data = ctx.value("data").data
         options = dict(cfg.options)
         if "fixed" in options and options["fixed"] and isinstance(options["fixed"][0], tuple):
@@ -256,7 +277,7 @@ class CalibrateStage(Stage):
                 ),
                 (
                     "goodness of fit",
-                    f"RMSE {res.rmse * 1e-3:.4g} kPa, R² {res.r2:.5f}, "
+                    f"RMSE {_pressure(res.rmse)}, R² {res.r2:.5f}, "
                     f"χ² {res.chi2:.4g}, reduced χ² {res.redchi:.4g} "
                     f"(n = {res.n_data}, p = {res.n_params})",
                 ),
@@ -286,7 +307,7 @@ class CalibrateStage(Stage):
         if len(value.results) > 1:
             summary += (
                 f"Ranked by {cfg.criterion.upper()}, {value.best} fits best "
-                f"(RMSE {best.rmse * 1e-3:.4g} kPa)."
+                f"(RMSE {_pressure(best.rmse)})."
             )
         facts = [("data", best.data_summary)]
         return Section(
@@ -313,22 +334,22 @@ class CalibrateStage(Stage):
             not r.limit_points or r.limit_points[0].chamber.startswith("tension")
             for r in value.results.values()
         )
-        for i, row in enumerate(table.to_dict("records")):
+        records = table.to_dict("records")
+        rmse_max = max((r["rmse_Pa"] for r in records if r["law"] in value.results), default=1.0)
+        r_unit, r_scale = _pressure_unit(rmse_max)
+        p_scale, p_head = (1e-6, "T_A [MPa]") if stress_only else (1e-3, "p_A [kPa]")
+        for i, row in enumerate(records):
             law = row["law"]
             if law not in value.results:
-                rows.append(
-                    (str(i + 1), law, "–", "–", "–", "–", "–", "–", "–", "–", "–", "failed")
-                )
+                rows.append((str(i + 1), law, "–", "–", "–", "–", "–", "–", "–", "–", "failed"))
                 continue
-            p_scale = 1e-6 if stress_only else 1e-3
             rows.append(
                 (
                     str(i + 1),
                     law,
                     str(row["n_params"]),
-                    fmt(row["rmse_Pa"] * 1e-3, 4),
+                    fmt(row["rmse_Pa"] * r_scale, 4),
                     fmt(row["r2"], 5),
-                    fmt(row["aic"], 5),
                     fmt(row["delta_aic"], 3),
                     fmt(row["delta_bic"], 3),
                     _pm(row.get("lam_a"), row.get("lam_a_err")),
@@ -337,10 +358,10 @@ class CalibrateStage(Stage):
                     "yes" if row["success"] else "NO",
                 )
             )
-        p_head = "T_A [MPa]" if stress_only else "p_A [kPa]"
         note = (
-            f"ranked by {criterion.upper()} (smaller is better); Δ against the best. "
-            "λ_A ± one standard error, propagated from the fit. "
+            f"Ranked by {criterion.upper()} (smaller is better); Δ against the best; "
+            "each fit below lists its AIC and BIC. λ_A ± one standard error, propagated "
+            "from the fit. "
         )
         if stress_only:
             note += (
@@ -355,15 +376,14 @@ class CalibrateStage(Stage):
                 "rank",
                 "law",
                 "params",
-                "RMSE [kPa]",
+                f"RMSE [{r_unit}]",
                 "R²",
-                "AIC",
                 "ΔAIC",
                 "ΔBIC",
                 "λ_A",
                 p_head,
                 "λ_B",
-                "converged",
+                "ok",
             ),
             rows,
             note=note,
@@ -479,6 +499,21 @@ def _model_curve(res: Any, chamber: str, kind: str, lam: Any, block: Any) -> Any
         return np.interp(
             lam, block["stretch"].to_numpy()[order], block["fitted_Pa"].to_numpy()[order]
         )
+
+
+def _pressure_unit(value: float) -> tuple[str, float]:
+    """A readable unit for pressures of about ``value`` Pa: (name, factor from Pa)."""
+    v = abs(float(value))
+    if v < 1e3:
+        return "Pa", 1.0
+    if v < 1e6:
+        return "kPa", 1e-3
+    return "MPa", 1e-6
+
+
+def _pressure(value: float) -> str:
+    unit, scale = _pressure_unit(value)
+    return f"{value * scale:.4g} {unit}"
 
 
 def _residual_label(weighting: str) -> str:

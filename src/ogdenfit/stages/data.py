@@ -188,12 +188,12 @@ class DataStage(Stage):
         if "inflation" in data.kinds:
             sub = frame[frame["kind"] == "inflation"]
             fig, ax = new_figure(6.4, 3.8)
-            groups = [f"{c} ({b})" for c, b in zip(sub["chamber"], sub["branch"], strict=True)]
             plots.data_and_fit(
                 sub["stretch"],
                 sub["value_Pa"],
                 ax,
-                groups=groups,
+                groups=sub["chamber"],
+                markers=sub["branch"],
                 scale=1e-3,
                 ylabel="pressure p [kPa]",
                 xlabel="stretch λ = r/r₀",
@@ -202,7 +202,8 @@ class DataStage(Stage):
                 ctx.embed(
                     fig,
                     "inflation",
-                    "Inflation data: pressure against stretch, by chamber and branch.",
+                    "Inflation data: pressure against stretch, by chamber (colour) and branch "
+                    "(marker).",
                     alt="inflation data, pressure against stretch",
                 )
             )
@@ -215,6 +216,7 @@ class DataStage(Stage):
                 sub["value_Pa"],
                 ax,
                 groups=sub["kind"],
+                markers=sub["branch"] if sub["branch"].nunique() > 1 else None,
                 scale=1e-6,
                 ylabel="nominal stress [MPa]",
             )
