@@ -69,7 +69,7 @@ def test_quantities_are_converted_to_si(value, family, expected):
 def test_bad_units_name_file_table_key_and_value(tmp_path):
     msg = error_of(tmp_path, CHAMBER.replace('"10 mm"', '"10 s"'))
     assert msg.startswith("scene.toml: [chamber] r0 = '10 s':")
-    assert "length" in msg and "[time]" in msg
+    assert "is a time, but a length is expected" in msg
     msg = error_of(tmp_path, CHAMBER.replace('"10 mm"', '"10 furlongz"'))
     assert "r0 = '10 furlongz'" in msg and "pint" in msg
     msg = error_of(tmp_path, CHAMBER.replace('"10 mm"', "true"))

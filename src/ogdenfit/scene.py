@@ -173,8 +173,7 @@ def to_si(value: Any, family: str, where: Where) -> float:
                 number = float(q.to(target).magnitude)
             except Exception:
                 raise where.error(
-                    f"has units of {q.dimensionality} but {family.replace('_', ' ')} is expected "
-                    f"(e.g. {examples})",
+                    f"is {_kind_of(q)}, but {_article(family)} is expected (e.g. {examples})",
                     value,
                 ) from None
     else:
@@ -182,6 +181,24 @@ def to_si(value: Any, family: str, where: Where) -> float:
     if not math.isfinite(number):
         raise where.error("must be finite", value)
     return number
+
+
+def _article(family: str) -> str:
+    words = {
+        "volume_rate": "a volume flow",
+        "mass_rate": "a mass flow",
+        "dimensionless": "a plain number",
+    }
+    return words.get(family, f"a {family}")
+
+
+def _kind_of(q: Any) -> str:
+    """What a pint quantity is, in words ("a pressure", or its dimensions)."""
+    ureg = _ureg()
+    for family, (_, target, _) in UNIT_FAMILIES.items():
+        if q.dimensionality == ureg.Quantity(1.0, target).dimensionality:
+            return _article(family)
+    return f"a quantity of dimensions {q.dimensionality}"
 
 
 # ---------------------------------------------------------------------------- table reader
