@@ -465,7 +465,7 @@ class Problem:
         full = self._full(t)
         jac = np.zeros((self.n_data, full.size))
         laws = [self.template.from_vector(full[self._law_cols(i)]) for i in range(len(self.slots))]
-        y = self.model(t)
+        y = self.model(t) if (self._n_asym or self.fit_scale) else None
         mult = np.ones(self.n_data)
         if self._infl.size:
             m_infl = np.ones(self._infl.size)
@@ -477,9 +477,8 @@ class Problem:
             mult[self._infl] = m_infl
         for g in self._groups:
             grad = g.kernel.gradient(laws[g.slot])  # (p_law, n_g)
-            jac[np.ix_(g.idx, range(*self._law_cols(g.slot).indices(full.size)))] = (
-                grad * (g.factor * mult[g.idx])[None, :]
-            ).T
+            cols = self._law_cols(g.slot)
+            jac[g.idx, cols] = (grad * (g.factor * mult[g.idx])[None, :]).T
         if self._n_asym:
             a0 = self._asym_cols().start
             has = self._asym_col >= 0

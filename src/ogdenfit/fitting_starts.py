@@ -226,10 +226,10 @@ def local_fit(
     lo, hi = problem.internal_bounds(u0)
 
     def fun(u: Array) -> Array:
-        theta = problem.from_internal(u)
-        if not problem.in_support(theta):
+        try:
+            return problem.residual(problem.from_internal(u))
+        except ValueError:  # outside the support (only at the very edge of the box)
             return np.full(problem.n_data, 1e150)
-        return problem.residual(theta)
 
     def jac(u: Array) -> Array:
         theta = problem.from_internal(u)
