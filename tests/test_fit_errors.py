@@ -45,7 +45,16 @@ def test_gent_data_beyond_a_fixed_lock_up():
         of.fit("gent", data, kind="uniaxial", fixed={"jm": 20.0})
     # with jm free the fit stays inside the domain by construction
     res = of.fit(of.Gent(mu=3e5, jm=5.0), data, kind="uniaxial", starts=1)
-    assert res.success and res.params["jm"] > lam.max() ** 2 + 2 / lam.max() - 3
+    x_max = lam.max() ** 2 + 2 / lam.max() - 3
+    assert res.success and res.params["jm"] > x_max
+    # the shared residual refuses such parameters (and the likelihood is -inf there)
+    problem = res.problem
+    inside = np.array([3e5, 1.01 * x_max])
+    beyond = np.array([3e5, 0.99 * x_max])
+    assert problem.in_support(inside) and not problem.in_support(beyond)
+    with pytest.raises(ValueError, match=r"outside the Gent law's domain"):
+        problem.residual(beyond)
+    assert problem.log_likelihood(np.vstack([inside, beyond]))[1] == -np.inf
 
 
 def test_chamber_without_data(balloons):

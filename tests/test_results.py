@@ -144,3 +144,9 @@ def test_per_chamber_laws_give_one_model_each():
     np.testing.assert_allclose(ratio, 1.3, rtol=0.03)
     lp = {p.chamber: p for p in res.limit_points}
     assert set(lp) == {"A", "B", "C", "D"}
+
+
+def test_a_fitted_model_is_a_valid_start(result):
+    again = of.fit(result.model, result.problem.observations, starts=1)
+    assert again.success and again.chi2 == pytest.approx(result.chi2, rel=1e-9)
+    np.testing.assert_allclose(again.x, result.x, rtol=1e-6)
