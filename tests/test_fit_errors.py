@@ -135,6 +135,16 @@ def test_branch_selection_is_reported(balloons):
     assert set(res.table()["branch"]) == {"loading"}
     assert any("unloading point(s) excluded (branches='loading')" in n for n in res.notes)
     assert "excluded" in res.report()
+    table, results = of.compare_laws(
+        balloons,
+        ["gent", "ogden2"],
+        branches="loading",
+        reference="C",
+        starts=1,
+        return_results=True,
+    )
+    assert set(table["limit_chamber"]) == {"C"}
+    assert all(any("excluded" in n for n in r.notes) for r in results.values())
 
 
 def test_dataframe_and_arrays_and_mixed_lists(balloons):

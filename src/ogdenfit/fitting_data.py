@@ -281,6 +281,7 @@ def _parts_of(obs: Observations) -> _Parts:
         geometry=dict(obs.geometry),
         name=obs.name,
         sources=tuple(dict(s) for s in obs.sources),
+        notes=tuple(obs.notes),
     )
 
 
@@ -360,7 +361,7 @@ def as_observations(
     if unknown:
         raise ValueError(f"{name}: unknown branch(es) {unknown}; known: loading, unloading")
 
-    notes: list[str] = []
+    notes: list[str] = list(parts.get("notes", ()))
     if branches != "both":
         keep = branch == branches
         dropped = int((~keep).sum())

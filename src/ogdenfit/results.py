@@ -561,7 +561,9 @@ class FitResult:
 
     def summary(self) -> dict[str, Any]:
         """One row of numbers (used by :func:`ogdenfit.compare_laws`)."""
-        lp = self.limit_points[0] if self.limit_points else None
+        ref = next((m.reference for m in self.models.values() if m.reference), None)
+        lp = next((e for e in self.limit_points if e.chamber == ref), None)
+        lp = lp or (self.limit_points[0] if self.limit_points else None)
         return {
             "law": self.law_name,
             "n_params": self.n_params,
