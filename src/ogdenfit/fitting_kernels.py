@@ -53,6 +53,10 @@ class PathKernel:
             self._e = vals  # distinct non-zero exponents
             self._coef = vals * counts  # sum over directions of e_j
             self._loglam = np.log(self.lam)
+            self._fast = None
+            if vals.size == 2 and 1.0 in vals:
+                j1 = int(np.flatnonzero(vals == 1.0)[0])
+                self._fast = (float(self._coef[j1]), float(self._coef[1 - j1]), float(vals[1 - j1]))
         elif self.family in ("neo-hookean", "mooney-rivlin", "yeoh", "gent"):
             self._x1 = power_sum_derivative(self.lam, 2.0 * exps, 0) - 3.0
             self._d1 = power_sum_derivative(self.lam, 2.0 * exps, 1)
@@ -74,7 +78,22 @@ class PathKernel:
         if f == "ogden":
             k = t.shape[1] // 2
             mu, alpha = t[:, :k], t[:, k:]
-            # sum_k mu_k sum_j c_j lam**(alpha_k e_j - 1)
+            # dw/dlam = sum_k mu_k sum_j c_j lam**(alpha_k e_j - 1). Every path has e = 1 and
+            # one other exponent e2, so with P = lam**alpha_k one exp per term suffices:
+            # lam**(alpha e2) = P**e2 (a reciprocal or square root for -1, -2, -1/2).
+            if self._fast is not None:
+                c1, c2, e2 = self._fast
+                pw = np.exp(alpha[:, :, None] * self._loglam)  # (m, K, n)
+                if e2 == -1.0:
+                    other = 1.0 / pw
+                elif e2 == -2.0:
+                    other = 1.0 / (pw * pw)
+                elif e2 == -0.5:
+                    other = 1.0 / np.sqrt(pw)
+                else:
+                    other = pw**e2
+                terms = c1 * pw + c2 * other
+                return np.matmul(mu[:, None, :], terms)[:, 0] / self.lam
             powers = alpha[:, :, None] * self._e[None, None, :] - 1.0  # (m, K, J)
             terms = np.exp(powers[..., None] * self._loglam)  # (m, K, J, n)
             weights = mu[:, :, None] * self._coef[None, None, :]  # (m, K, J)

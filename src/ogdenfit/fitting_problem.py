@@ -252,7 +252,12 @@ class Problem:
                     factor = np.full(idx.size, 1.0 / SHARE[k])
                 groups.append(_Group(s_i, k, idx, kern, factor))
         self._groups = tuple(groups)
+        order = np.concatenate([g.idx for g in groups])
+        self._identity_order = bool(np.array_equal(order, np.arange(n)))
+        self._inv_order = _ro(np.argsort(order, kind="stable"))
+        self._factor_cat = _ro(np.concatenate([g.factor for g in groups]))
         self._infl = _ro(np.flatnonzero(infl))
+        self._infl_mask = _ro(infl.astype(float))
         chamber_arr = np.asarray(obs.chamber)
         # column (in the asymmetry block) of every inflation point, -1 for the reference
         self._asym_col = _ro(
@@ -261,6 +266,10 @@ class Problem:
                 dtype=int,
             )
         )
+        # per point: 0 (no asymmetry factor) or 1 + its column in the asymmetry block
+        cpoint = np.zeros(n, dtype=int)
+        cpoint[self._infl] = self._asym_col + 1
+        self._cpoint = _ro(cpoint)
 
         # ---- transforms (domain of Gent from the data of each slot)
         self.transforms: tuple[LawTransform, ...] = tuple(
@@ -401,19 +410,16 @@ class Problem:
         t = np.asarray(theta, dtype=float)
         full = np.atleast_2d(self._full(t))
         m = full.shape[0]
-        y = np.empty((m, self.n_data))
         with np.errstate(over="ignore", invalid="ignore"):
-            for g in self._groups:
-                y[:, g.idx] = g.kernel(full[:, self._law_cols(g.slot)]) * g.factor[None, :]
-            if self._infl.size:
-                mult = np.ones((m, self._infl.size))
-                if self._n_asym:
-                    c = full[:, self._asym_cols()]
-                    has = self._asym_col >= 0
-                    mult[:, has] = 1.0 + c[:, self._asym_col[has]]
-                if self.fit_scale:
-                    mult = mult * full[:, -1:]
-                y[:, self._infl] *= mult
+            parts = [g.kernel(full[:, self._law_cols(g.slot)]) for g in self._groups]
+            y = (parts[0] if len(parts) == 1 else np.concatenate(parts, axis=1)) * self._factor_cat
+            if not self._identity_order:
+                y = y[:, self._inv_order]
+            if self._n_asym:
+                c_ext = np.concatenate([np.zeros((m, 1)), full[:, self._asym_cols()]], axis=1)
+                y *= 1.0 + c_ext[:, self._cpoint]
+            if self.fit_scale:
+                y *= 1.0 + (full[:, -1:] - 1.0) * self._infl_mask
         return y if t.ndim > 1 else y[0]
 
     def residual(self, theta: ArrayLike) -> Array:
