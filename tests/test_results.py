@@ -57,6 +57,13 @@ def test_result_is_immutable(result):
     assert result.covar.iloc[0, 0] > 0
     with pytest.raises(TypeError):
         result.models["x"] = None
+    model = result.model
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        model.scale = 2.0
+    with pytest.raises(TypeError):
+        model.asymmetry["B"] = 0.0
+    with pytest.raises(ValueError):
+        model.covariance[0, 0] = 0.0
 
 
 def test_report_states_policies_and_numbers(result):
