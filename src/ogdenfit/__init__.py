@@ -27,6 +27,8 @@ _LAZY: dict[str, str] = {
     "FitResult": "ogdenfit.results",
     "FittedModel": "ogdenfit.results",
     "Posterior": "ogdenfit.posterior",
+    "load_posterior": "ogdenfit.posterior",
+    "priors": "ogdenfit.priors",
     "load_model": "ogdenfit.results",
     "sample": "ogdenfit.sampling",
     "Chain": "ogdenfit.chain",
