@@ -286,3 +286,93 @@ def test_every_bundled_scene_validates(name):
     scene = load_scene(bundled_scene_path(name))
     assert scene.stage_names[-1] == "provenance"
     assert scene.title
+
+
+# ---------------------------------------------------------------------------- stage tables
+CHAIN = (
+    CHAMBER
+    + """
+[simulate]
+chambers = 2
+tube = { length = "0.4 m", radius = "1.5 mm" }
+fluid = "glycerol"
+protocol = [{ inflow = "0.06 mL/min", until_stretch = 3.0 }, { hold = "1 h" }]
+"""
+)
+
+
+def test_simulate_table_reads_units_and_protocol_forms(tmp_path):
+    text = CHAIN.replace(
+        'protocol = [{ inflow = "0.06 mL/min", until_stretch = 3.0 }, { hold = "1 h" }]',
+        'protocol = [{ inflow = "0.06 mL/min", until_stretch = 3.0 }, { hold = "1 h" },\n'
+        '  { ramp = ["0 mL/min", "1 g/min"], duration = "2 min" },\n'
+        '  { inflow = "-1 mL/min", until_volume = "50 mL" }, { inflow = 0, duration = 5 }]',
+    ).replace('ramp = ["0 mL/min", "1 g/min"]', 'ramp = ["0 g/min", "1 g/min"]')
+    cfg = load_scene(write(tmp_path, text)).configs["simulate"]
+    assert (cfg.n, cfg.tubes, cfg.viscosity, cfg.density) == (2, ((0.4, 1.5e-3),), 1.2, 1260.0)
+    kinds = [s.kind for s in cfg.protocol]
+    assert kinds == ["until_stretch", "hold", "ramp", "until_volume", "step"]
+    assert math.isclose(cfg.protocol[0].rate, 1e-9, rel_tol=1e-12)  # 0.06 mL/min
+    assert cfg.protocol[1].duration == 3600.0
+    ramp = cfg.protocol[2]
+    assert ramp.basis == "mass" and math.isclose(ramp.end_rate, 1e-3 / 60, rel_tol=1e-12)
+    assert math.isclose(cfg.protocol[3].target, 50e-6, rel_tol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "fragment"),
+    [
+        ("chambers = 2", "chambers = 0", "[simulate] chambers = 0: must be >= 1"),
+        ('fluid = "glycerol"', 'fluid = "honey"', "fluid = 'honey': expected \"glycerol\""),
+        (
+            'fluid = "glycerol"',
+            'fluid = { viscosity = "1 Pa" }',
+            "[simulate.fluid] viscosity = '1 Pa': is a pressure, but a viscosity is expected",
+        ),
+        ('radius = "1.5 mm"', 'radius = "-1.5 mm"', "[simulate.tube] radius = '-1.5 mm'"),
+        ('{ hold = "1 h" }', '{ hold = "1 h", ramp = [0, 1], duration = 3 }', "give only one of"),
+        ('{ hold = "1 h" }', '{ inflow = "1 mL/min" }', "missing required key 'duration'"),
+        ('{ hold = "1 h" }', '{ inflow = "1 mL" }', "expected a volume flow"),
+        ('{ hold = "1 h" }', "{ inflow = 0, until_stretch = 2 }", "must be non-zero"),
+        (
+            '{ hold = "1 h" }',
+            '{ hold = "1 h", durtion = 3 }',
+            "unknown key 'durtion'; did you mean 'duration'?",
+        ),
+        ("chambers = 2", "chambers = 2\nasymmetry = [0.0]", "asymmetry = [0.0]: expected 2 values"),
+        ("chambers = 2", 'chambers = 2\nmethod = "rk45"', "did you mean 'RK45'"),
+    ],
+)
+def test_simulate_table_errors(tmp_path, old, new, fragment):
+    assert old in CHAIN
+    msg = error_of(tmp_path, CHAIN.replace(old, new))
+    assert fragment in msg, msg
+
+
+def test_stage_dependencies_are_named(tmp_path):
+    msg = error_of(tmp_path, CHAIN.replace(CHAMBER, ""))
+    assert "[simulate] needs a [chamber] table (the chain is made of copies" in msg
+    msg = error_of(tmp_path, '[chamber]\nlaw = "calibrated"\n')
+    assert '[chamber] needs a [calibrate] table (law = "calibrated"' in msg
+    msg = error_of(tmp_path, CHAMBER + '[calibrate]\nlaws = ["ogden3"]\n')
+    assert "[calibrate] needs a [data] table" in msg
+    msg = error_of(tmp_path, CHAMBER + "[workprecision]\n")
+    assert "[workprecision] needs a [simulate] table" in msg
+
+
+def test_calibrate_and_workprecision_tables(tmp_path):
+    data = '[data]\ndataset = "treloar1944"\n'
+    msg = error_of(tmp_path, data + '[calibrate]\nlaws = ["ogden3", "gnet"]\n')
+    assert "unknown law 'gnet' in the list; did you mean 'gent'" in msg
+    msg = error_of(tmp_path, data + '[calibrate]\nlaws = ["ogden3", "ogden"]\n')
+    assert "listed twice" in msg  # "ogden" is the registry's alias of ogden3
+    msg = error_of(tmp_path, data + '[calibrate]\nlaws = ["gent"]\nasymmetry = "yes"\n')
+    assert "asymmetry = 'yes': must be true, false or \"auto\"" in msg
+    cfg = load_scene(
+        write(tmp_path, data + '[calibrate]\nlaws = ["Mooney_Rivlin"]\nfixed = { c01 = 0 }\n')
+    ).configs["calibrate"]
+    assert cfg.laws == ("mooney-rivlin",) and dict(cfg.options)["fixed"] == (("c01", 0.0),)
+    msg = error_of(tmp_path, CHAIN + "[workprecision]\nrtols = [1e-4]\nreference_rtol = 1e-4\n")
+    assert "reference_rtol = 0.0001: must be tighter than the smallest rtol" in msg
+    cfg = load_scene(write(tmp_path, CHAIN + "[workprecision]\nrtols = [1e-6, 1e-3]\n"))
+    assert cfg.configs["workprecision"].rtols == (1e-3, 1e-6)  # loose to tight

@@ -130,8 +130,11 @@ def _show(value: Any) -> str:
 
 def close_matches(word: str, candidates: Iterable[str]) -> str:
     """``"; did you mean 'x'?"`` for the close matches of ``word`` (empty when none)."""
-    close = difflib.get_close_matches(str(word), list(candidates), n=3, cutoff=0.6)
-    return f"; did you mean {' or '.join(repr(c) for c in close)}?" if close else ""
+    lowered: dict[str, str] = {}
+    for c in candidates:
+        lowered.setdefault(str(c).lower(), str(c))
+    close = difflib.get_close_matches(str(word).lower(), list(lowered), n=3, cutoff=0.6)
+    return f"; did you mean {' or '.join(repr(lowered[c]) for c in close)}?" if close else ""
 
 
 # ---------------------------------------------------------------------------- quantities
