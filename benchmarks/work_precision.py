@@ -1,0 +1,922 @@
+"""Work-precision benchmark of the chamber-chain ODE: error against run time, per solver.
+
+For N = 2, 5, 20 chambers and mild / stiff tubes (``_cases.py``) on the paper's protocol
+family (slow inflation, hold, slow deflation):
+
+* a reference solution at very tight tolerance (solve_ivp Radau with the analytic Jacobian,
+  rtol = 1e-12), cross-checked by an independent method (ogdenfit's RODAS4 at rtol = 1e-12);
+  their difference is the floor below which errors are not measurable;
+* every method of ``_solvers.METHODS`` for rtol = 1e-3 .. 1e-10 (atol = 1e-3 rtol V0_i, the
+  rule ogdenfit uses), and ogdenfit's default (its lag-derived tolerance);
+* per run: the outcome (ok, wrong_sequence, nan, negative_stretch, failed, timeout), the error
+  of the final state and the maximum over the time grid (relative, in stretch), the volume
+  invariant, and the median wall time over repeats.
+
+Then the speed floors (ratios within this run), a scaling study in N (2..200) and a profile
+of the default. Writes reports/work_precision.{csv,md,png,html}.
+
+Usage::
+
+    python benchmarks/work_precision.py                 # everything (~30-60 min on 2 cores)
+    python benchmarks/work_precision.py --cases N2-mild --rtols 1e-4,1e-6 --no-scaling
+
+Requirements beyond ogdenfit: benchmarks/requirements.txt.
+"""
+
+from __future__ import annotations
+
+import argparse
+import base64
+import cProfile
+import csv
+import io
+import logging
+import math
+import os
+import pstats
+import statistics
+import sys
+import time
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+from _cases import Case, make_case, sequence  # noqa: E402
+from _solvers import BY_KEY, METHODS, Context, Method, Raw, make_context  # noqa: E402
+
+logger = logging.getLogger("work_precision")
+
+REPORTS = HERE.parent / "reports"
+ALL_CASES = ("N2-design", "N2-mild", "N2-stiff", "N5-mild", "N5-stiff", "N20-mild", "N20-stiff")
+RTOLS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10)
+REF_RTOL = 1e-12
+#: a run whose stretch goes below this has left the physical domain (the reference never
+#: goes below the protocol's end stretch of ~1.2; the floor of a real chamber is ~1)
+DOMAIN_STRETCH = 0.5
+#: repeat a run only when it took less than this (s)
+REPEAT_BELOW = 2.0
+OUTCOMES = ("ok", "wrong_sequence", "nan", "negative_stretch", "failed", "timeout", "skipped")
+
+
+@dataclass
+class Reference:
+    lam: np.ndarray  # (M, N) stretch on the grid
+    seq: tuple[str, ...]
+    floor_grid: float  # difference to the independent check (grid)
+    floor_final: float
+    time: float
+    check_time: float
+    event_seq: tuple[str, ...]  # ogdenfit's event-based sequence of the check run
+
+
+# ---------------------------------------------------------------------------- evaluation
+def stretch(case: Case, y: np.ndarray) -> np.ndarray:
+    with np.errstate(all="ignore"):
+        return np.cbrt(y / case.v0)
+
+
+def evaluate(case: Case, raw: Raw, ref: Reference | None) -> dict[str, Any]:
+    """Outcome and errors of one run against the reference."""
+    lam = stretch(case, raw.y)
+    finite = np.isfinite(lam)
+    min_lam = float(np.nanmin(lam)) if np.any(finite) else math.nan
+    row: dict[str, Any] = {
+        "min_stretch": min_lam,
+        "err_final": math.nan,
+        "err_grid": math.nan,
+        "seq_ok": "",
+        "n_states": "",
+        "volume_error": math.nan,
+    }
+    if raw.status == "timeout":
+        row["outcome"] = "timeout"
+    elif raw.status == "failed":
+        row["outcome"] = "failed"
+        if np.any(finite) and min_lam <= DOMAIN_STRETCH:
+            raw.message += f" (stretch {min_lam:.3g} before failing)"
+    elif not np.all(finite):
+        row["outcome"] = "nan"
+    elif min_lam <= DOMAIN_STRETCH:
+        row["outcome"] = "negative_stretch"
+    else:
+        row["outcome"] = "ok"
+    if np.all(finite) and raw.status == "done":
+        tot = np.sum(raw.y, axis=1)
+        expected = float(case.v0.sum()) + case.pumped(case.grid)
+        row["volume_error"] = float(np.max(np.abs(tot - expected)) / case.v0.sum())
+        if ref is not None:
+            rel = np.abs(lam - ref.lam) / ref.lam
+            row["err_grid"] = float(np.max(rel))
+            row["err_final"] = float(np.max(rel[-1]))
+            seq = sequence(lam, case.lam_a, case.lam_b)
+            row["seq_ok"] = seq == ref.seq
+            row["n_states"] = len(seq)
+            if row["outcome"] == "ok" and not row["seq_ok"]:
+                row["outcome"] = "wrong_sequence"
+    return row
+
+
+def timed(
+    method: Method, ctx: Context, rtol: float | None, budget: float, repeats: int
+) -> tuple[Raw, list[float]]:
+    atol = None if rtol is None else 1e-3 * rtol * ctx.case.v0
+    times = []
+    raw = None
+    for _ in range(max(1, repeats)):
+        t0 = time.perf_counter()
+        raw = method.run(ctx, rtol, atol, budget)
+        times.append(time.perf_counter() - t0)
+        if raw.status != "done" or times[0] > REPEAT_BELOW:
+            break
+    assert raw is not None
+    return raw, times
+
+
+def reference(ctx: Context) -> Reference:
+    case = ctx.case
+    atol = 1e-3 * REF_RTOL * case.v0
+    t0 = time.perf_counter()
+    raw = BY_KEY["Radau+J"].run(ctx, REF_RTOL, atol, 3600.0)
+    t_ref = time.perf_counter() - t0
+    if raw.status != "done" or not np.all(np.isfinite(raw.y)):
+        raise RuntimeError(f"{case.name}: reference run failed: {raw.status} {raw.message}")
+    t0 = time.perf_counter()
+    chk = BY_KEY["rodas4"].run(ctx, REF_RTOL, atol, 3600.0)
+    t_chk = time.perf_counter() - t0
+    if chk.status != "done":
+        raise RuntimeError(f"{case.name}: reference check failed: {chk.message}")
+    lam = stretch(case, raw.y)
+    lc = stretch(case, chk.y)
+    rel = np.abs(lc - lam) / lam
+    seq = sequence(lam, case.lam_a, case.lam_b)
+    if sequence(lc, case.lam_a, case.lam_b) != seq:
+        raise RuntimeError(f"{case.name}: the two reference solutions disagree on the sequence")
+    ev = tuple(chk.info.get("event_states", ()))
+    if ev and ev != seq:
+        logger.warning(
+            "%s: grid sequence %s differs from the event sequence %s", case.name, seq, ev
+        )
+    return Reference(lam, seq, float(rel.max()), float(rel[-1].max()), t_ref, t_chk, ev)
+
+
+def warm_up(ctx: Context) -> None:
+    """Compile / load every JIT path once (not timed)."""
+    for key in ("numbalsoda", "CVODE", "CVODE+J", "rodas4", "default"):
+        m = BY_KEY[key]
+        m.run(ctx, 1e-3 if m.sweep else None, 1e-6 * ctx.case.v0, 60.0)
+
+
+# ---------------------------------------------------------------------------- the sweep
+def sweep(
+    case: Case,
+    ctx: Context,
+    ref: Reference,
+    methods: list[Method],
+    rtols: tuple,
+    budget: float,
+    repeats: int,
+) -> list[dict[str, Any]]:
+    rows = []
+    for m in methods:
+        stop_reason = ""
+        for rtol in rtols if m.sweep else (None,):
+            base = {
+                "study": "sweep",
+                "case": case.name,
+                "n": case.n,
+                "regime": case.regime,
+                "method": m.key,
+                "label": m.label,
+                "family": m.family,
+                "jac": m.jac,
+                "rtol": rtol if rtol is not None else math.nan,
+            }
+            if stop_reason:
+                rows.append(
+                    {
+                        **base,
+                        "outcome": "skipped",
+                        "message": stop_reason,
+                        "t_median": math.nan,
+                        "n_repeats": 0,
+                    }
+                )
+                continue
+            raw, times = timed(m, ctx, rtol, budget, repeats)
+            ev = evaluate(case, raw, ref)
+            row = {
+                **base,
+                **ev,
+                "message": raw.message[:200],
+                "t_median": statistics.median(times),
+                "t_min": min(times),
+                "n_repeats": len(times),
+                "t_integrate": raw.integ_time,
+                "nfev": raw.nfev,
+                "njev": raw.njev,
+                "nsteps": raw.nsteps,
+            }
+            if rtol is None:
+                row["rtol"] = raw.info.get("rtol_used", math.nan)
+                row["event_seq_ok"] = tuple(raw.info.get("event_states", ())) == ref.seq
+                row["plausible"] = raw.info.get("plausible", "")
+            rows.append(row)
+            logger.info(
+                "%-9s %-10s rtol=%-7s %-16s t=%.4g s err_grid=%.3g %s",
+                case.name,
+                m.key,
+                f"{row['rtol']:.0e}",
+                row["outcome"],
+                row["t_median"],
+                row.get("err_grid", math.nan),
+                row["message"][:60],
+            )
+            if raw.status == "timeout":
+                stop_reason = f"timed out at rtol = {rtol:g}; tighter tolerances not run"
+    return rows
+
+
+# ---------------------------------------------------------------------------- floors
+def _good(r: dict[str, Any]) -> bool:
+    return r.get("outcome") == "ok"
+
+
+def floors(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The issue's speed floors, each from ratios of rows measured in this run."""
+    out = []
+    by_case: dict[str, list[dict[str, Any]]] = {}
+    for r in rows:
+        if r["study"] == "sweep":
+            by_case.setdefault(r["case"], []).append(r)
+    for case, rs in by_case.items():
+        d = [r for r in rs if r["method"] == "default"]
+        if not d:
+            continue
+        d = d[0]
+        regime = d["regime"]
+        if not _good(d):
+            out.append(
+                {
+                    "case": case,
+                    "floor": "default correct",
+                    "met": False,
+                    "detail": f"default outcome {d['outcome']}: {d.get('message', '')}",
+                }
+            )
+            continue
+        e_d, t_d = d["err_grid"], d["t_median"]
+
+        def best(keys: tuple[str, ...], rs=rs, e_d=e_d) -> dict[str, Any] | None:
+            cand = [r for r in rs if r["method"] in keys and _good(r) and r["err_grid"] <= e_d]
+            return min(cand, key=lambda r: r["t_median"]) if cand else None
+
+        if case in ("N2-mild", "N2-design"):
+            b = best(("RK45",))
+            rk = [r for r in rs if r["method"] == "RK45"]
+            if b is not None:
+                ratio = b["t_median"] / t_d
+                out.append(
+                    {
+                        "case": case,
+                        "floor": ">= 200x faster than RK45 (no jac)",
+                        "met": ratio >= 200,
+                        "ratio": ratio,
+                        "detail": f"RK45 at rtol {b['rtol']:.0e}: {b['t_median']:.4g} s, "
+                        f"err {b['err_grid']:.2g}; default {t_d:.4g} s, "
+                        f"err {e_d:.2g}",
+                    }
+                )
+            else:
+                tmax = max(
+                    (r["t_median"] for r in rk if np.isfinite(r.get("t_median", np.nan))),
+                    default=math.nan,
+                )
+                out.append(
+                    {
+                        "case": case,
+                        "floor": ">= 200x faster than RK45 (no jac)",
+                        "met": tmax / t_d >= 200,
+                        "ratio": tmax / t_d,
+                        "detail": f"RK45 never reached the default's grid error {e_d:.2g} "
+                        f"with the right sequence; ratio is a lower bound "
+                        f"(slowest RK45 run {tmax:.4g} s)",
+                    }
+                )
+        compiled = ("numbalsoda", "CVODE", "CVODE+J")
+        b = best(compiled)
+        ok_c = [r for r in rs if r["method"] in compiled and _good(r)]
+        if regime in ("mild", "design"):
+            if b is not None:
+                ratio = t_d / b["t_median"]
+                out.append(
+                    {
+                        "case": case,
+                        "floor": "within 3x of fastest compiled stiff solver",
+                        "met": ratio <= 3,
+                        "ratio": ratio,
+                        "detail": f"{b['method']} at rtol {b['rtol']:.0e}: "
+                        f"{b['t_median']:.4g} s, err {b['err_grid']:.2g}; "
+                        f"default {t_d:.4g} s (integration "
+                        f"{d.get('t_integrate', math.nan):.3g} s), err {e_d:.2g}",
+                    }
+                )
+            else:
+                emin = min((r["err_grid"] for r in ok_c), default=math.nan)
+                out.append(
+                    {
+                        "case": case,
+                        "floor": "within 3x of fastest compiled stiff solver",
+                        "met": True,
+                        "ratio": math.nan,
+                        "detail": f"no compiled run reached the default's error {e_d:.2g} "
+                        f"with the right sequence (best {emin:.2g})",
+                    }
+                )
+        else:
+            bad = [
+                f"{r['method']}@{r['rtol']:.0e}:{r['outcome']}"
+                for r in rs
+                if r["method"] in compiled and r["outcome"] not in ("ok", "skipped")
+            ]
+            out.append(
+                {
+                    "case": case,
+                    "floor": "correct where compiled solvers fail (stiff)",
+                    "met": True,
+                    "ratio": (t_d / b["t_median"]) if b is not None else math.nan,
+                    "detail": f"default ok (err {e_d:.2g}, {t_d:.4g} s); compiled failures: "
+                    + (", ".join(bad) if bad else "none"),
+                }
+            )
+    return out
+
+
+def matched_ratios(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """For every correct compiled run: cheapest correct rodas4 run at equal or better error."""
+    out = []
+    for case in sorted({r["case"] for r in rows if r["study"] == "sweep"}):
+        rs = [r for r in rows if r["case"] == case and r["study"] == "sweep"]
+        rod = [r for r in rs if r["method"] == "rodas4" and _good(r)]
+        for c in rs:
+            if c["method"] not in ("numbalsoda", "CVODE", "CVODE+J") or not _good(c):
+                continue
+            cand = [r for r in rod if r["err_grid"] <= c["err_grid"]]
+            if not cand:
+                continue
+            b = min(cand, key=lambda r: r["t_median"])
+            out.append(
+                {
+                    "case": case,
+                    "compiled": c["method"],
+                    "rtol_c": c["rtol"],
+                    "err_c": c["err_grid"],
+                    "t_c": c["t_median"],
+                    "rtol_r": b["rtol"],
+                    "err_r": b["err_grid"],
+                    "t_r": b["t_median"],
+                    "ratio": b["t_median"] / c["t_median"],
+                }
+            )
+    return out
+
+
+# ---------------------------------------------------------------------------- scaling
+def scaling(
+    ns: tuple[int, ...], regimes: tuple[str, ...], repeats: int, budget: float
+) -> list[dict[str, Any]]:
+    rows = []
+    for regime in regimes:
+        for n in ns:
+            case = make_case(f"N{n}-{regime}", n_grid=2001)
+            ctx = make_context(case)
+            warm_up(ctx)
+            for key in ("default", "default-np", "numbalsoda", "CVODE+J"):
+                m = BY_KEY[key]
+                if key == "default-np" and n > 50:
+                    continue
+                rtol = None
+                if key in ("numbalsoda", "CVODE+J"):
+                    d = [
+                        r
+                        for r in rows
+                        if r["n"] == n and r["regime"] == regime and r["method"] == "default"
+                    ]
+                    rtol = d[0]["rtol"] if d else 1e-6
+                raw, times = timed(m, ctx, rtol, budget, repeats)
+                ev = evaluate(case, raw, None)
+                row = {
+                    "study": "scaling",
+                    "case": case.name,
+                    "n": n,
+                    "regime": regime,
+                    "method": key,
+                    "label": m.label,
+                    "family": m.family,
+                    "jac": m.jac,
+                    "rtol": raw.info.get("rtol_used", rtol if rtol else math.nan),
+                    **ev,
+                    "message": raw.message[:200],
+                    "t_median": statistics.median(times),
+                    "t_min": min(times),
+                    "n_repeats": len(times),
+                    "t_integrate": raw.integ_time,
+                    "nfev": raw.nfev,
+                    "njev": raw.njev,
+                    "nsteps": raw.nsteps,
+                    "n_states_events": len(raw.info.get("event_states", ())) or "",
+                    "plausible": raw.info.get("plausible", ""),
+                }
+                rows.append(row)
+                logger.info(
+                    "scaling %-9s %-10s %-8s t=%.4g s steps=%s",
+                    case.name,
+                    key,
+                    row["outcome"],
+                    row["t_median"],
+                    raw.nsteps,
+                )
+    return rows
+
+
+def slope(ns: list[int], ts: list[float]) -> float:
+    x, y = np.log(np.asarray(ns, float)), np.log(np.asarray(ts, float))
+    ok = np.isfinite(y)
+    return float(np.polyfit(x[ok], y[ok], 1)[0]) if ok.sum() >= 2 else math.nan
+
+
+# ---------------------------------------------------------------------------- profile
+def profile_default(n: int = 2, regime: str = "mild", reps: int = 20) -> str:
+    from ogdenfit.simulate import simulate
+
+    case = make_case(f"N{n}-{regime}")
+    simulate(case.chain, case.protocol, min_stretch=0.5)  # warm
+    pr = cProfile.Profile()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        pr.enable()
+        for _ in range(reps):
+            simulate(case.chain, case.protocol, min_stretch=0.5)
+        pr.disable()
+    buf = io.StringIO()
+    st = pstats.Stats(pr, stream=buf)
+    st.sort_stats("tottime").print_stats(18)
+    text = buf.getvalue()
+    lines = [ln for ln in text.splitlines() if ln.strip()]
+    start = next(i for i, ln in enumerate(lines) if ln.strip().startswith("ncalls"))
+    head = [ln for ln in lines[:start] if "function calls" in ln]
+    return "\n".join(head + lines[start:]).replace(str(HERE.parent) + "/", "")
+
+
+# ---------------------------------------------------------------------------- outputs
+FIELDS = [
+    "study",
+    "case",
+    "n",
+    "regime",
+    "method",
+    "label",
+    "family",
+    "jac",
+    "rtol",
+    "outcome",
+    "seq_ok",
+    "n_states",
+    "err_final",
+    "err_grid",
+    "volume_error",
+    "min_stretch",
+    "t_median",
+    "t_min",
+    "n_repeats",
+    "t_integrate",
+    "nfev",
+    "njev",
+    "nsteps",
+    "event_seq_ok",
+    "plausible",
+    "n_states_events",
+    "message",
+]
+
+
+def write_atomic(path: Path, data: bytes | str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    mode = "wb" if isinstance(data, bytes) else "w"
+    with open(tmp, mode) as f:
+        f.write(data)
+    os.replace(tmp, path)
+
+
+def to_csv(rows: list[dict[str, Any]]) -> str:
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=FIELDS, extrasaction="ignore", lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: _fmt_csv(r.get(k, "")) for k in FIELDS})
+    return buf.getvalue()
+
+
+def _fmt_csv(v: Any) -> Any:
+    if isinstance(v, float):
+        return "" if math.isnan(v) else f"{v:.6g}"
+    return v
+
+
+FLAG = {
+    "ok": "",
+    "wrong_sequence": "WRONG SEQ",
+    "nan": "NaN",
+    "negative_stretch": "lam<=0.5",
+    "failed": "FAILED",
+    "timeout": "timeout",
+    "skipped": "-",
+}
+
+
+def _cell(r: dict[str, Any]) -> str:
+    o = r["outcome"]
+    if o == "skipped":
+        return "-"
+    if o in ("timeout",):
+        return f"timeout (>{r['t_median']:.0f} s)"
+    if o == "failed":
+        return f"FAILED {r['t_median'] * 1e3:.3g} ms"
+    t = f"{r['t_median'] * 1e3:.3g} ms"
+    e = r.get("err_grid", math.nan)
+    es = "" if (e is None or (isinstance(e, float) and math.isnan(e))) else f"{e:.1e} · "
+    flag = FLAG[o]
+    return f"{es}{t}" + (f" **{flag}**" if flag else "")
+
+
+def markdown(
+    rows: list[dict[str, Any]],
+    refs: dict[str, Reference],
+    fl: list[dict[str, Any]],
+    matched: list[dict[str, Any]],
+    prof: str,
+    meta: dict[str, Any],
+) -> str:
+    md = ["# Work-precision of the chamber-chain ODE", ""]
+    md += [
+        f"Generated by `benchmarks/work_precision.py` on {meta['date']} ({meta['machine']}). "
+        "All times are medians of up to "
+        f"{meta['repeats']} repeats (runs over {REPEAT_BELOW:g} s: one), measured in this one "
+        "run on a shared 2-core machine: compare them as ratios, not as absolute figures. "
+        "Error = max over chambers of |lam - lam_ref| / lam_ref, on the grid "
+        "(`err_grid`, the maximum over the time grid, which includes any shift of a snap) "
+        "and at the end (`err_final`). Each cell: grid error · median time; flags: "
+        "**WRONG SEQ** (state sequence differs from the reference), **NaN** (non-finite "
+        "output while the solver reported success), **lam<=0.5** (left the physical "
+        "domain), **FAILED** (the solver said so), timeout (over the per-run budget "
+        f"of {meta['budget']:g} s; tighter tolerances then skipped, '-').",
+        "",
+    ]
+    md += [
+        "## References",
+        "",
+        "| case | reference sequence | Radau+J rtol 1e-12 | check: rodas4 1e-12 | "
+        "grid difference (floor) | final difference |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, ref in refs.items():
+        md.append(
+            f"| {name} | {' → '.join(ref.seq)} | {ref.time:.3g} s | "
+            f"{ref.check_time:.3g} s | {ref.floor_grid:.1e} | {ref.floor_final:.1e} |"
+        )
+    md += [
+        "",
+        "## Speed floors (ratios within this run)",
+        "",
+        "| case | floor | met | ratio | detail |",
+        "|---|---|---|---|---|",
+    ]
+    for f in fl:
+        ratio = f.get("ratio", math.nan)
+        rs = "" if ratio is None or math.isnan(ratio) else f"{ratio:.3g}"
+        md.append(
+            f"| {f['case']} | {f['floor']} | {'yes' if f['met'] else '**no**'} | {rs} "
+            f"| {f['detail']} |"
+        )
+    if matched:
+        md += [
+            "",
+            "### ogdenfit rodas4 against each correct compiled run at matched error",
+            "",
+            "For every correct run of a compiled solver: the cheapest correct rodas4 run "
+            "(ogdenfit's integrator at a given rtol) with equal or smaller grid error.",
+            "",
+            "| case | compiled run | its err · time | rodas4 run | err · time | "
+            "rodas4 / compiled |",
+            "|---|---|---|---|---|---|",
+        ]
+        for m in matched:
+            md.append(
+                f"| {m['case']} | {m['compiled']} @ {m['rtol_c']:.0e} | "
+                f"{m['err_c']:.1e} · {m['t_c'] * 1e3:.3g} ms | rodas4 @ {m['rtol_r']:.0e} "
+                f"| {m['err_r']:.1e} · {m['t_r'] * 1e3:.3g} ms | {m['ratio']:.2f} |"
+            )
+    sw = [r for r in rows if r["study"] == "sweep"]
+    for case in [c for c in ALL_CASES if any(r["case"] == c for r in sw)]:
+        rs = [r for r in sw if r["case"] == case]
+        rt = sorted(
+            {r["rtol"] for r in rs if r["method"] != "default" and r["method"] != "default-np"},
+            reverse=True,
+        )
+        md += ["", f"## {case}", ""]
+        d = [r for r in rs if r["method"] == "default"]
+        if d:
+            d = d[0]
+            md.append(
+                f"ogdenfit default: rtol {d['rtol']:.3g} (lag-derived), outcome "
+                f"{d['outcome']}, grid error {d['err_grid']:.2g}, final error "
+                f"{d['err_final']:.2g}, {d['t_median'] * 1e3:.3g} ms "
+                f"(integration alone {d['t_integrate'] * 1e3:.3g} ms), "
+                f"{d['nsteps']} steps; event-detected sequence matches the reference: "
+                f"{d.get('event_seq_ok', '')}."
+            )
+            md.append("")
+        md.append("| method | " + " | ".join(f"rtol {x:.0e}" for x in rt) + " |")
+        md.append("|---|" + "---|" * len(rt))
+        for m in METHODS:
+            if not m.sweep:
+                continue
+            mr = {r["rtol"]: r for r in rs if r["method"] == m.key}
+            if not mr:
+                continue
+            md.append(
+                f"| {m.label} | " + " | ".join(_cell(mr[x]) if x in mr else "" for x in rt) + " |"
+            )
+        msgs = sorted(
+            {
+                f"{r['method']}: {r['message']}"
+                for r in rs
+                if r["outcome"] in ("failed",) and r.get("message")
+            }
+        )
+        if msgs:
+            md += ["", "Failure messages: " + "; ".join(m[:160] for m in msgs[:8])]
+    sc = [r for r in rows if r["study"] == "scaling"]
+    if sc:
+        md += [
+            "",
+            "## Cost against N (paper protocol family, default tolerance)",
+            "",
+            "numbalsoda and CVODE+J run at the default's rtol; no reference here, the "
+            "outcome is the run's own physics check (finite, stretch > 0.5).",
+            "",
+            "| regime | N | method | outcome | rtol | time | integration | steps | "
+            "time / step | states (events) |",
+            "|---|---|---|---|---|---|---|---|---|---|",
+        ]
+        for r in sc:
+            ts = r["t_median"]
+            steps = r.get("nsteps") or 0
+            tint = r.get("t_integrate", math.nan)
+            per = f"{tint / steps * 1e6:.3g} us" if steps and np.isfinite(tint) else ""
+            md.append(
+                f"| {r['regime']} | {r['n']} | {r['method']} | {r['outcome']} | "
+                f"{r['rtol']:.2g} | {ts * 1e3:.4g} ms | "
+                f"{'' if not np.isfinite(tint) else f'{tint * 1e3:.4g} ms'} | "
+                f"{steps or ''} | {per} | {r.get('n_states_events', '')} |"
+            )
+        md += ["", "Log-log slope of time against N (1 = linear):", ""]
+        for regime in sorted({r["regime"] for r in sc}):
+            for key in ("default", "numbalsoda", "CVODE+J"):
+                rr = [
+                    r
+                    for r in sc
+                    if r["regime"] == regime and r["method"] == key and r["outcome"] == "ok"
+                ]
+                if len(rr) >= 2:
+                    s = slope([r["n"] for r in rr], [r["t_median"] for r in rr])
+                    line = f"- {regime}, {key}: time ~ N^{s:.2f}"
+                    if key == "default":
+                        s2 = slope(
+                            [r["n"] for r in rr],
+                            [r["t_integrate"] / max(r["nsteps"], 1) for r in rr],
+                        )
+                        s3 = slope([r["n"] for r in rr], [r["nsteps"] for r in rr])
+                        line += f" (steps ~ N^{s3:.2f}, integration time per step ~ N^{s2:.2f})"
+                    md.append(line)
+    if prof:
+        md += [
+            "",
+            "## Where the default's time goes (cProfile, N2-mild, 20 calls)",
+            "",
+            "```",
+            prof,
+            "```",
+        ]
+    return "\n".join(md) + "\n"
+
+
+def plot(rows: list[dict[str, Any]], refs: dict[str, Reference], path: Path) -> bytes:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    sw = [r for r in rows if r["study"] == "sweep"]
+    cases = [c for c in ALL_CASES if any(r["case"] == c for r in sw)]
+    ncol = 2
+    nrow = math.ceil(len(cases) / ncol)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(13, 4.6 * nrow), squeeze=False)
+    styles = {}
+    cmap = plt.get_cmap("tab20")
+    for i, m in enumerate(METHODS):
+        styles[m.key] = cmap(i % 20)
+    for ax, case in zip(axes.flat, cases, strict=False):
+        rs = [r for r in sw if r["case"] == case]
+        floor = refs[case].floor_grid if case in refs else None
+        for m in METHODS:
+            mr = sorted(
+                [
+                    r
+                    for r in rs
+                    if r["method"] == m.key
+                    and r["outcome"] != "skipped"
+                    and np.isfinite(r.get("err_grid", np.nan))
+                ],
+                key=lambda r: -r["rtol"],
+            )
+            if not mr:
+                continue
+            e = np.array([max(r["err_grid"], 1e-16) for r in mr])
+            t = np.array([r["t_median"] for r in mr])
+            okm = np.array([r["outcome"] == "ok" for r in mr])
+            c = styles[m.key]
+            if m.sweep:
+                ax.plot(e, t, "-", color=c, lw=1.2, label=m.label)
+                ax.plot(e[okm], t[okm], "o", color=c, ms=4)
+                ax.plot(e[~okm], t[~okm], "x", color=c, ms=8, mew=2)
+            else:
+                ax.plot(
+                    e,
+                    t,
+                    "*",
+                    color="k" if m.key == "default" else "0.5",
+                    ms=16,
+                    label=m.label,
+                    zorder=5,
+                )
+        if floor:
+            ax.axvline(floor, color="0.6", ls=":", lw=1)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_title(f"{case}  (x: wrong sequence / NaN / out of domain)")
+        ax.set_xlabel("max grid error in stretch (relative)")
+        ax.set_ylabel("median wall time, s")
+        ax.grid(True, which="major", alpha=0.3)
+    for ax in list(axes.flat)[len(cases) :]:
+        ax.axis("off")
+    handles, labels_ = axes.flat[0].get_legend_handles_labels()
+    fig.legend(handles, labels_, loc="lower center", ncol=4, fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    data = buf.getvalue()
+    write_atomic(path, data)
+    return data
+
+
+def html(md_text: str, png: bytes) -> str:
+    import html as h
+
+    body = []
+    in_table = False
+    in_pre = False
+    for ln in md_text.splitlines():
+        if ln.startswith("```"):
+            body.append("</pre>" if in_pre else "<pre>")
+            in_pre = not in_pre
+            continue
+        if in_pre:
+            body.append(h.escape(ln))
+            continue
+        if ln.startswith("|"):
+            cells = [c.strip() for c in ln.strip("|").split("|")]
+            if all(set(c) <= set("-") for c in cells):
+                continue
+            if not in_table:
+                body.append("<table>")
+                in_table = True
+                tag = "th"
+            else:
+                tag = "td"
+            body.append(
+                "<tr>" + "".join(f"<{tag}>{_inline(h.escape(c))}</{tag}>" for c in cells) + "</tr>"
+            )
+            continue
+        if in_table:
+            body.append("</table>")
+            in_table = False
+        if ln.startswith("#"):
+            lvl = len(ln) - len(ln.lstrip("#"))
+            body.append(f"<h{lvl}>{h.escape(ln.lstrip('#').strip())}</h{lvl}>")
+            if lvl == 1:
+                b64 = base64.b64encode(png).decode()
+                body.append(f'<img alt="work-precision plot" src="data:image/png;base64,{b64}">')
+        elif ln.startswith("- "):
+            body.append(f"<li>{_inline(h.escape(ln[2:]))}</li>")
+        elif ln.strip():
+            body.append(f"<p>{_inline(h.escape(ln))}</p>")
+    if in_table:
+        body.append("</table>")
+    css = (
+        "body{font-family:sans-serif;max-width:1400px;margin:auto;padding:1em}"
+        "table{border-collapse:collapse;font-size:12px;margin:1em 0}"
+        "td,th{border:1px solid #ccc;padding:2px 6px;text-align:left}"
+        "img{max-width:100%}pre{background:#f6f6f6;padding:1em;font-size:11px}"
+    )
+    return (
+        "<!DOCTYPE html><html><head><meta charset='utf-8'><title>Work-precision</title>"
+        f"<style>{css}</style></head><body>" + "\n".join(body) + "</body></html>\n"
+    )
+
+
+def _inline(s: str) -> str:
+    import re
+
+    s = re.sub(r"\*\*(.+?)\*\*", r"<b>\1</b>", s)
+    return re.sub(r"`(.+?)`", r"<code>\1</code>", s)
+
+
+# ---------------------------------------------------------------------------- main
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--cases", default=",".join(ALL_CASES))
+    ap.add_argument("--rtols", default=",".join(f"{r:g}" for r in RTOLS))
+    ap.add_argument("--methods", default=",".join(m.key for m in METHODS))
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--budget", type=float, default=20.0, help="per-run wall-time budget, s")
+    ap.add_argument("--grid", type=int, default=5001, help="uniform evaluation points")
+    ap.add_argument("--scaling-ns", default="2,5,10,20,50,100,200")
+    ap.add_argument("--no-scaling", action="store_true")
+    ap.add_argument("--no-profile", action="store_true")
+    ap.add_argument("--out", default=str(REPORTS / "work_precision"))
+    args = ap.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", datefmt="%H:%M:%S")
+    warnings.simplefilter("ignore")
+    rtols = tuple(float(x) for x in args.rtols.split(","))
+    methods = [BY_KEY[k] for k in args.methods.split(",")]
+    rows: list[dict[str, Any]] = []
+    refs: dict[str, Reference] = {}
+    t_start = time.perf_counter()
+    for name in args.cases.split(","):
+        case = make_case(name, n_grid=args.grid)
+        ctx = make_context(case)
+        warm_up(ctx)
+        ref = reference(ctx)
+        refs[name] = ref
+        logger.info(
+            "%s reference: %s (%.3g s; floor %.2g)",
+            name,
+            " ".join(ref.seq),
+            ref.time,
+            ref.floor_grid,
+        )
+        rows += sweep(case, ctx, ref, methods, rtols, args.budget, args.repeats)
+    if not args.no_scaling:
+        ns = tuple(int(x) for x in args.scaling_ns.split(","))
+        rows += scaling(ns, ("mild", "stiff"), args.repeats, args.budget)
+    prof = "" if args.no_profile else profile_default()
+    fl = floors(rows)
+    matched = matched_ratios(rows)
+    out = Path(args.out)
+    import datetime
+    import platform
+
+    meta = {
+        "date": datetime.date.today().isoformat(),
+        "machine": f"{platform.machine()}, {os.cpu_count()} cores, Python "
+        f"{platform.python_version()}",
+        "repeats": args.repeats,
+        "budget": args.budget,
+    }
+    write_atomic(out.with_suffix(".csv"), to_csv(rows))
+    md_text = markdown(rows, refs, fl, matched, prof, meta)
+    write_atomic(out.with_suffix(".md"), md_text)
+    png = plot(rows, refs, out.with_suffix(".png"))
+    write_atomic(out.with_suffix(".html"), html(md_text, png))
+    logger.info("done in %.0f s; wrote %s.{csv,md,png,html}", time.perf_counter() - t_start, out)
+    for f in fl:
+        logger.info(
+            "floor %s %s: %s (%s)",
+            f["case"],
+            f["floor"],
+            "met" if f["met"] else "MISSED",
+            f["detail"],
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
