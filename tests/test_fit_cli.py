@@ -61,3 +61,18 @@ def test_a_fit_that_did_not_converge_exits_1(capsys):
     code = main(["fit", str(DATA), "--law", "ogden3", "--starts", "1", "--max-nfev", "2"])
     assert code == 1
     assert "NOT CONVERGED" in capsys.readouterr().out
+
+
+def test_a_fit_does_not_import_emcee():
+    """Heavy optional machinery stays out: a fit (lmfit) in a fresh interpreter loads no emcee."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, ogdenfit as of\n"
+        f"r = of.fit('gent', of.load_calibration({str(DATA)!r}), starts=1)\n"
+        "assert r.success\n"
+        "print('emcee' in sys.modules, 'lmfit' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["False", "True"]

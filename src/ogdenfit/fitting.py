@@ -51,9 +51,30 @@ def _rng(seed: int | np.random.Generator | None) -> tuple[np.random.Generator, s
     return np.random.default_rng(int(seed)), str(int(seed))
 
 
+def _import_lmfit() -> Any:
+    """Import lmfit without letting it import emcee.
+
+    lmfit's minimizer imports emcee at import time only to offer its own ``emcee`` method,
+    which ogdenfit does not use (sampling calls emcee directly). So that a fit does not load
+    emcee, it is hidden while lmfit is first imported (unless either is already loaded).
+    """
+    import sys
+
+    if "lmfit" not in sys.modules and "emcee" not in sys.modules:
+        sys.modules["emcee"] = None  # type: ignore[assignment]  # `import emcee` fails
+        try:
+            import lmfit
+        finally:
+            del sys.modules["emcee"]
+        return lmfit
+    import lmfit
+
+    return lmfit
+
+
 def _lmfit_polish(problem: Problem, u0: np.ndarray, *, max_nfev: int | None, tol: float) -> Any:
     """lmfit ``least_squares`` (TRF) from ``u0`` with the analytic Jacobian."""
-    import lmfit
+    lmfit = _import_lmfit()
 
     u0 = problem.clip_internal(u0)
     lo, hi = problem.internal_bounds(u0)
