@@ -180,9 +180,9 @@ def test_report_command_prints_and_runs_its_scene(tmp_path, capsys):
 # ---------------------------------------------------------------------------- bundled scenes
 #: what each bundled scene is for, hence the sections its report must hold (in order)
 EXPECTED_SECTIONS = {
-    "default": ["data", "calibrate", "chamber", "simulate", "provenance"],
+    "default": ["data", "calibrate", "sample", "chamber", "simulate", "provenance"],
     "treloar": ["data", "calibrate", "chamber", "provenance"],
-    "balloons": ["data", "calibrate", "chamber", "provenance"],
+    "balloons": ["data", "calibrate", "sample", "chamber", "provenance"],
     "chain2": ["data", "calibrate", "chamber", "simulate", "provenance"],
     "chain3": ["data", "calibrate", "chamber", "simulate", "provenance"],
     "chain5": ["data", "calibrate", "chamber", "simulate", "provenance"],
@@ -227,6 +227,8 @@ def test_bundled_scene_runs_with_exactly_its_sections(name, tmp_path):
     assert sections(html) == EXPECTED_SECTIONS[name]
     if name in SEQUENCES:
         assert re.findall(r'<span class="state">([01]+)</span>', html) == SEQUENCES[name]
+    if "sample" in EXPECTED_SECTIONS[name]:
+        assert 'id="section-sample-corner"' in html and "λ: posterior 95 %" in html
 
 
 def test_a_chain_scene_imports_the_simulator_but_not_emcee(tmp_path):

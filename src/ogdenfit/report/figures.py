@@ -13,13 +13,18 @@ from ogdenfit.stages.base import Figure
 __all__ = ["new_figure", "embed"]
 
 
-def new_figure(width: float = 6.4, height: float = 4.0, **subplots: Any) -> tuple[Any, Any]:
+def new_figure(
+    width: float = 6.4, height: float = 4.0, *, layout: str | None = "constrained", **subplots: Any
+) -> tuple[Any, Any]:
     """A matplotlib figure on the Agg canvas and its axes (``fig.subplots(**subplots)``).
 
     Parameters
     ----------
     width, height : float
         Inches.
+    layout : str or None
+        Matplotlib layout engine ("constrained" by default; None for figures with many axes,
+        which then place themselves, e.g. with ``fig.subplots_adjust``).
     **subplots
         Passed to ``Figure.subplots`` (``nrows``, ``ncols``, ``height_ratios``, ...); with
         ``nrows=0`` no axes are made and None is returned for them.
@@ -27,7 +32,7 @@ def new_figure(width: float = 6.4, height: float = 4.0, **subplots: Any) -> tupl
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure as MplFigure
 
-    fig = MplFigure(figsize=(width, height), layout="constrained")
+    fig = MplFigure(figsize=(width, height), layout=layout)
     FigureCanvasAgg(fig)
     if subplots.get("nrows", 1) == 0:
         return fig, None

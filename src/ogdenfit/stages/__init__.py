@@ -20,6 +20,7 @@ from ogdenfit.stages.base import Section, Stage, StageContext, StageError
 STAGE_NAMES: tuple[str, ...] = (
     "data",
     "calibrate",
+    "sample",
     "chamber",
     "simulate",
     "workprecision",

@@ -185,12 +185,24 @@ class ChamberStage(Stage):
             )
 
         uncertainty = {}
+        posterior = None
         if cfg.calibrated:
-            uncertainty = ctx.value("calibrate").limit_point_errors(cfg.fit, chamber)
+            calib = ctx.value("calibrate")
+            uncertainty = calib.limit_point_errors(cfg.fit, chamber)
+            if ctx.has("sample") and ctx.value("sample").law == calib.chosen(cfg.fit):
+                sampled = ctx.value("sample")
+                posterior = _posterior_window(
+                    sampled.posterior, calib.model(cfg.fit), chamber, sampled.derived_draws
+                )
 
         lam_max = cfg.lam_max
         fig, ax = new_figure(6.4, 4.0)
-        plots.inflation_curve(chamber, ax, lam_max=lam_max, limit_points=lp, label=law.name)
+        band = None
+        if posterior is not None and posterior.get("band") is not None:
+            band = posterior["band"](lam_max or _band_range(lp))
+        plots.inflation_curve(
+            chamber, ax, lam_max=lam_max, limit_points=lp, label=law.name, band=band
+        )
         ax.set_title(
             f"{law.name}, r₀ = {chamber.r0 * 1e3:.3g} mm, d₀ = "
             f"{chamber.d0 * 1e3:.3g} mm, c = {chamber.c:.3g}",
@@ -253,15 +265,19 @@ class ChamberStage(Stage):
                     fmt(None if lp.lam_b is None else chamber.volume(lp.lam_b) * 1e6),
                 ),
             ]
-            tables.append(
-                Table(
-                    "limit-points",
-                    "Limit points",
-                    ("point", "stretch λ", "pressure [kPa]", "volume [mL]"),
-                    lp_rows,
-                    note="± one standard error propagated from the fit" if uncertainty else "",
+            columns = ["point", "stretch λ", "pressure [kPa]", "volume [mL]"]
+            if posterior is not None:
+                columns += ["λ: posterior 95 %", "p: posterior 95 % [kPa]"]
+                for row, key in zip(lp_rows, ("A", "B"), strict=True):
+                    row_extra = (posterior.get(f"lam_{key}", "–"), posterior.get(f"p_{key}", "–"))
+                    lp_rows[lp_rows.index(row)] = (*row, *row_extra)
+            note = "± one standard error propagated from the fit" if uncertainty else ""
+            if posterior is not None:
+                note += (
+                    "; the posterior intervals come from the sampled draws (pressures "
+                    "scaled to this chamber's (1 + c) d0/r0)"
                 )
-            )
+            tables.append(Table("limit-points", "Limit points", tuple(columns), lp_rows, note=note))
         facts = []
         if lp is not None and lp.lam_b is not None:
             facts = [
@@ -289,6 +305,60 @@ class ChamberStage(Stage):
             value=ChamberValue(chamber, lp, source),
             provenance={"law": law.to_dict() if hasattr(law, "to_dict") else law.name},
         )
+
+
+def _posterior_window(
+    post: Any, model: Any, chamber: Any, draws: int = 2000
+) -> dict[str, Any] | None:
+    """95 % posterior intervals of the limit points, and a pressure band, for ``chamber``.
+
+    The posterior's derived quantities belong to the fitted reference chamber (or, without
+    inflation data, to the tension T with d0/r0 = 1); pressures scale with (1 + c) d0/r0.
+    """
+    import numpy as np
+
+    try:
+        derived = post.derived(max_draws=draws)
+    except ValueError:
+        return None
+    ref = model.reference
+    if model.geometry and ref in model.geometry:
+        r0, d0 = model.geometry[ref]
+        ref_scale = d0 * model.scale / r0
+    else:
+        ref_scale = 1.0
+    ratio = chamber.scale / ref_scale
+    out: dict[str, Any] = {}
+    for key in ("A", "B"):
+        for qty, scale in (("lam", 1.0), ("p", ratio * 1e-3), ("T", ratio * 1e-3)):
+            for col in (f"{qty}_{key}[{ref}]", f"{qty}_{key}"):
+                if col in derived:
+                    x = derived[col].to_numpy()
+                    x = x[np.isfinite(x)]
+                    if x.size:
+                        lo, hi = np.quantile(x * scale, [0.025, 0.975])
+                        name = "lam" if qty == "lam" else "p"
+                        out[f"{name}_{key}"] = f"{fmt(lo, 4)} … {fmt(hi, 4)}"
+                    break
+    if model.geometry:
+
+        def band(lam_max: float) -> Any:
+            lam = np.linspace(1.0, lam_max, 200)
+            frame = post.predictive(lam, kind="inflation", chamber=ref, max_draws=draws)
+            return (
+                lam,
+                frame["lower_95_Pa"].to_numpy() * ratio,
+                frame["upper_95_Pa"].to_numpy() * ratio,
+            )
+
+        out["band"] = band
+    return out
+
+
+def _band_range(lp: Any) -> float:
+    if lp is not None and lp.lam_b is not None:
+        return 1.6 * lp.lam_b
+    return 4.0
 
 
 def _default(name: str) -> Any:
