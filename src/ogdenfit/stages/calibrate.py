@@ -119,25 +119,6 @@ class CalibrateValue:
         return out
 
 
-def _import_lmfit_without_emcee() -> None:
-    """Import lmfit without letting it import emcee.
-
-    lmfit's minimizer imports emcee at import time, only to offer its optional ``emcee``
-    method (ogdenfit samples with emcee directly, in the sample stage). A scene without
-    sampling must not load emcee, so emcee is hidden while lmfit is first imported; lmfit then
-    simply reports that method unavailable. Nothing changes once either is already loaded.
-    """
-    import sys
-
-    if "lmfit" in sys.modules or "emcee" in sys.modules:
-        return
-    sys.modules["emcee"] = None  # type: ignore[assignment]  # makes `import emcee` fail
-    try:
-        import lmfit  # noqa: F401
-    finally:
-        del sys.modules["emcee"]
-
-
 def _law_key(name: str) -> str:
     from ogdenfit import laws
 
@@ -217,8 +198,6 @@ class CalibrateStage(Stage):
         from ogdenfit.fitting import compare_laws
 
         cfg: CalibrateConfig = ctx.config
-        if "sample" not in ctx.scene.stage_names:
-            _import_lmfit_without_emcee()
         data = ctx.value("data").data
         options = dict(cfg.options)
         if "fixed" in options and options["fixed"] and isinstance(options["fixed"][0], tuple):
