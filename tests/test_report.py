@@ -142,8 +142,11 @@ def test_provenance_lists_hashes_seed_and_versions(run):
     expected = hashlib.sha256(Path(of.datasets.path("synthetic_balloons")).read_bytes())
     assert sha == [expected.hexdigest()]
     versions = {r[0]: r for r in next(t for t in prov.tables if t.key == "versions").rows}
-    assert versions["numpy"][1] == np.__version__
-    assert versions["emcee"][2] == "no"  # not sampled: never imported
+    assert versions["numpy"][1] == np.__version__ and versions["numpy"][2] == "yes"
+    import sys
+
+    if "emcee" not in sys.modules:  # (other tests in this process may have sampled)
+        assert versions["emcee"][2] == "no"  # not sampled: never imported
 
 
 def test_svg_figures_are_inline(scene_path):

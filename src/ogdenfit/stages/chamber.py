@@ -303,7 +303,11 @@ class ChamberStage(Stage):
             notes=notes,
             facts=facts,
             value=ChamberValue(chamber, lp, source),
-            provenance={"law": law.to_dict() if hasattr(law, "to_dict") else law.name},
+            provenance={
+                "law": law.name,
+                "parameters": {k: float(f"{v:.8g}") for k, v in law.params.items()},
+                "geometry": f"r0 = {chamber.r0:g} m, d0 = {chamber.d0:g} m, c = {chamber.c:g}",
+            },
         )
 
 

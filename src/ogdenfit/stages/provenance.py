@@ -88,12 +88,13 @@ class ProvenanceStage(Stage):
         deps = Table(
             "versions",
             "Dependencies",
-            ("package", "version", "imported in this run"),
+            ("package", "version", "imported by the stages"),
             [
                 (dist, _version(dist), "yes" if mod in sys.modules else "no")
                 for dist, mod in DEPENDENCIES.items()
             ],
-            note="'no' means the scene did not need it: stages import only what they use.",
+            note="'no': no stage of this scene needed it (stages import only what they use; "
+            "jinja2 renders the report after them).",
         )
         stage_rows = []
         detail_rows = []

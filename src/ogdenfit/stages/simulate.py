@@ -27,7 +27,6 @@ The chamber comes from the ``[chamber]`` stage (a registered law or the calibrat
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -512,8 +511,10 @@ class SimulateStage(Stage):
         prov = {
             "method": stats.method,
             "rtol": traj.tolerance.rtol,
-            "chain": _short(chain.to_dict()),
-            "protocol": _short(protocol.to_dict()),
+            "chain": f"{n} chambers (c = {', '.join(f'{ch.c:g}' for ch in chain.chambers)}), "
+            f"tubes {', '.join(f'{t.length:g} m x {t.radius:g} m' for t in chain.tubes) or '-'}"
+            f", viscosity {chain.fluid.viscosity:g} Pa s, density {chain.fluid.density:g} kg/m^3",
+            "protocol": " + ".join(_describe(seg) for seg in protocol.segments),
         }
         return Section(
             stage=self.name,
@@ -567,17 +568,6 @@ def _describe(seg: Any) -> str:
         f"ramp {seg.rate * scale:.4g} → {seg.end_rate * scale:.4g} {unit} over "
         f"{_duration(seg.duration)}"
     )
-
-
-def _short(d: Any) -> Any:
-    """JSON-able, with long float lists rounded (for the provenance table)."""
-    if isinstance(d, dict):
-        return {k: _short(v) for k, v in d.items()}
-    if isinstance(d, list | tuple):
-        return [_short(v) for v in d]
-    if isinstance(d, float) and math.isfinite(d):
-        return float(f"{d:.8g}")
-    return d
 
 
 STAGE = SimulateStage()
