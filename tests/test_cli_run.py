@@ -177,6 +177,38 @@ def test_report_command_prints_and_runs_its_scene(tmp_path, capsys):
     assert main(["report"]) == 2
 
 
+def test_report_command_calibrates_from_flags(tmp_path):
+    out = tmp_path / "fit.html"
+    assert (
+        main(
+            [
+                "report",
+                "--data",
+                "treloar1944",
+                "--fit",
+                "gent",
+                "--fit",
+                "ogden2",
+                "--out",
+                str(out),
+                "-q",
+            ]
+        )
+        == 0
+    )
+    html = out.read_text(encoding="utf-8")
+    assert sections(html) == ["data", "calibrate", "provenance"]
+    assert 'id="section-calibrate-comparison"' in html
+
+
+def test_verbose_logs_each_stage(tmp_path):
+    path = scene_file(tmp_path, CHAMBER_SCENE.replace('[data]\ndataset = "treloar1944"\n', ""))
+    proc = run_cli(["-v", "run", str(path), "--out", "v.html"], tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert "INFO ogdenfit.stages.runner: stage chamber: done in" in proc.stderr
+    assert "report:" in proc.stdout
+
+
 # ---------------------------------------------------------------------------- bundled scenes
 #: what each bundled scene is for, hence the sections its report must hold (in order)
 EXPECTED_SECTIONS = {

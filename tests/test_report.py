@@ -242,3 +242,45 @@ def test_plot_functions_take_ax_and_return_it():
     ax = plots.inflation_curve(ch)
     assert ax.figure is not None
     plt.close("all")
+
+
+# ---------------------------------------------------------------------------- work-precision
+WORK_PRECISION = """
+[chamber]
+law = "ogden2"
+params = { mu = ["0.4 MPa", "7 kPa"], alpha = [1.3, 5.0] }
+r0 = "10 mm"
+d0 = "0.3 mm"
+
+[simulate]
+chambers = 2
+tube = { length = "0.4 m", radius = "1.5 mm" }
+fluid = "glycerol"
+protocol = { family = "inflate-hold-deflate", rate = "0.06 mL/min", hold = "1 h" }
+
+[workprecision]
+methods = ["rodas4", "BDF"]
+rtols = [1e-3, 1e-6]
+reference_rtol = 1e-10
+grid = 200
+"""
+
+
+def test_work_precision_section_measures_error_against_a_tight_reference(tmp_path):
+    path = tmp_path / "wp.toml"
+    path.write_text(textwrap.dedent(WORK_PRECISION), encoding="utf-8")
+    run = run_scene(load_scene(path))
+    assert run.stage_names == ("chamber", "simulate", "workprecision", "provenance")
+    records = {(r["method"], r["rtol"]): r for r in run.section("workprecision").value}
+    assert set(records) == {("rodas4", 1e-3), ("rodas4", 1e-6), ("BDF", 1e-3), ("BDF", 1e-6)}
+    for method in ("rodas4", "BDF"):
+        loose, tight = records[(method, 1e-3)], records[(method, 1e-6)]
+        assert loose["ok"] and tight["ok"]
+        # a tighter tolerance buys a smaller error (by orders of magnitude) for more work
+        assert tight["error"] < 0.1 * loose["error"]
+        assert tight["steps"] > loose["steps"]
+        assert tight["sequence_ok"]
+    # the paper's two-chamber sequence, also in the simulate section
+    assert run.section("simulate").extra["states"] == ["00", "01", "11", "10", "00"]
+    table = next(t for t in run.section("workprecision").tables if t.key == "runs")
+    assert len(table.rows) == 4 and run.section("workprecision").figures

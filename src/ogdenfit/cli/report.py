@@ -7,6 +7,7 @@ scene file of your own) and run it like ``ogdenfit run`` would::
     ogdenfit report --data treloar1944                               # look at a dataset
     ogdenfit report --data balloon.csv --r0 "10 mm" --law ogden3     # data + a chamber
     ogdenfit report --data treloar1944 --fit ogden3 --fit gent       # calibrate, compare
+    ogdenfit report --data synthetic_balloons --fit ogden2 --law calibrated --sample 3000
 
 Exit status as ``ogdenfit run``.
 """
@@ -37,6 +38,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         default=[],
         metavar="LAW",
         help="fit this law to --data (repeatable: compared by AIC/BIC)",
+    )
+    p.add_argument(
+        "--sample",
+        type=int,
+        metavar="STEPS",
+        help="also sample the best fit's posterior with emcee (at most STEPS steps)",
     )
     p.add_argument(
         "--law",
@@ -77,7 +84,9 @@ def scene_dict(args: argparse.Namespace) -> dict[str, Any]:
             scene["data"] = {"file": str(Path(args.data).expanduser().resolve())}
     if args.fit:
         scene["calibrate"] = {"laws": list(args.fit)}
-    law = args.law or ("calibrated" if args.fit and (args.r0 or args.data) else None)
+    if args.sample is not None:
+        scene["sample"] = {"max_steps": args.sample, "min_steps": min(args.sample, 1000)}
+    law = args.law or ("calibrated" if args.fit and (args.r0 or args.d0) else None)
     if law or args.r0 or args.d0:
         chamber: dict[str, Any] = {"law": law or "ogden3"}
         for key in ("r0", "d0", "c"):

@@ -169,7 +169,8 @@ class ChamberStage(Stage):
         try:
             chamber, source = self.build(ctx)
         except ValueError as exc:
-            raise SceneError(f"[chamber]: {exc}") from None
+            msg = str(exc)
+            raise SceneError(msg if msg.startswith("[") else f"[chamber]: {msg}") from None
         law = chamber.law
         lp = chamber.limit_points()
         notes = [f"the law fails material stability: {v}" for v in law.stability_violations()]

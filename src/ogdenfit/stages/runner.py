@@ -94,7 +94,13 @@ def run_scene(
             logger.info("stage %s: running", stage.name)
             try:
                 section = stage.run(ctx)
-            except (SceneError, StageError):
+            except SceneError as exc:  # found while running: name the scene file too
+                file = scene.source.name if scene.source is not None else scene.name
+                msg = str(exc)
+                if not msg.startswith(file):
+                    raise SceneError(f"{file}: {msg}") from exc
+                raise
+            except StageError:
                 raise
             except Exception as exc:
                 logger.debug("stage %s failed", stage.name, exc_info=True)
