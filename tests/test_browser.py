@@ -50,13 +50,14 @@ d0 = "0.3 mm"
 
 
 def chromium() -> str:
-    found = (
-        os.environ.get("OGDENFIT_CHROMIUM")
-        or shutil.which("chromium")
-        or shutil.which("chromium-browser")
-    )
+    named = os.environ.get("OGDENFIT_CHROMIUM")
+    if named:
+        found = shutil.which(named)
+    else:
+        found = shutil.which("chromium") or shutil.which("chromium-browser")
     if not found:
-        message = "chromium not found (Debian: apt-get install chromium)"
+        where = f" at {named}" if named else ""
+        message = f"chromium not found{where} (Debian: apt-get install chromium)"
         if os.environ.get("OGDENFIT_REQUIRE_BROWSER") == "1":
             pytest.fail(f"{message}; OGDENFIT_REQUIRE_BROWSER=1 requires it")
         pytest.skip(message)
