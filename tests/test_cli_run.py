@@ -246,15 +246,18 @@ def test_every_bundled_scene_is_expected():
 
 
 @pytest.mark.parametrize("name", bundled_scenes())
-def test_bundled_scene_runs_with_exactly_its_sections(name, tmp_path):
+def test_bundled_scene_runs_with_exactly_its_sections(name, tmp_path, monkeypatch):
     import re
 
     scene = load_scene(bundled_scene_path(name), quick=True)
     assert list(scene.stage_names) == EXPECTED_SECTIONS[name]
-    out = tmp_path / f"{name}.html"
+    monkeypatch.chdir(tmp_path)
+    # the default scene runs without an argument, into reports/ under the cwd (created)
+    args = ["run"] if name == "default" else ["run", name]
     t0 = time.perf_counter()
-    assert main(["run", name, "--quick", "--out", str(out), "-q"]) == 0
+    assert main([*args, "--quick", "-q"]) == 0
     assert time.perf_counter() - t0 < 30
+    out = tmp_path / "reports" / f"{name}.html"
     html = out.read_text(encoding="utf-8")
     assert sections(html) == EXPECTED_SECTIONS[name]
     if name in SEQUENCES:
