@@ -14,7 +14,7 @@ table, the key and the value (and close matches for misspelt keys).
 
 Example
 -------
->>> scene = load_scene("my_study.toml", overrides={"sample.steps": 200})  # doctest: +SKIP
+>>> scene = load_scene("my_study.toml", overrides={"sample.max_steps": 200})  # doctest: +SKIP
 >>> [stage.name for stage in scene.stages()]                               # doctest: +SKIP
 ['data', 'calibrate', 'sample', 'chamber', 'provenance']
 """
@@ -609,7 +609,7 @@ def _bundled_hint(stem: str) -> str:
 
 
 def parse_overrides(items: Iterable[str]) -> dict[str, Any]:
-    """``["sample.steps=200", "scene.seed=3"]`` -> ``{"sample.steps": 200, "scene.seed": 3}``.
+    """``["sample.max_steps=200", "scene.seed=3"]`` -> ``{"sample.max_steps": 200, "scene.seed": 3}``.
 
     Values are read as TOML values (numbers, booleans, ``"strings"``, ``[lists]``); anything
     TOML cannot read is taken as a plain string.
@@ -619,7 +619,7 @@ def parse_overrides(items: Iterable[str]) -> dict[str, Any]:
         key, sep, text = item.partition("=")
         key = key.strip()
         if not sep or not key or any(not part for part in key.split(".")):
-            raise SceneError(f"--set {item!r}: expected TABLE.KEY=VALUE, e.g. sample.steps=200")
+            raise SceneError(f"--set {item!r}: expected TABLE.KEY=VALUE, e.g. sample.max_steps=200")
         try:
             value = tomllib.loads(f"v = {text.strip()}")["v"]
         except tomllib.TOMLDecodeError:
@@ -667,13 +667,13 @@ def _quick_overrides(tables: Mapping[str, Any], file: str) -> dict[str, Any]:
     quick = head.get("quick", {}) if isinstance(head, Mapping) else {}
     if not isinstance(quick, Mapping):
         raise Where(file, SCENE_TABLE, "quick").error(
-            "expected a table of smaller budgets, e.g. { sample = { steps = 200 } }", quick
+            "expected a table of smaller budgets, e.g. { sample = { max_steps = 200 } }", quick
         )
     flat = _flatten(quick)
     for dotted in flat:
         if len(dotted.split(".")) < 2:
             raise Where(file, SCENE_TABLE, "quick").error(
-                f"{dotted!r} is not TABLE.KEY; write e.g. {{ sample = {{ steps = 200 }} }}", quick
+                f"{dotted!r} is not TABLE.KEY; write e.g. {{ sample = {{ max_steps = 200 }} }}", quick
             )
     return flat
 
@@ -689,7 +689,7 @@ def load_scene(
         The TOML file (relative file names inside it are resolved against its directory).
     overrides : mapping, optional
         ``{"table.key": value}`` applied before validation (``ogdenfit run --set``), e.g.
-        ``{"sample.steps": 200}``. Only tables present in the scene (and [scene], [report])
+        ``{"sample.max_steps": 200}``. Only tables present in the scene (and [scene], [report])
         can be changed: an override never adds a stage.
     quick : bool
         Apply the scene's own smaller budgets, ``[scene] quick = {...}``, before

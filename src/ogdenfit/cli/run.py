@@ -36,7 +36,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         action="append",
         default=[],
         metavar="TABLE.KEY=VALUE",
-        help="override a scene value before validation, e.g. --set sample.steps=200 "
+        help="override a scene value before validation, e.g. --set sample.max_steps=200 "
         "(TOML syntax; repeatable)",
     )
     p.add_argument(
