@@ -609,7 +609,7 @@ def _bundled_hint(stem: str) -> str:
 
 
 def parse_overrides(items: Iterable[str]) -> dict[str, Any]:
-    """``["sample.max_steps=200", "scene.seed=3"]`` -> ``{"sample.max_steps": 200, "scene.seed": 3}``.
+    """``["sample.max_steps=200", "scene.seed=3"]`` -> ``{"sample.max_steps": 200, ...}``.
 
     Values are read as TOML values (numbers, booleans, ``"strings"``, ``[lists]``); anything
     TOML cannot read is taken as a plain string.
@@ -673,7 +673,8 @@ def _quick_overrides(tables: Mapping[str, Any], file: str) -> dict[str, Any]:
     for dotted in flat:
         if len(dotted.split(".")) < 2:
             raise Where(file, SCENE_TABLE, "quick").error(
-                f"{dotted!r} is not TABLE.KEY; write e.g. {{ sample = {{ max_steps = 200 }} }}", quick
+                f"{dotted!r} is not TABLE.KEY; write e.g. {{ sample = {{ max_steps = 200 }} }}",
+                quick,
             )
     return flat
 
