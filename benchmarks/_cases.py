@@ -11,11 +11,11 @@ Tube regimes (volume-flow resistance ``R = 8 eta l / (pi a^4)``):
 * ``stiff``: the same length with a = 15 mm (R / 1e4; equalisation in about 1 ms, a stiffness
   ratio near 1e9, and a pressure lag of ~0.1 Pa against p_A = 16.5 kPa).
 
-Protocol family: the package's ``Protocol.inflate_hold_deflate`` (the paper's slow
-inflation until every chamber has snapped, a hold of 2e4 s, slow deflation to a mean stretch
-of 1.25), at ``rate = 1e-9`` m^3/s (a lag of 1.5 % of p_A per paper tube) for N <= 5 and
-``1e-9 * 5 / N`` beyond, so that the lag accumulated along the chain, ``q R N / 2``, stays at
-the N = 5 value (faster pumping makes long chains non-quasi-static and changes the sequence).
+Protocol family: the package's ``Protocol.inflate_hold_deflate`` at its default rate
+(1e-9 m^3/s: a lag of 1.5 % of p_A per paper tube): slow inflation until every chamber has
+snapped, a hold of 2e4 s, slow deflation to a mean stretch of 1.25. The lag accumulated along
+the chain, ``q R N / 2``, is 15 % of p_A at N = 20 (the fill-from-the-pump sequence still
+holds there; from N ~ 50 it no longer does, see the scaling study).
 Case ``N2-design`` is DESIGN.md's faster example instead,
 ``steps([(1e-8, 6e5), (0, 2e4), (-1e-8, 5.99e5)])`` (deflation stopped 1e3 s early, at a mean
 stretch of 1.4, so that no solver reaches the deflation floor).
@@ -52,8 +52,8 @@ def chain_for(n: int, regime: str, radius: float | None = None) -> Chain:
 
 
 def rate_for(n: int) -> float:
-    """Pump rate of the protocol family: 1e-9 m^3/s, slowed like 1/N beyond N = 5."""
-    return RATE * min(1.0, 5.0 / n)
+    """Pump rate of the protocol family, m^3/s (the same for every N)."""
+    return RATE
 
 
 def paper_protocol(chain: Chain, regime: str = "mild") -> Protocol:

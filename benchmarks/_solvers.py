@@ -326,12 +326,17 @@ def run_cvode(ctx: Context, jac: bool, rtol: float, atol: np.ndarray, budget: fl
     return raw
 
 
-def run_ogdenfit(ctx: Context, rtol: float | None, jit: bool | None, budget: float) -> Raw:
+def run_ogdenfit(
+    ctx: Context, rtol: float | None, jit: bool | None, budget: float, min_stretch: float = 1.0
+) -> Raw:
     """``ogdenfit.simulate`` (RODAS4); ``rtol=None`` is its lag-derived default tolerance.
 
-    ``min_stretch=0.5``: the default floor (1.0) stops chains of N >= ~8 at t = 0, see the
-    benchmark README ("What we need from the simulator"); the protocol never deflates below
-    a mean stretch of 1.2, so the floor plays no role in the physics here.
+    The rtol sweep passes ``min_stretch=0.5``: with the default floor (1.0) and a loose
+    user rtol (1e-3, 1e-4) a chain of 20 chambers at rest on the floor undershoots it by more
+    than the floor's fixed 1e-9 slack and the run stops at t ~ 2 s (see benchmarks/README.md,
+    "What we need from the simulator"). The protocol never deflates below a mean stretch of
+    1.25, so the floor plays no role in the physics here. The default runs keep the default
+    floor.
     """
     from ogdenfit._ode import IntegrationError
     from ogdenfit.simulate import simulate
@@ -347,7 +352,7 @@ def run_ogdenfit(ctx: Context, rtol: float | None, jit: bool | None, budget: flo
                 method="rodas4",
                 rtol=rtol,
                 jit=jit,
-                min_stretch=0.5,
+                min_stretch=min_stretch,
             )
         y = tr.volumes_at(ctx.case.grid) if tr.stopped is None else None
         raw.integ_time = tr.solver.wall_time
@@ -435,14 +440,14 @@ METHODS: tuple[Method, ...] = (
         "ogdenfit rodas4 (numba)",
         "ogdenfit",
         True,
-        lambda ctx, r, a, b: run_ogdenfit(ctx, r, None, b),
+        lambda ctx, r, a, b: run_ogdenfit(ctx, r, None, b, min_stretch=0.5),
     ),
     Method(
         "rodas4-np",
         "ogdenfit rodas4 (numpy)",
         "ogdenfit",
         True,
-        lambda ctx, r, a, b: run_ogdenfit(ctx, r, False, b),
+        lambda ctx, r, a, b: run_ogdenfit(ctx, r, False, b, min_stretch=0.5),
     ),
     Method(
         "default",

@@ -26,7 +26,6 @@ Requirements beyond ogdenfit: benchmarks/requirements.txt.
 from __future__ import annotations
 
 import argparse
-import base64
 import cProfile
 import csv
 import io
@@ -48,6 +47,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 from _cases import Case, make_case, sequence  # noqa: E402
+from _report import html, write_atomic  # noqa: E402
 from _solvers import BY_KEY, METHODS, Context, Method, Raw, make_context  # noqa: E402
 
 logger = logging.getLogger("work_precision")
@@ -222,10 +222,11 @@ def sweep(
                 "njev": raw.njev,
                 "nsteps": raw.nsteps,
             }
-            if rtol is None:
-                row["rtol"] = raw.info.get("rtol_used", math.nan)
+            if m.family == "ogdenfit" and raw.info:
                 row["event_seq_ok"] = tuple(raw.info.get("event_states", ())) == ref.seq
                 row["plausible"] = raw.info.get("plausible", "")
+            if rtol is None:
+                row["rtol"] = raw.info.get("rtol_used", math.nan)
             rows.append(row)
             logger.info(
                 "%-9s %-10s rtol=%-7s %-16s t=%.4g s err_grid=%.3g %s",
@@ -387,59 +388,132 @@ def matched_ratios(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 # ---------------------------------------------------------------------------- scaling
+SCALING_METHODS = ("default", "default-np", "numbalsoda", "CVODE+J")
+#: limits of one scaling point (it runs in its own process)
+SCALING_TIMEOUT = 150.0
+SCALING_MEMORY = 8 * 1024**3  # bytes of address space
+
+
+def scaling_point(
+    n: int, regime: str, key: str, rtol: float | None, repeats: int, budget: float
+) -> dict[str, Any]:
+    """One point of the scaling study (run inside a child process)."""
+    case = make_case(f"N{n}-{regime}", n_grid=2001)
+    ctx = make_context(case)
+    m = BY_KEY[key]
+    m.run(ctx, 1e-3 if m.sweep else None, 1e-6 * case.v0, 60.0)  # JIT warm-up
+    raw, times = timed(m, ctx, rtol, budget, repeats)
+    ev = evaluate(case, raw, None)
+    return {
+        "study": "scaling",
+        "case": case.name,
+        "n": n,
+        "regime": regime,
+        "method": key,
+        "label": m.label,
+        "family": m.family,
+        "jac": m.jac,
+        "rtol": raw.info.get("rtol_used", rtol if rtol else math.nan),
+        **ev,
+        "message": raw.message[:200],
+        "t_median": statistics.median(times),
+        "t_min": min(times),
+        "n_repeats": len(times),
+        "t_integrate": raw.integ_time,
+        "nfev": raw.nfev,
+        "njev": raw.njev,
+        "nsteps": raw.nsteps,
+        "n_states_events": len(raw.info.get("event_states", ())) or "",
+        "plausible": raw.info.get("plausible", ""),
+    }
+
+
+def _limit_memory() -> None:  # pragma: no cover - runs in the child
+    import resource
+
+    resource.setrlimit(resource.RLIMIT_AS, (SCALING_MEMORY, SCALING_MEMORY))
+
+
 def scaling(
     ns: tuple[int, ...], regimes: tuple[str, ...], repeats: int, budget: float
 ) -> list[dict[str, Any]]:
+    """Cost against N; each point in a child process with a time and memory limit."""
+    import json
+    import subprocess
+
     rows = []
     for regime in regimes:
+        dead: dict[str, str] = {}
         for n in ns:
-            case = make_case(f"N{n}-{regime}", n_grid=2001)
-            ctx = make_context(case)
-            warm_up(ctx)
-            for key in ("default", "default-np", "numbalsoda", "CVODE+J"):
-                m = BY_KEY[key]
-                if key == "default-np" and n > 50:
-                    continue
-                rtol = None
-                if key in ("numbalsoda", "CVODE+J"):
-                    d = [
-                        r
-                        for r in rows
-                        if r["n"] == n and r["regime"] == regime and r["method"] == "default"
-                    ]
-                    rtol = d[0]["rtol"] if d else 1e-6
-                raw, times = timed(m, ctx, rtol, budget, repeats)
-                ev = evaluate(case, raw, None)
-                row = {
+            default_rtol = None
+            for key in SCALING_METHODS:
+                base = {
                     "study": "scaling",
-                    "case": case.name,
+                    "case": f"N{n}-{regime}",
                     "n": n,
                     "regime": regime,
                     "method": key,
-                    "label": m.label,
-                    "family": m.family,
-                    "jac": m.jac,
-                    "rtol": raw.info.get("rtol_used", rtol if rtol else math.nan),
-                    **ev,
-                    "message": raw.message[:200],
-                    "t_median": statistics.median(times),
-                    "t_min": min(times),
-                    "n_repeats": len(times),
-                    "t_integrate": raw.integ_time,
-                    "nfev": raw.nfev,
-                    "njev": raw.njev,
-                    "nsteps": raw.nsteps,
-                    "n_states_events": len(raw.info.get("event_states", ())) or "",
-                    "plausible": raw.info.get("plausible", ""),
+                    "label": BY_KEY[key].label,
+                    "family": BY_KEY[key].family,
+                    "jac": BY_KEY[key].jac,
+                    "rtol": math.nan,
+                    "t_median": math.nan,
                 }
+                if key in dead:
+                    rows.append({**base, "outcome": "skipped", "message": dead[key]})
+                    continue
+                rtol = default_rtol if key in ("numbalsoda", "CVODE+J") else None
+                arg = f"{n},{regime},{key},{'' if rtol is None else repr(rtol)}"
+                cmd = [
+                    sys.executable,
+                    str(Path(__file__).resolve()),
+                    "--scaling-point",
+                    arg,
+                    "--repeats",
+                    str(repeats),
+                    "--budget",
+                    str(budget),
+                ]
+                t0 = time.perf_counter()
+                try:
+                    cp = subprocess.run(
+                        cmd,
+                        capture_output=True,
+                        text=True,
+                        timeout=SCALING_TIMEOUT,
+                        preexec_fn=_limit_memory,
+                    )
+                    lines = [ln for ln in cp.stdout.splitlines() if ln.startswith("{")]
+                    if cp.returncode == 0 and lines:
+                        row = json.loads(lines[-1])
+                    else:
+                        tail = (cp.stderr.strip().splitlines() or ["?"])[-1][:160]
+                        row = {
+                            **base,
+                            "outcome": "failed",
+                            "message": f"exit {cp.returncode}: {tail}",
+                            "t_median": time.perf_counter() - t0,
+                        }
+                except subprocess.TimeoutExpired:
+                    row = {
+                        **base,
+                        "outcome": "timeout",
+                        "t_median": SCALING_TIMEOUT,
+                        "message": f"over {SCALING_TIMEOUT:g} s (incl. JIT warm-up)",
+                    }
+                if row["outcome"] in ("timeout", "failed"):
+                    dead[key] = f"N = {n}: {row['outcome']}; larger N not run"
+                if key == "default" and np.isfinite(row.get("rtol", math.nan)):
+                    default_rtol = float(row["rtol"])
                 rows.append(row)
                 logger.info(
-                    "scaling %-9s %-10s %-8s t=%.4g s steps=%s",
-                    case.name,
+                    "scaling %-10s %-10s %-8s t=%.4g s steps=%s %s",
+                    row["case"],
                     key,
                     row["outcome"],
-                    row["t_median"],
-                    raw.nsteps,
+                    row.get("t_median", math.nan),
+                    row.get("nsteps", ""),
+                    row.get("message", "")[:80],
                 )
     return rows
 
@@ -455,13 +529,13 @@ def profile_default(n: int = 2, regime: str = "mild", reps: int = 20) -> str:
     from ogdenfit.simulate import simulate
 
     case = make_case(f"N{n}-{regime}")
-    simulate(case.chain, case.protocol, min_stretch=0.5)  # warm
+    simulate(case.chain, case.protocol)  # warm
     pr = cProfile.Profile()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         pr.enable()
         for _ in range(reps):
-            simulate(case.chain, case.protocol, min_stretch=0.5)
+            simulate(case.chain, case.protocol)
         pr.disable()
     buf = io.StringIO()
     st = pstats.Stats(pr, stream=buf)
@@ -503,15 +577,6 @@ FIELDS = [
     "n_states_events",
     "message",
 ]
-
-
-def write_atomic(path: Path, data: bytes | str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    mode = "wb" if isinstance(data, bytes) else "w"
-    with open(tmp, mode) as f:
-        f.write(data)
-    os.replace(tmp, path)
 
 
 def to_csv(rows: list[dict[str, Any]]) -> str:
@@ -787,68 +852,6 @@ def plot(rows: list[dict[str, Any]], refs: dict[str, Reference], path: Path) -> 
     return data
 
 
-def html(md_text: str, png: bytes) -> str:
-    import html as h
-
-    body = []
-    in_table = False
-    in_pre = False
-    for ln in md_text.splitlines():
-        if ln.startswith("```"):
-            body.append("</pre>" if in_pre else "<pre>")
-            in_pre = not in_pre
-            continue
-        if in_pre:
-            body.append(h.escape(ln))
-            continue
-        if ln.startswith("|"):
-            cells = [c.strip() for c in ln.strip("|").split("|")]
-            if all(set(c) <= set("-") for c in cells):
-                continue
-            if not in_table:
-                body.append("<table>")
-                in_table = True
-                tag = "th"
-            else:
-                tag = "td"
-            body.append(
-                "<tr>" + "".join(f"<{tag}>{_inline(h.escape(c))}</{tag}>" for c in cells) + "</tr>"
-            )
-            continue
-        if in_table:
-            body.append("</table>")
-            in_table = False
-        if ln.startswith("#"):
-            lvl = len(ln) - len(ln.lstrip("#"))
-            body.append(f"<h{lvl}>{h.escape(ln.lstrip('#').strip())}</h{lvl}>")
-            if lvl == 1:
-                b64 = base64.b64encode(png).decode()
-                body.append(f'<img alt="work-precision plot" src="data:image/png;base64,{b64}">')
-        elif ln.startswith("- "):
-            body.append(f"<li>{_inline(h.escape(ln[2:]))}</li>")
-        elif ln.strip():
-            body.append(f"<p>{_inline(h.escape(ln))}</p>")
-    if in_table:
-        body.append("</table>")
-    css = (
-        "body{font-family:sans-serif;max-width:1400px;margin:auto;padding:1em}"
-        "table{border-collapse:collapse;font-size:12px;margin:1em 0}"
-        "td,th{border:1px solid #ccc;padding:2px 6px;text-align:left}"
-        "img{max-width:100%}pre{background:#f6f6f6;padding:1em;font-size:11px}"
-    )
-    return (
-        "<!DOCTYPE html><html><head><meta charset='utf-8'><title>Work-precision</title>"
-        f"<style>{css}</style></head><body>" + "\n".join(body) + "</body></html>\n"
-    )
-
-
-def _inline(s: str) -> str:
-    import re
-
-    s = re.sub(r"\*\*(.+?)\*\*", r"<b>\1</b>", s)
-    return re.sub(r"`(.+?)`", r"<code>\1</code>", s)
-
-
 # ---------------------------------------------------------------------------- main
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -862,7 +865,22 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-scaling", action="store_true")
     ap.add_argument("--no-profile", action="store_true")
     ap.add_argument("--out", default=str(REPORTS / "work_precision"))
+    ap.add_argument("--scaling-point", default="", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.scaling_point:
+        import json
+
+        warnings.simplefilter("ignore")
+        n_s, regime, key, rtol_s = args.scaling_point.split(",")
+        row = scaling_point(
+            int(n_s), regime, key, float(rtol_s) if rtol_s else None, args.repeats, args.budget
+        )
+        print(
+            json.dumps(
+                {k: (v if not isinstance(v, np.generic) else v.item()) for k, v in row.items()}
+            )
+        )
+        return 0
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", datefmt="%H:%M:%S")
     warnings.simplefilter("ignore")
     rtols = tuple(float(x) for x in args.rtols.split(","))
@@ -905,7 +923,7 @@ def main(argv: list[str] | None = None) -> int:
     md_text = markdown(rows, refs, fl, matched, prof, meta)
     write_atomic(out.with_suffix(".md"), md_text)
     png = plot(rows, refs, out.with_suffix(".png"))
-    write_atomic(out.with_suffix(".html"), html(md_text, png))
+    write_atomic(out.with_suffix(".html"), html(md_text, png, "Work-precision"))
     logger.info("done in %.0f s; wrote %s.{csv,md,png,html}", time.perf_counter() - t_start, out)
     for f in fl:
         logger.info(

@@ -53,7 +53,7 @@ def pumped(t: np.ndarray, steps: list[tuple[float, float]]) -> np.ndarray:
     return out
 
 
-def assert_physical(tr, v_init: float, expected_pumped, tol: float = 1e-9) -> dict:
+def assert_physical(tr, v_init: float, expected_pumped, tol: float = 1e-10) -> dict:
     """Finite output, stretch > 0 (and above the floor), the volume invariant."""
     f = tr.frame
     n = tr.n
@@ -64,7 +64,9 @@ def assert_physical(tr, v_init: float, expected_pumped, tol: float = 1e-9) -> di
     assert np.all(v > 0) and np.all(lam > 0)
     assert lam.min() >= 1.0 - 1e-6, f"stretch {lam.min()} below the deflation floor"
     t = f.time.to_numpy()
-    inv = np.abs(v.sum(axis=1) - (v_init + expected_pumped(t))) / v_init
+    # relative to the largest total volume: round-off accumulates in proportion to it
+    total = v.sum(axis=1)
+    inv = np.abs(total - (v_init + expected_pumped(t))) / total.max()
     assert inv.max() < tol, f"volume invariant error {inv.max():.3g}"
     return {"t": t, "v": v, "lam": lam, "p": p}
 
@@ -219,7 +221,7 @@ def test_two_balloons_long_hold_reaches_a_stable_equilibrium():
         of.Protocol.hold(hold),
         initial_stretch=lam0,
     )
-    d = assert_physical(tr, v_init, lambda t: np.zeros_like(t), tol=1e-10)
+    d = assert_physical(tr, v_init, lambda t: np.zeros_like(t))
     p = d["p"]
     dp = np.abs(p[:, 0] - p[:, 1])
     assert dp.max() <= dp[0] * (1 + 1e-3) + 1e-9 * LP.p_a
@@ -245,7 +247,7 @@ def test_mixed_state_survives_a_hold_of_1e12_s():
     q = 1e-9
     steps = [(q, vin / q), (0.0, 1e12)]
     tr = run(of.Chain.uniform(CH, n, tube_for(1.0), GLY), of.Protocol.steps(steps))
-    d = assert_physical(tr, n * V0, lambda t: pumped(t, steps), tol=1e-10)
+    d = assert_physical(tr, n * V0, lambda t: pumped(t, steps))
     assert tr.states()[-1] == "001"
     assert np.ptp(d["p"][-1]) < 1e-8 * LP.p_a
     assert tr.solver.n_steps < 5000  # a long hold must not cost a step per time scale
@@ -289,15 +291,15 @@ def test_rapidly_switching_inflow_keeps_the_invariant():
     rates = rng.choice([3e-8, -1e-8, 0.0, 1e-7], size=n_seg)
     durs = rng.uniform(1.0, 200.0, size=n_seg)
     steps = [(float(r), float(d)) for r, d in zip(rates, durs, strict=True)]
-    # keep the total volume above the floor: start inflated
-    lam0 = np.array([2.0, 2.0, 2.0])
+    # start on the big branch (stable), far above the floor
+    lam0 = np.array([5.0, 5.0, 5.0])
     v_init = float(CH.volume(lam0).sum())
     assert v_init + pumped(np.array([durs.sum()]), steps).min() > 3 * V0
     chain = of.Chain.uniform(CH, 3, tube_for(1e-2), GLY)
     tr = run(chain, of.Protocol.steps(steps), initial_stretch=lam0)
     if tr.stopped is None:
         assert tr.t_end == pytest.approx(durs.sum())
-    assert_physical(tr, v_init, lambda t: pumped(t, steps), tol=1e-10)
+    assert_physical(tr, v_init, lambda t: pumped(t, steps))
 
 
 def test_recorded_noisy_inflow_keeps_the_invariant():
@@ -306,7 +308,7 @@ def test_recorded_noisy_inflow_keeps_the_invariant():
     t -= t[0]
     q = 2e-8 * np.sign(np.sin(t / 2e3)) + rng.normal(0.0, 5e-9, size=t.size)
     chain = of.Chain.uniform(CH, 2, tube_for(1.0), GLY)
-    lam0 = 3.0
+    lam0 = 5.0
     v_init = 2 * float(CH.volume(lam0))
     tr = run(chain, of.Protocol.from_recording(t, q), initial_stretch=lam0)
 
@@ -318,7 +320,7 @@ def test_recorded_noisy_inflow_keeps_the_invariant():
         slope = (q[i + 1] - q[i]) / (t[i + 1] - t[i])
         return cum[i] + q[i] * dt + 0.5 * slope * dt**2
 
-    assert_physical(tr, v_init, expected, tol=1e-10)
+    assert_physical(tr, v_init, expected)
 
 
 # ------------------------------------------------------------------ strongly asymmetric
