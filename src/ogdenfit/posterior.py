@@ -56,6 +56,20 @@ def _num(x: Any) -> float | None:
     return x if math.isfinite(x) else None
 
 
+def _enc(x: Any) -> float | str | None:
+    """JSON form of a float that keeps infinities ("inf", "-inf"); NaN -> None."""
+    x = float(x)
+    if math.isnan(x):
+        return None
+    if math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    return x
+
+
+def _dec(x: Any) -> float:
+    return math.nan if x is None else float(x)
+
+
 def _fmt(x: float | None, spec: str = ".5g") -> str:
     if x is None or (isinstance(x, float) and not math.isfinite(x)):
         return "-"
@@ -141,15 +155,15 @@ class Convergence:
             "n_walkers": int(self.n_walkers),
             "burn": int(self.burn),
             "thin": int(self.thin),
-            "tau": [_num(t) for t in self.tau],
-            "ess": [_num(e) for e in self.ess],
+            "tau": [_enc(t) for t in self.tau],
+            "ess": [_enc(e) for e in self.ess],
             "acceptance": [float(a) for a in self.acceptance],
             "converged": bool(self.converged),
             "tau_factor": float(self.tau_factor),
             "tau_rtol": float(self.tau_rtol),
             "max_steps": int(self.max_steps),
-            "history": [[int(s), _num(t), _num(c)] for s, t, c in self.history],
-            "elapsed_s": _num(self.elapsed_s),
+            "history": [[int(s), _enc(t), _enc(c)] for s, t, c in self.history],
+            "elapsed_s": _enc(self.elapsed_s),
             "n_evaluations": int(self.n_evaluations),
             "resumed_from": int(self.resumed_from),
             "start_redraws": int(self.start_redraws),
@@ -157,9 +171,7 @@ class Convergence:
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> Convergence:
-        def f(x: Any) -> float:
-            return math.nan if x is None else float(x)
-
+        f = _dec
         return cls(
             names=tuple(d["names"]),
             n_steps=int(d["n_steps"]),

@@ -35,7 +35,7 @@ Array = NDArray[np.float64]
 #: upper end of the limit-point search (as ogdenfit.chamber)
 SEARCH_STRETCH = 50.0
 _GRID = 1500
-_CHUNK = 256
+_CHUNK = 64
 
 
 @dataclass(frozen=True)
@@ -213,16 +213,53 @@ def _search_grid(template: HyperelasticLaw, params: Array) -> tuple[Array, Array
     return np.geomspace(1.0, SEARCH_STRETCH, _GRID), upper
 
 
-def _root(law: HyperelasticLaw, a: float, b: float) -> float:
+def _tension_at(template: HyperelasticLaw, params: Array, lam: Array) -> Array:
+    """``T(lam_i; params_i)`` for rows i: (m,) (each row at its own stretch)."""
+    kern = PathKernel(template, lam, "equibiaxial")
+    with np.errstate(over="ignore", invalid="ignore"):
+        return np.diagonal(kern(params)) / lam**2
+
+
+def _newton_extrema(
+    template: HyperelasticLaw, params: Array, lo: Array, hi: Array, start: Array
+) -> Array:
+    """Roots of ``dT/dlam`` in ``[lo, hi]`` per row, by Newton with central differences.
+
+    ``dT/dlam`` and ``d2T/dlam2`` come from ``T`` at ``lam (1 -/+ h)``, ``h = 1e-5``
+    (truncation ~1e-10 relative, far below any posterior spread). NaN where Newton leaves the
+    bracket or does not settle (the caller falls back to Brent's method on the law).
+    """
+    lam = start.copy()
+    h = 1e-5
+    done = np.zeros(lam.size, dtype=bool)
+    for _ in range(12):
+        todo = ~done
+        if not todo.any():
+            break
+        x = lam[todo]
+        p = params[todo]
+        tm = _tension_at(template, p, x * (1 - h))
+        t0 = _tension_at(template, p, x)
+        tp = _tension_at(template, p, x * (1 + h))
+        d1 = (tp - tm) / (2 * x * h)
+        d2 = (tp - 2 * t0 + tm) / (x * h) ** 2
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = -d1 / d2
+        new = np.clip(x + np.where(np.isfinite(step), step, 0.0), lo[todo], hi[todo])
+        lam[todo] = new
+        settled = np.abs(new - x) <= 1e-9 * x  # below this, rounding of the differences
+        idx = np.flatnonzero(todo)
+        done[idx[settled]] = True
+    inside = (lam > lo) & (lam < hi)
+    return np.where(done & inside, lam, np.nan)
+
+
+def _brent_root(law: HyperelasticLaw, a: float, b: float) -> float:
     def f(x: float) -> float:
         return float(law.tension(x, 1))
 
     fa, fb = f(a), f(b)
-    if fa == 0.0:
-        return a
-    if fb == 0.0:
-        return b
-    if fa * fb > 0:
+    if fa * fb > 0 or not (np.isfinite(fa) and np.isfinite(fb)):
         return math.nan
     return float(brentq(f, a, b, xtol=1e-300, rtol=4 * np.finfo(float).eps, maxiter=200))
 
@@ -231,6 +268,9 @@ def tension_limit_points(template: HyperelasticLaw, params: Array) -> Array:
     """``(lam_A, T_A, lam_B, T_B)`` of every row of law parameters (m, p_law): (m, 4).
 
     NaN where a point does not exist (monotone tension, or no minimum after the maximum).
+    The grid brackets every extremum; Newton on central differences of ``T`` (vectorised
+    over rows) refines it to about 1e-10 relative; Brent's method on ``law.tension(lam, 1)``
+    takes over in the rare row where Newton does not settle inside its bracket.
     """
     params = np.atleast_2d(np.asarray(params, dtype=float))
     m = params.shape[0]
@@ -238,7 +278,7 @@ def tension_limit_points(template: HyperelasticLaw, params: Array) -> Array:
     grid, upper = _search_grid(template, params)
     kern = PathKernel(template, grid, "equibiaxial")
     for start in range(0, m, _CHUNK):
-        rows = slice(start, min(start + _CHUNK, m))
+        rows = np.arange(start, min(start + _CHUNK, m))
         with np.errstate(over="ignore", invalid="ignore"):
             t = kern(params[rows]) / grid[None, :] ** 2
         beyond = grid[None, :] > upper[rows, None]
@@ -248,26 +288,27 @@ def tension_limit_points(template: HyperelasticLaw, params: Array) -> Array:
         rising = ~(d < 0)  # NaN (inf - inf beyond lock-up) counts as rising
         turn_down = rising[:, :-1] & ~rising[:, 1:]  # maximum at grid index j + 1
         turn_up = ~rising[:, :-1] & rising[:, 1:]  # minimum at grid index j + 1
-        for i_local in range(t.shape[0]):
-            i = start + i_local
-            down = np.flatnonzero(turn_down[i_local])
-            if down.size == 0:
+        has_a = turn_down.any(axis=1)
+        ja = np.where(has_a, np.argmax(turn_down, axis=1) + 1, 0)
+        after = turn_up & (np.arange(turn_up.shape[1])[None, :] + 1 > ja[:, None])
+        has_b = has_a & after.any(axis=1)
+        jb = np.where(has_b, np.argmax(after, axis=1) + 1, 0)
+        for col, has, j in ((0, has_a, ja), (2, has_b, jb)):
+            sel = np.flatnonzero(has)
+            if sel.size == 0:
                 continue
-            law = template.from_vector(params[i])
-            ja = int(down[0]) + 1
-            lam_a = _root(law, grid[ja - 1], min(grid[ja + 1], upper[i]))
-            if not math.isfinite(lam_a):
-                continue
-            out[i, 0] = lam_a
-            out[i, 1] = float(law.tension(lam_a, 0))
-            up = np.flatnonzero(turn_up[i_local])
-            up = up[up + 1 > ja]
-            if up.size:
-                jb = int(up[0]) + 1
-                lam_b = _root(law, grid[jb - 1], min(grid[jb + 1], upper[i]))
-                if math.isfinite(lam_b) and lam_b > lam_a:
-                    out[i, 2] = lam_b
-                    out[i, 3] = float(law.tension(lam_b, 0))
+            r = rows[sel]
+            lo = grid[j[sel] - 1]
+            hi = np.minimum(grid[np.minimum(j[sel] + 1, grid.size - 1)], upper[r])
+            lam = _newton_extrema(template, params[r], lo, hi, grid[j[sel]])
+            for k in np.flatnonzero(~np.isfinite(lam)):
+                lam[k] = _brent_root(template.from_vector(params[r[k]]), lo[k], hi[k])
+            out[r, col] = lam
+            ok = np.isfinite(lam)
+            if ok.any():
+                out[r[ok], col + 1] = _tension_at(template, params[r[ok]], lam[ok])
+        bad_b = np.isfinite(out[rows, 2]) & ~(out[rows, 2] > out[rows, 0])
+        out[rows[bad_b], 2:] = np.nan
     return out
 
 

@@ -110,7 +110,7 @@ def noise_model(problem: Problem, noise: Any, grouping: str) -> NoiseModel:
     group = np.array([keys.index(lab) for lab in labels], dtype=int)
     reference = (np.asarray(obs.stretch) == 1.0) & (np.asarray(obs.value) == 0.0)
     group = np.where(reference, -1, group)
-    names = tuple("noise" if k == "*" else f"noise[{k}]" for k in keys)
+    names = ("noise",) if len(keys) == 1 else tuple(f"noise[{k}]" for k in keys)
     counts = np.bincount(group[group >= 0], minlength=len(keys))
     if np.any(counts == 0):
         empty = [names[i] for i in np.flatnonzero(counts == 0)]
@@ -267,39 +267,49 @@ class Target:
         Constant terms (uniform and log-uniform normalisations) are dropped.
         """
         x2 = np.atleast_2d(np.asarray(x, dtype=float))
-        u = x2[:, : self.p]
         with np.errstate(all="ignore"):
-            ok = np.all((u >= self.lo) & (u <= self.hi), axis=1)  # NaN fails too
-            theta = self.problem.from_internal(u)
-            ok &= np.asarray(self.problem.in_support(theta), dtype=bool)
-            lp = np.asarray(self.problem.log_abs_det_jacobian(u), dtype=float)
-            for j, prior in self.theta_priors.items():
-                lp = lp + prior.logpdf(theta[:, j])
-            if self.noise.sampled:
-                v = x2[:, self.p :]
-                ok &= np.all((v >= self._vlo) & (v <= self._vhi), axis=1)
-                for g, prior in self._other_noise_priors:
-                    lp = lp + prior.logpdf(np.exp(v[:, g])) + v[:, g]
-        out = np.where(ok & np.isfinite(lp), lp, -np.inf)
-        return out, theta
+            return self._log_prior(x2)
+
+    def _log_prior(self, x2: Array) -> tuple[Array, Array]:
+        u = x2[:, : self.p]
+        ok = ((u >= self.lo) & (u <= self.hi)).all(axis=1)  # NaN fails too
+        theta = self.problem.from_internal(u)
+        ok &= self.problem.in_support(theta)
+        lp = self.problem.log_abs_det_jacobian(u)
+        for j, prior in self.theta_priors.items():
+            lp = lp + prior.logpdf(theta[:, j])
+        if self.noise.sampled:
+            v = x2[:, self.p :]
+            ok &= ((v >= self._vlo) & (v <= self._vhi)).all(axis=1)
+            for g, prior in self._other_noise_priors:
+                lp = lp + prior.logpdf(np.exp(v[:, g])) + v[:, g]
+        ok &= np.isfinite(lp)
+        lp[~ok] = -np.inf
+        return lp, theta
 
     def log_likelihood(self, theta: Array, log_k: Array) -> Array:
         """Gaussian log-likelihood of rows ``theta`` (m, p) with noise ``log k`` (m, G)."""
         with np.errstate(all="ignore"):
-            r = (self.problem.model(theta) - self._y) / self._sigma
-            chi2 = (r * r) @ self._indicator  # (m, G)
-            ll = -0.5 * np.sum(chi2 * np.exp(-2.0 * log_k), axis=1) - log_k @ self._counts
-        return np.where(np.isfinite(ll), ll + self._const, -np.inf)
+            return self._log_likelihood(theta, log_k)
+
+    def _log_likelihood(self, theta: Array, log_k: Array) -> Array:
+        r = (self.problem.model(theta) - self._y) / self._sigma
+        chi2 = (r * r) @ self._indicator  # (m, G)
+        ll = self._const - 0.5 * (chi2 * np.exp(-2.0 * log_k)).sum(axis=1) - log_k @ self._counts
+        ll[~np.isfinite(ll)] = -np.inf
+        return ll
 
     def __call__(self, x: Array) -> Array:
         """Log posterior (up to a constant) of a batch of walkers (m, d) -> (m,)."""
         x2 = np.atleast_2d(np.asarray(x, dtype=float))
         self.n_calls += 1
         self.n_evaluations += x2.shape[0]
-        lp, theta = self.log_prior(x2)
-        log_k = x2[:, self.p :] if self.noise.sampled else self._fixed_logk[None, :]
-        total = lp + self.log_likelihood(theta, log_k)
-        return np.where(np.isfinite(total), total, -np.inf)
+        with np.errstate(all="ignore"):
+            lp, theta = self._log_prior(x2)
+            log_k = x2[:, self.p :] if self.noise.sampled else self._fixed_logk[None, :]
+            total = lp + self._log_likelihood(theta, log_k)
+        total[np.isnan(total)] = -np.inf
+        return total
 
     def scalar(self, x: Array) -> float:
         """The same log posterior for one walker (d,) (emcee's non-vectorised interface)."""

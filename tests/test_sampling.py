@@ -1,0 +1,197 @@
+"""ogdenfit.sample end to end: start ball, reproducibility, convergence and its warning,
+HDF5 backend and resume, fitted-model files, bad options, the command line."""
+
+from __future__ import annotations
+
+import math
+import sys
+import warnings
+
+import numpy as np
+import pytest
+
+import ogdenfit as of
+from ogdenfit.cli import main
+from ogdenfit.fitting_data import as_observations
+from ogdenfit.sampling import ConvergenceWarning, sample, start_ball
+from ogdenfit.sampling_target import Target, noise_model
+
+TRUTH = of.Gent(mu=4e5, jm=40.0)
+LAM = np.linspace(1.0, 4.0, 16)
+
+
+def _data(seed=0, sigma=False):
+    y = TRUTH.nominal_stress(LAM, "uniaxial")
+    sd = 0.01 * y.max()
+    noisy = np.where(
+        LAM == 1.0, 0.0, y + sd * np.random.default_rng(seed).standard_normal(LAM.size)
+    )
+    return (LAM, noisy, np.full(LAM.size, sd)) if sigma else (LAM, noisy)
+
+
+@pytest.fixture(scope="module")
+def gent_fit():
+    return of.fit("gent", _data(), kind="uniaxial", starts=1, limit_points=False)
+
+
+def _short(res, **kw):
+    opts = dict(n_walkers=16, max_steps=200, min_steps=200, check_every=100, progress=False)
+    opts.update(kw)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        return sample(res, **opts)
+
+
+def test_same_seed_same_chain(gent_fit):
+    a = _short(gent_fit, seed=np.random.default_rng(5))
+    b = _short(gent_fit, seed=np.random.default_rng(5))
+    c = _short(gent_fit, seed=6)
+    np.testing.assert_array_equal(a.chain, b.chain)
+    np.testing.assert_array_equal(a.log_prob, b.log_prob)
+    assert not np.array_equal(a.chain, c.chain)
+    assert a.provenance["seed"] == "Generator" and c.provenance["seed"] == "6"
+
+
+def test_start_ball_is_valid_where_the_optimum_sits_on_a_stability_bound():
+    """Mooney-Rivlin fitted to neo-Hookean-like data: c01 = 0 at the optimum (its stability
+    bound). Every start is redrawn until stable, and the chain never leaves c01 >= 0."""
+    lam = np.linspace(1.1, 3.0, 12)
+    law = of.NeoHookean(mu=4e5)
+    y = law.nominal_stress(lam, "uniaxial") * (
+        1 + 0.01 * np.random.default_rng(1).standard_normal(12)
+    )
+    res = of.fit("mooney-rivlin", (lam, y), kind="uniaxial", starts=1, limit_points=False)
+    problem = res.problem
+    target = Target(problem, res.x, noise_model(problem, "fit", "all"))
+    x, redraws = start_ball(target, res.x, res.covariance, 20, np.random.default_rng(0), ball=1.0)
+    assert np.isfinite(target(x)).all()
+    assert redraws > 0  # the optimum is on the bound: about half the first draws were not stable
+    post = _short(res, max_steps=150, min_steps=150)
+    assert (post.samples["c01"] >= 0).all() and (post.samples["c10"] > 0).all()
+
+
+def test_adaptive_run_stops_when_converged(gent_fit):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ConvergenceWarning)
+        post = sample(gent_fit, n_walkers=16, progress=False, tau_rtol=0.02, seed=1)
+    c = post.convergence
+    assert c.converged and post.converged
+    assert c.n_steps > c.tau_factor * c.max_tau and c.n_steps >= 1000
+    assert c.history[-1][2] < 0.02  # tau stable between the last two checks
+    assert 0.1 < c.mean_acceptance < 0.9
+    np.testing.assert_allclose(c.ess, 16 * (c.n_steps - c.burn) / np.array(c.tau))
+    assert c.burn == math.ceil(2 * c.max_tau)
+    assert post.chain.shape[0] == len(range(c.burn, c.n_steps, c.thin))
+    assert "converged" in post.report() and "NOT CONVERGED" not in post.report()
+
+
+def test_step_budget_warns_and_says_so(gent_fit):
+    with pytest.warns(ConvergenceWarning, match="not converged.*max_steps=300"):
+        post = sample(gent_fit, n_walkers=16, max_steps=300, min_steps=100, progress=False)
+    assert not post.converged
+    assert post.convergence.n_steps == 300
+    assert "NOT CONVERGED" in post.report()
+    assert any("not converged" in w for w in post.warnings)
+
+
+def test_hdf5_resume_continues_the_same_chain(gent_fit, tmp_path):
+    pytest.importorskip("h5py")
+    whole = _short(gent_fit, max_steps=300, min_steps=300, seed=3)
+    path = tmp_path / "chain.h5"
+    first = _short(gent_fit, max_steps=150, min_steps=150, seed=3, backend=path)
+    assert first.convergence.n_steps == 150
+    with pytest.raises(ValueError, match="resume=True"):
+        _short(gent_fit, max_steps=300, min_steps=300, seed=3, backend=path)
+    resumed = _short(gent_fit, max_steps=300, min_steps=300, seed=99, backend=path, resume=True)
+    assert resumed.convergence.resumed_from == 150
+    np.testing.assert_array_equal(resumed.chain, whole.chain)  # the stored random state goes on
+    other = of.fit("gent", _data(seed=1), kind="uniaxial", starts=1, limit_points=False)
+    with pytest.raises(ValueError, match="another problem"):
+        _short(other, max_steps=300, min_steps=300, backend=path, resume=True)
+
+
+def test_backend_without_h5py_is_a_clear_error(gent_fit, tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "h5py", None)
+    with pytest.raises(ImportError, match="pip install h5py"):
+        _short(gent_fit, backend=tmp_path / "x.h5")
+
+
+def test_fitted_model_file_gives_the_same_posterior(gent_fit, tmp_path):
+    path = gent_fit.model.save(tmp_path / "m.json")
+    model = of.load_model(path)
+    a = _short(gent_fit, seed=2)
+    b = _short(model, data=as_observations(_data(), kind="uniaxial"), seed=2)
+    np.testing.assert_array_equal(a.chain, b.chain)
+    with pytest.raises(ValueError, match="needs the data"):
+        sample(model)
+    with pytest.raises(ValueError, match="only needed with a FittedModel"):
+        sample(gent_fit, _data())
+    with pytest.warns(UserWarning, match="differ from the data"):
+        _short(model, data=as_observations(_data(seed=4), kind="uniaxial"))
+
+
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        ({"n_walkers": 15}, "even"),
+        ({"n_walkers": 4}, "at least 2 x"),
+        ({"min_steps": 500, "max_steps": 100}, "must not exceed"),
+        ({"moves": "gibbs"}, "moves must be"),
+        ({"seed": None}, "seed must be"),
+        ({"noise": "fixed"}, "weighting='absolute'"),
+        ({"priors": {"mu": "uniform(1, 2)"}}, "zero posterior density"),
+        ({"priors": {"alpha": "normal(1, 1)"}}, "unknown parameter"),
+        ({"resume": True}, "needs backend"),
+        ({"tau_rtol": 2.0}, "tau_rtol"),
+    ],
+)
+def test_bad_options(gent_fit, kw, match):
+    with pytest.raises(ValueError, match=match):
+        sample(gent_fit, progress=False, **kw)
+
+
+def test_sample_rejects_other_objects():
+    with pytest.raises(TypeError, match="FitResult"):
+        sample(of.Gent(mu=1e5, jm=50.0))
+
+
+def test_cli_samples_a_saved_model(tmp_path, capsys):
+    data = of.datasets.path("treloar1944")
+    res = of.fit("neo-hookean", of.datasets.load("treloar1944"), starts=1, limit_points=False)
+    model = res.model.save(tmp_path / "nh.json")
+    out = tmp_path / "post.npz"
+    code = main(
+        [
+            "sample",
+            str(model),
+            str(data),
+            "--walkers",
+            "12",
+            "--no-progress",
+            "--out",
+            str(out),
+            "--prior",
+            "mu=lognormal(3e5, 1)",
+        ]
+    )
+    text = capsys.readouterr().out
+    assert code == 0, text
+    assert "ogdenfit posterior: neo-hookean" in text and "lognormal(300000, 1)" in text
+    post = of.load_posterior(out)
+    assert post.converged and post.names == ("mu", "noise")
+    code = main(
+        [
+            "sample",
+            str(model),
+            "treloar1944",
+            "--walkers",
+            "12",
+            "--no-progress",
+            "--max-steps",
+            "200",
+        ]
+    )
+    assert code == 1 and "NOT CONVERGED" in capsys.readouterr().out
+    assert main(["sample", str(model), "treloar1944", "--prior", "mu"]) == 2
+    assert main(["sample", str(model), "no_such_data"]) == 2
+    assert main(["sample", str(model), str(data), "--out", str(model)]) == 2
