@@ -288,6 +288,8 @@ def floors(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
                         "floor": ">= 200x faster than RK45 (no jac)",
                         "met": ratio >= 200,
                         "ratio": ratio,
+                        "other": (b["method"], b["rtol"]),
+                        "want": ("other/default", 200.0),
                         "detail": f"RK45 at rtol {b['rtol']:.0e}: {b['t_median']:.4g} s, "
                         f"err {b['err_grid']:.2g}; default {t_d:.4g} s, "
                         f"err {e_d:.2g}",
@@ -321,6 +323,8 @@ def floors(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
                         "floor": "within 3x of fastest compiled stiff solver",
                         "met": ratio <= 3,
                         "ratio": ratio,
+                        "other": (b["method"], b["rtol"]),
+                        "want": ("default/other", 3.0),
                         "detail": f"{b['method']} at rtol {b['rtol']:.0e}: "
                         f"{b['t_median']:.4g} s, err {b['err_grid']:.2g}; "
                         f"default {t_d:.4g} s (integration "
@@ -356,6 +360,37 @@ def floors(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
                 }
             )
     return out
+
+
+def confirm_floors(
+    fl: list[dict[str, Any]], contexts: dict[str, Context], budget: float, reps: int = 5
+) -> None:
+    """Re-time each floor's two contenders interleaved (A B A B ...), to cancel load drift.
+
+    The sweep measures methods minutes apart on a machine shared with other work; here the
+    default and its contender alternate, and the medians give ``ratio_confirmed``, which
+    decides ``met``.
+    """
+    for f in fl:
+        if "other" not in f or f["case"] not in contexts:
+            continue
+        ctx = contexts[f["case"]]
+        key, rtol = f["other"]
+        td, to = [], []
+        for _ in range(reps):
+            _, t = timed(BY_KEY["default"], ctx, None, budget, 1)
+            td.append(t[0])
+            _, t = timed(BY_KEY[key], ctx, rtol, budget, 1)
+            to.append(t[0])
+            if to[-1] > 10.0 and len(to) >= 3:
+                break
+        a, b = statistics.median(td), statistics.median(to)
+        kind, limit = f["want"]
+        ratio = b / a if kind == "other/default" else a / b
+        f["ratio_confirmed"] = ratio
+        f["met"] = ratio >= limit if kind == "other/default" else ratio <= limit
+        f["detail"] += f"; interleaved x{len(td)}: default {a:.4g} s, {key} {b:.4g} s"
+        logger.info("confirm %s %s: %.3g", f["case"], f["floor"], ratio)
 
 
 def matched_ratios(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -659,15 +694,17 @@ def markdown(
         "",
         "## Speed floors (ratios within this run)",
         "",
-        "| case | floor | met | ratio | detail |",
-        "|---|---|---|---|---|",
+        "| case | floor | met | ratio (sweep) | ratio (interleaved) | detail |",
+        "|---|---|---|---|---|---|",
     ]
     for f in fl:
         ratio = f.get("ratio", math.nan)
         rs = "" if ratio is None or math.isnan(ratio) else f"{ratio:.3g}"
+        rc = f.get("ratio_confirmed", math.nan)
+        rcs = "" if math.isnan(rc) else f"{rc:.3g}"
         md.append(
             f"| {f['case']} | {f['floor']} | {'yes' if f['met'] else '**no**'} | {rs} "
-            f"| {f['detail']} |"
+            f"| {rcs} | {f['detail']} |"
         )
     if matched:
         md += [
@@ -818,7 +855,9 @@ def plot(rows: list[dict[str, Any]], refs: dict[str, Reference], path: Path) -> 
             okm = np.array([r["outcome"] == "ok" for r in mr])
             c = styles[m.key]
             if m.sweep:
-                ax.plot(e, t, "-", color=c, lw=1.2, label=m.label)
+                ls = {"scipy": "-", "compiled": "--", "ogdenfit": "-"}[m.family]
+                lw = 2.4 if m.family == "ogdenfit" else 1.2
+                ax.plot(e, t, ls, color=c, lw=lw, label=m.label)
                 ax.plot(e[okm], t[okm], "o", color=c, ms=4)
                 ax.plot(e[~okm], t[~okm], "x", color=c, ms=8, mew=2)
             else:
@@ -887,6 +926,7 @@ def main(argv: list[str] | None = None) -> int:
     methods = [BY_KEY[k] for k in args.methods.split(",")]
     rows: list[dict[str, Any]] = []
     refs: dict[str, Reference] = {}
+    contexts: dict[str, Context] = {}
     t_start = time.perf_counter()
     for name in args.cases.split(","):
         case = make_case(name, n_grid=args.grid)
@@ -894,6 +934,7 @@ def main(argv: list[str] | None = None) -> int:
         warm_up(ctx)
         ref = reference(ctx)
         refs[name] = ref
+        contexts[name] = ctx
         logger.info(
             "%s reference: %s (%.3g s; floor %.2g)",
             name,
@@ -907,6 +948,7 @@ def main(argv: list[str] | None = None) -> int:
         rows += scaling(ns, ("mild", "stiff"), args.repeats, args.budget)
     prof = "" if args.no_profile else profile_default()
     fl = floors(rows)
+    confirm_floors(fl, contexts, args.budget)
     matched = matched_ratios(rows)
     out = Path(args.out)
     import datetime
