@@ -85,9 +85,10 @@ def test_adaptive_run_stops_when_converged(gent_fit):
     assert "converged" in post.report() and "NOT CONVERGED" not in post.report()
 
 
-def test_step_budget_warns_and_says_so(gent_fit):
+def test_step_budget_warns_and_says_so(gent_fit, capsys):
     with pytest.warns(ConvergenceWarning, match="not converged.*max_steps=300"):
-        post = sample(gent_fit, n_walkers=16, max_steps=300, min_steps=100, progress=False)
+        post = sample(gent_fit, n_walkers=16, max_steps=300, min_steps=100, progress=True)
+    assert "sampling" in capsys.readouterr().err  # the tqdm bar
     assert not post.converged
     assert post.convergence.n_steps == 300
     assert "NOT CONVERGED" in post.report()
@@ -105,6 +106,9 @@ def test_hdf5_resume_continues_the_same_chain(gent_fit, tmp_path):
     resumed = _short(gent_fit, max_steps=300, min_steps=300, seed=99, backend=path, resume=True)
     assert resumed.convergence.resumed_from == 150
     np.testing.assert_array_equal(resumed.chain, whole.chain)  # the stored random state goes on
+    again = _short(gent_fit, max_steps=300, min_steps=300, backend=path, resume=True)
+    assert again.convergence.n_steps == 300  # budget already used: the stored chain as it is
+    np.testing.assert_array_equal(again.chain, whole.chain)
     other = of.fit("gent", _data(seed=1), kind="uniaxial", starts=1, limit_points=False)
     with pytest.raises(ValueError, match="another problem"):
         _short(other, max_steps=300, min_steps=300, backend=path, resume=True)

@@ -622,7 +622,8 @@ class Posterior:
             ax.plot(pts["stretch"], pts["data_Pa"] * scale, "o", ms=3, color="k", label="data")
         what = kind or ("inflation" if self.layout.inflation_chambers else str(self.data.kind[0]))
         ax.set_xlabel("stretch")
-        ax.set_ylabel(f"{'pressure' if what == 'inflation' else what + ' stress'} [{unit}]")
+        quantity = "pressure" if what == "inflation" else f"{what} nominal stress"
+        ax.set_ylabel(f"{quantity} [{unit}]")
         ax.legend(fontsize=8)
         ax.grid(True, alpha=0.3)
         return ax

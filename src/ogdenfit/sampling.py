@@ -575,6 +575,8 @@ def sample_problem(
     done = resumed_from
     converged = False
     buffer = _Growing()
+    if resumed_from:  # the stored steps count towards the chain and its budget
+        buffer.extend(_physical_chain(target, sampler.get_chain()))
     final_tau = None
     try:
         while done < max_steps:
@@ -608,6 +610,8 @@ def sample_problem(
 
     log_prob = sampler.get_log_prob()
     acceptance = np.asarray(sampler.acceptance_fraction, dtype=float)
+    if buffer.size == 0:
+        raise ValueError(f"no steps were run (max_steps={max_steps})")
     phys = buffer.view()
     n_steps = phys.shape[0]
     tau = final_tau if final_tau is not None else integrated_time(phys)
