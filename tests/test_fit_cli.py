@@ -5,10 +5,12 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import ogdenfit as of
 from ogdenfit.cli import main
+from test_fit_synth import ogden_tension
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "treloar1944.csv"
 
@@ -45,9 +47,46 @@ def test_bundled_dataset_by_name_with_fixed_exponents(capsys):
     assert "alpha_1" in text and "fixed" in text and "c[C]" in text
 
 
+def test_own_file_in_kpa_with_radius_mm_end_to_end(tmp_path, capsys):
+    """The user path: a CSV with radius_mm and kPa columns, r0/d0 on the command line as
+    quantities, --out, load_model, Chamber: the limit points are the fit's, and near the
+    truth the file was made from (closed form, not the library's law)."""
+    r0, d0, mu, alpha = 0.012, 3.2e-4, (4e5, 7e3), (1.3, 5.0)
+    rng = np.random.default_rng(5)
+    lam = np.linspace(1.0, 3.8, 40)
+    p = d0 / r0 * ogden_tension(lam, mu, alpha) + 20.0 * rng.standard_normal(lam.size)
+    csv = tmp_path / "my_balloon.csv"
+    rows = [f"{12.0 * x:.4f},{y / 1e3:.5f}" for x, y in zip(lam, p, strict=True)]
+    csv.write_text("radius_mm,pressure_kPa\n" + "\n".join(rows) + "\n")
+    out = tmp_path / "model.json"
+    argv = ["fit", str(csv), "--law", "ogden2", "--starts", "3", "--out", str(out)]
+    assert main([*argv, "--d0", "0.32 mm"]) == 2  # r0 is needed to read the radius
+    assert "needs the stress-free radius r0" in capsys.readouterr().err
+    assert main([*argv, "--r0", "12 mm", "--d0", "0.32 mm"]) == 0
+    assert "converged" in capsys.readouterr().out
+    model = of.load_model(out)
+    assert model.geometry == {"my_balloon": (pytest.approx(r0), pytest.approx(d0))}
+    data = of.load_calibration(csv, r0=r0, d0=d0)
+    direct = of.fit("ogden2", data, starts=3)
+    lp = of.Chamber(model, r0=r0, d0=d0).limit_points()
+    est = direct.limit_points[0]
+    assert lp.lam_a == pytest.approx(est.lam_a, rel=1e-9)
+    assert lp.p_b == pytest.approx(est.p_b, rel=1e-9)
+    truth = of.Chamber(of.Ogden(mu=mu, alpha=alpha), r0=r0, d0=d0).limit_points()
+    assert abs(lp.lam_a - truth.lam_a) < 4 * est.lam_a_err
+    assert abs(lp.p_a - truth.p_a) < 4 * est.p_a_err
+
+
 def test_bad_input_exit_code_and_messages(tmp_path, capsys):
-    assert main(["fit", str(tmp_path / "nope.csv")]) == 2
-    assert "no bundled dataset of that name" in capsys.readouterr().err
+    (tmp_path / "balloon.csv").write_text("stretch,pressure [kPa]\n1,0\n")
+    assert main(["fit", str(tmp_path / "baloon.csv")]) == 2
+    err = capsys.readouterr().err
+    assert "does not exist; files with similar names" in err and "balloon.csv" in err
+    assert "nor is" in err and "treloar1944" in err
+    assert main(["fit", "chain2_slow"]) == 2
+    assert "recorded trajectory, not calibration data" in capsys.readouterr().err
+    assert main(["fit", str(DATA), "--r0", "12 kPa"]) == 2
+    assert "--r0=12 kilopascal has the wrong dimensions" in capsys.readouterr().err
     assert main(["fit", str(DATA), "--fix", "alpha_1"]) == 2
     assert "--fix needs NAME=VALUE" in capsys.readouterr().err
     copy = tmp_path / "t.csv"

@@ -39,8 +39,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--max-nfev", type=int, help="evaluation budget of each local fit (default: scipy's)"
     )
-    p.add_argument("--r0", type=float, help="stress-free radius of every chamber, m")
-    p.add_argument("--d0", type=float, help="stress-free wall thickness of every chamber, m")
+    p.add_argument(
+        "--r0",
+        help="stress-free radius of every chamber: metres or a quantity such as '12 mm' "
+        "(needed to turn a radius/diameter/volume column into a stretch)",
+    )
+    p.add_argument(
+        "--d0", help="stress-free wall thickness of every chamber: metres or e.g. '0.3 mm'"
+    )
     p.add_argument("--kind", help="test kind when the file has no kind column")
     p.add_argument("--reference", help="reference chamber (c = 0)")
     p.add_argument("--no-asymmetry", action="store_true", help="no per-chamber asymmetry factors")
@@ -71,20 +77,42 @@ def _fixed(items: list[str]) -> dict[str, float]:
     return out
 
 
-def _load(data: str, kind: str | None):
+def _length(text: str | None, option: str) -> float | None:
+    """``--r0``/``--d0``: a number in metres or a quantity string such as ``"12 mm"``."""
+    if text is None:
+        return None
+    from ogdenfit.data.units import quantity_to_si
+
+    try:
+        value = float(text)
+    except ValueError:
+        value = quantity_to_si(text, "length", option)
+    if not value > 0:
+        raise ValueError(f"{option} must be > 0; got {text!r}")
+    return value
+
+
+def _load(
+    data: str, kind: str | None, *, r0: float | None = None, d0: float | None = None
+) -> object:
+    """A calibration file (read with the chamber geometry, if given) or a bundled dataset."""
     from ogdenfit import datasets
     from ogdenfit.data import load_calibration
+    from ogdenfit.data.table import missing_file_error
 
     if os.path.exists(data):
-        return load_calibration(data, kind=kind)
-    try:
-        known = datasets.names()
-    except Exception:  # pragma: no cover - datasets module always present
-        known = []
+        return load_calibration(data, kind=kind, r0=r0, d0=d0)
+    known = [n for n in datasets.names() if datasets.info(n).kind == "calibration"]
     if data in known:
         return datasets.load(data)
+    if data in datasets.names():
+        raise ValueError(
+            f"bundled dataset {data!r} is a recorded trajectory, not calibration data; "
+            f"calibration datasets: {', '.join(known)}"
+        )
     raise FileNotFoundError(
-        f"no file {data!r} and no bundled dataset of that name (bundled: {', '.join(known)})"
+        f"{missing_file_error(Path(data))}; nor is {data!r} a bundled calibration dataset "
+        f"({', '.join(known)})"
     )
 
 
@@ -92,7 +120,9 @@ def run(args: argparse.Namespace) -> int:
     """Fit, print the report, optionally save the model; 0 converged, 1 not converged."""
     from ogdenfit.fitting import fit
 
-    data = _load(args.data, args.kind)
+    r0 = _length(args.r0, "--r0")
+    d0 = _length(args.d0, "--d0")
+    data = _load(args.data, args.kind, r0=r0, d0=d0)
     if (
         args.out
         and os.path.exists(args.data)
@@ -106,8 +136,8 @@ def run(args: argparse.Namespace) -> int:
         branches=args.branches,
         starts=args.starts,
         seed=args.seed,
-        r0=args.r0,
-        d0=args.d0,
+        r0=r0,
+        d0=d0,
         reference=args.reference,
         asymmetry=False if args.no_asymmetry else "auto",
         per_chamber_law=args.per_chamber_law,

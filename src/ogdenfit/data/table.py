@@ -165,7 +165,8 @@ def _decode(data: bytes, name: str) -> str:
         return data.decode("latin-1")
 
 
-def _missing_file(path: Path) -> FileNotFoundError:
+def missing_file_error(path: Path) -> FileNotFoundError:
+    """The error for a data file that does not exist (names similar files in its folder)."""
     parent = path.parent if str(path.parent) else Path(".")
     hint = ""
     if parent.is_dir():
@@ -417,7 +418,7 @@ def read_table(
     path = Path(source)
     name = str(source)
     if not path.exists():
-        raise _missing_file(path)
+        raise missing_file_error(path)
     if path.is_dir():
         raise DataError(f"{name!r} is a folder, not a data file")
     if path.suffix.lower() in _EXCEL_ENGINES:
