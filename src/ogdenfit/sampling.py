@@ -48,7 +48,7 @@ logger = logging.getLogger(__name__)
 
 Array = NDArray[np.float64]
 
-__all__ = ["sample", "ConvergenceWarning", "problem_from_model"]
+__all__ = ["sample", "sample_problem", "start_ball", "ConvergenceWarning", "problem_from_model"]
 
 #: name of the group in HDF5 files written by :func:`sample`
 HDF_GROUP = "ogdenfit"
