@@ -119,7 +119,9 @@ def test_missing_or_infinite_values_raise_or_drop_with_warning(
     line_no = h + 1 + 10
     f = _broken(tmp_path, BALLOONS, lambda ls: _set_cell(ls, line_no, 5, cell))
     with pytest.raises(
-        DataError, match=rf"{reason}.*'pressure \[kPa\]' at line {line_no}\b.*drop_invalid"
+        DataError,
+        match=rf"^{re.escape(str(f))}: {reason}.*'pressure \[kPa\]' at line {line_no} "
+        rf"\({re.escape(repr(cell))}\).*drop_invalid",
     ):
         of.load_calibration(f)
     with pytest.warns(DataWarning, match=rf"dropped 1 of 324 rows: {reason}.*line {line_no}\b"):
@@ -130,12 +132,14 @@ def test_missing_or_infinite_values_raise_or_drop_with_warning(
 def test_non_positive_stretch_and_diameter(tmp_path: Path) -> None:
     h = _header_index(_lines(TRELOAR))
     f = _broken(tmp_path, TRELOAR, lambda ls: _set_cell(ls, h + 3, 1, "-1.02"))
-    with pytest.raises(DataError, match=rf"value <= 0 in column 'stretch' at line {h + 3}\b"):
+    with pytest.raises(
+        DataError, match=rf"value <= 0 in column 'stretch' at line {h + 3} \('-1.02'\)"
+    ):
         of.load_calibration(f)
     hb = _header_index(_lines(BALLOONS))
     g = _broken(tmp_path, BALLOONS, lambda ls: _set_cell(ls, hb + 4, 4, "0"), "b.csv")
     with pytest.raises(
-        DataError, match=rf"value <= 0 in column 'diameter \[mm\]' at line {hb + 4}\b"
+        DataError, match=rf"value <= 0 in column 'diameter \[mm\]' at line {hb + 4} \('0'\)"
     ):
         of.load_calibration(g)
 
@@ -161,14 +165,21 @@ def test_unknown_unit_in_header(tmp_path: Path) -> None:
         h = _header_index(lines)
         lines[h] = lines[h].replace("pressure [kPa]", "pressure [kPaa]")
 
-    with pytest.raises(DataError, match=r"unknown unit 'kPaa'.*did you mean 'kPa'"):
-        of.load_calibration(_broken(tmp_path, BALLOONS, edit))
+    broken = _broken(tmp_path, BALLOONS, edit)
+    with pytest.raises(
+        DataError,
+        match=rf"^{re.escape(str(broken))}: column 'pressure \[kPaa\]': unknown unit 'kPaa'.*"
+        "did you mean 'kPa'",
+    ):
+        of.load_calibration(broken)
 
 
 def test_unit_of_the_wrong_kind(tmp_path: Path) -> None:
     src = _recording(tmp_path)
     src.write_text(src.read_text().replace("inflow [m^3/s]", "inflow [mL]"))
-    with pytest.raises(DataError, match=r"'inflow \[mL\]'.*volume.*pump_volume"):
+    with pytest.raises(
+        DataError, match=rf"^{re.escape(str(src))}: column 'inflow \[mL\]'.*volume.*pump_volume"
+    ):
         of.load_recording(src)
 
 

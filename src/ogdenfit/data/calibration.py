@@ -456,7 +456,7 @@ def _geometry_column(
     if bad.any():
         raise DataError(
             f"{table.name}, column {m.header!r}: {m.key} must be finite and > 0 at "
-            f"{list_rows(table.where(bad))}"
+            f"{list_rows(table.where(bad, m.header))}"
         )
     out: dict[str, float] = {}
     for cid in dict.fromkeys(ids[keep]):
@@ -494,7 +494,7 @@ def _text_column(
     table: RawTable, m: Match, problems: RowProblems, what: str
 ) -> NDArray[np.object_]:
     values = table.text(m.header)
-    problems.add(values == "", f"empty {what} in column {m.header!r}")
+    problems.add(values == "", f"empty {what} in column {m.header!r}", m.header)
     return values
 
 
@@ -714,9 +714,11 @@ def _load_one(
         sigma = table.numeric(sm.header, decimal=decimal) * scale_to_si(
             unit, "pressure", what=f"column {sm.header!r} of {name}"
         )
-        problems.add(np.isinf(sigma), f"infinite sigma in column {sm.header!r}")
+        problems.add(np.isinf(sigma), f"infinite sigma in column {sm.header!r}", sm.header)
         with np.errstate(invalid="ignore"):
-            problems.add(np.isfinite(sigma) & (sigma <= 0), f"sigma <= 0 in column {sm.header!r}")
+            problems.add(
+                np.isfinite(sigma) & (sigma <= 0), f"sigma <= 0 in column {sm.header!r}", sm.header
+            )
         n_missing = int(np.isnan(sigma).sum())
         if n_missing:
             logger.info("%s: %d rows without sigma (kept, sigma_Pa = NaN)", name, n_missing)
@@ -762,7 +764,7 @@ def _load_one(
         if bad.any():
             raise DataError(
                 f"{name}, column {gm.header!r}: strain <= -1 (stretch <= 0) at "
-                f"{list_rows(table.where(bad))}"
+                f"{list_rows(table.where(bad, gm.header))}"
             )
     else:
         need = [c for c in ids_kept if c not in r0_map]

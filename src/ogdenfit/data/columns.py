@@ -245,7 +245,10 @@ def resolve_columns(
                 f"columns={{{key!r}: {header!r}}}: no column {header!r} in {source}; "
                 f"columns present: {_present(headers)}{_close(header, headers)}"
             )
-        m = _explicit(header, spec, index)
+        try:
+            m = _explicit(header, spec, index)
+        except DataError as exc:
+            raise DataError(f"{source}: {exc}") from None
         matched[m.name] = m
         used.add(header)
 
@@ -253,7 +256,10 @@ def resolve_columns(
     for header in headers:
         if header in used:
             continue
-        m, near = _match_one(header, specs)
+        try:
+            m, near = _match_one(header, specs)
+        except DataError as exc:  # a bracketed unit that is wrong: name the file too
+            raise DataError(f"{source}: {exc}") from None
         notes.extend(near)
         if m is None:
             unused.append(header)
@@ -284,7 +290,7 @@ def resolve_columns(
         for m in targets:
             fam, problem = _family(unit, by_key[m.key])
             if problem is not None:
-                raise DataError(f"units={{{key!r}: {unit!r}}}: {problem}")
+                raise DataError(f"{source}: units={{{key!r}: {unit!r}}}: {problem}")
             if m.unit is not None and not _same_unit(m.unit, unit):
                 raise DataError(
                     f"{source}: column {m.header!r} says unit {m.unit!r} but "

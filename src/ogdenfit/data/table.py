@@ -89,9 +89,18 @@ class RawTable:
     def __len__(self) -> int:
         return len(self.labels)
 
-    def where(self, mask: NDArray[np.bool_]) -> list[str]:
-        """Labels of the rows selected by a boolean mask."""
-        return [str(x) for x in self.labels[np.asarray(mask, dtype=bool)]]
+    def where(self, mask: NDArray[np.bool_], header: str | None = None) -> list[str]:
+        """Labels of the rows selected by a boolean mask.
+
+        With ``header``, each label carries that column's cell as read from the source, e.g.
+        ``"line 7 ('-13.1')"``, so that a message shows the offending value.
+        """
+        sel = np.asarray(mask, dtype=bool)
+        labels = [str(x) for x in self.labels[sel]]
+        if header is None or header not in self.cells:
+            return labels
+        cells = self.cells[header][sel]
+        return [f"{lab} ({_cell_text(v)})" for lab, v in zip(labels, cells, strict=True)]
 
     def numeric(self, header: str, *, decimal: str = ".") -> NDArray[np.float64]:
         """Column ``header`` as floats; missing cells (empty, ``nan``, ``n/a``, ...) are NaN.
@@ -151,6 +160,15 @@ class RawTable:
             else:
                 out.append(str(v).strip())
         return np.array(out, dtype=object)
+
+
+def _cell_text(value: Any) -> str:
+    """A cell as it was read: text quoted (``'-13.1'``, ``''``), numbers as numbers."""
+    if isinstance(value, str):
+        return repr(value.strip())
+    if isinstance(value, (float, np.floating)):
+        return f"{float(value):.10g}"
+    return repr(value)
 
 
 def _sha256(data: bytes) -> str:

@@ -23,23 +23,28 @@ class RowProblems:
     """Bad rows found so far, each with a reason (collected, then :meth:`resolve` d)."""
 
     table: RawTable
-    reasons: list[tuple[str, NDArray[np.bool_]]] = field(default_factory=list)
+    reasons: list[tuple[str, NDArray[np.bool_], str | None]] = field(default_factory=list)
 
-    def add(self, mask: NDArray[np.bool_], reason: str) -> None:
-        """Record that the rows in ``mask`` are bad because of ``reason``."""
+    def add(self, mask: NDArray[np.bool_], reason: str, header: str | None = None) -> None:
+        """Record that the rows in ``mask`` are bad because of ``reason``.
+
+        With ``header`` the message shows each row's cell of that column as read.
+        """
         mask = np.asarray(mask, dtype=bool)
         if mask.any():
-            self.reasons.append((reason, mask))
+            self.reasons.append((reason, mask, header))
 
     def check_values(
         self, values: NDArray[np.float64], header: str, *, positive: bool = False
     ) -> None:
         """Flag missing (NaN), infinite and, if ``positive``, non-positive values of a column."""
-        self.add(np.isnan(values), f"empty or NaN cell in column {header!r}")
-        self.add(np.isinf(values), f"infinite value in column {header!r}")
+        self.add(np.isnan(values), f"empty or NaN cell in column {header!r}", header)
+        self.add(np.isinf(values), f"infinite value in column {header!r}", header)
         if positive:
             with np.errstate(invalid="ignore"):
-                self.add(np.isfinite(values) & (values <= 0), f"value <= 0 in column {header!r}")
+                self.add(
+                    np.isfinite(values) & (values <= 0), f"value <= 0 in column {header!r}", header
+                )
 
     def resolve(self, drop_invalid: bool) -> NDArray[np.bool_]:
         """Raise a :class:`DataError` listing every problem, or drop the rows with a warning.
@@ -54,8 +59,8 @@ class RowProblems:
         if not self.reasons:
             return keep
         parts = []
-        for reason, mask in self.reasons:
-            labels = self.table.where(mask)
+        for reason, mask, header in self.reasons:
+            labels = self.table.where(mask, header)
             parts.append(f"{reason} at {list_rows(labels)}")
             keep &= ~mask
         text = "; ".join(parts)
