@@ -35,17 +35,13 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
-from ogdenfit.data.columns import Match, Spec, missing_message, resolve_columns
+from ogdenfit.data.columns import Match, Spec, missing_message, require_unit, resolve_columns
 from ogdenfit.data.errors import DataError, list_rows, warn
+from ogdenfit.data.geometry import GEOMETRY_FAMILY, NEEDS_R0, stretch_from_geometry
 from ogdenfit.data.sources import SourceInfo, sources_from_meta
 from ogdenfit.data.table import RawTable, read_table
 from ogdenfit.data.units import quantity_to_si, scale_to_si
-from ogdenfit.data.validation import (
-    DuplicatePolicy,
-    RowProblems,
-    apply_duplicate_policy,
-    find_duplicates,
-)
+from ogdenfit.data.validation import DuplicatePolicy, RowProblems, unique_rows
 from ogdenfit.data.vocab import BRANCHES, KINDS, canonical_branch, canonical_kind
 from ogdenfit.data.writing import write_csv
 
@@ -66,7 +62,7 @@ CALIBRATION_COLUMNS: tuple[str, ...] = (
 #: headers used by :meth:`CalibrationData.to_csv`
 _CSV_HEADERS = {"value_Pa": "value [Pa]", "sigma_Pa": "sigma [Pa]"}
 
-_GEOMETRY = ("stretch", "strain", "radius", "diameter", "circumference", "volume")
+_GEOMETRY = tuple(GEOMETRY_FAMILY)  # in order of preference when a file has several
 _VALUES = ("pressure", "nominal_stress", "value")
 
 SPECS: tuple[Spec, ...] = (
@@ -360,7 +356,6 @@ class CalibrationData:
         ``load_calibration(path)`` gives back equal data. The file is written atomically
         and never over one of the sources.
         """
-        _refuse_overwrite(path, self._sources)
         meta = {
             "format": "ogdenfit-calibration",
             "version": 1,
@@ -368,14 +363,13 @@ class CalibrationData:
             "chambers": {cid: info.to_dict() for cid, info in self._chambers.items()},
             "sources": [s.to_dict() for s in self._sources],
         }
-        comments = [f"source: {s.name} (sha256 {s.sha256})" for s in self._sources]
         return write_csv(
             path,
             self._frame,
             _CSV_HEADERS,
             title=f"ogdenfit calibration data {self._name!r}: tidy, SI units",
             meta=meta,
-            comments=comments,
+            sources=self._sources,
         )
 
     def equals(self, other: object) -> bool:
@@ -385,16 +379,6 @@ class CalibrationData:
         return self._frame.equals(other._frame) and {
             k: (v.r0, v.d0) for k, v in self._chambers.items()
         } == {k: (v.r0, v.d0) for k, v in other._chambers.items()}
-
-
-def _refuse_overwrite(path: str | os.PathLike[str], sources: Sequence[SourceInfo]) -> None:
-    target = Path(path).resolve()
-    for s in sources:
-        try:
-            if Path(s.name).resolve() == target:
-                raise ValueError(f"refusing to overwrite the input file {s.name!r}")
-        except OSError:
-            continue
 
 
 def _merge_info(a: ChamberInfo | None, b: ChamberInfo) -> ChamberInfo:
@@ -444,13 +428,8 @@ def _geometry_column(
     """Per-chamber constant read from an r0/d0 column (must not vary within a chamber)."""
     if m is None:
         return {}
-    if m.unit is None:
-        raise DataError(
-            f"{table.name}: column {m.header!r} has no unit; write it like '{m.key} [mm]' "
-            f"or pass units={{{m.key!r}: 'mm'}}"
-        )
     values = table.numeric(m.header, decimal=decimal) * scale_to_si(
-        m.unit, "length", what=f"column {m.header!r} of {table.name}"
+        require_unit(m, table.name, "length"), "length", what=f"column {m.header!r} of {table.name}"
     )
     bad = keep & np.isfinite(values) & (values <= 0) | keep & np.isinf(values)
     if bad.any():
@@ -521,7 +500,11 @@ def _canonical_column(
 
 
 def _detect_branches(
-    table: RawTable, ids: NDArray[np.object_], kinds: NDArray[np.object_], lam: NDArray[np.float64]
+    name: str,
+    labels: NDArray[np.str_],
+    ids: NDArray[np.object_],
+    kinds: NDArray[np.object_],
+    lam: NDArray[np.float64],
 ) -> NDArray[np.object_]:
     """Loading up to (and including) the largest stretch of each (chamber, kind); unloading after.
 
@@ -544,14 +527,14 @@ def _detect_branches(
                 rise = float(np.max(after - np.minimum.accumulate(after)))
                 if max(drop, rise) > 0.1 * span:
                     warn(
-                        f"{table.name}: chamber {cid!r} ({kind}): the stretch sequence looks like "
+                        f"{name}: chamber {cid!r} ({kind}): the stretch sequence looks like "
                         "more than one load cycle; branches were set as loading up to the largest "
-                        f"stretch ({table.labels[idx[peak]]}) and unloading after it. Add a "
+                        f"stretch ({labels[idx[peak]]}) and unloading after it. Add a "
                         "branch column (loading/unloading) to label cycles yourself"
                     )
             logger.info(
                 "%s: chamber %r (%s): %d loading, %d unloading points (from the stretch sequence)",
-                table.name,
+                name,
                 cid,
                 kind,
                 peak + 1,
@@ -606,13 +589,8 @@ def _load_one(
             "column"
         )
     vm = matched[vkeys[0]]
-    if vm.unit is None:
-        raise DataError(
-            f"{name}: column {vm.header!r} has no unit; write it in the header, e.g. "
-            f"'{vm.key} [kPa]', or pass units={{{vm.key!r}: 'kPa'}}"
-        )
     value = table.numeric(vm.header, decimal=decimal) * scale_to_si(
-        vm.unit, "pressure", what=f"column {vm.header!r} of {name}"
+        require_unit(vm, name, "pressure"), "pressure", what=f"column {vm.header!r} of {name}"
     )
     problems.check_values(value, vm.header)
 
@@ -682,20 +660,11 @@ def _load_one(
             matched[other].header,
             gm.header,
         )
-    family = {
-        "radius": "length",
-        "diameter": "length",
-        "circumference": "length",
-        "volume": "volume",
-    }.get(gm.key, "dimensionless")
-    if gm.unit is None and family != "dimensionless":
-        raise DataError(
-            f"{name}: column {gm.header!r} has no unit; write it like '{gm.key} [mm]' or pass "
-            f"units={{{gm.key!r}: 'mm'}}"
-        )
+    family = GEOMETRY_FAMILY[gm.key]
     geom = table.numeric(gm.header, decimal=decimal)
-    if gm.unit is not None:
-        geom = geom * scale_to_si(gm.unit, family, what=f"column {gm.header!r} of {name}")
+    if family != "dimensionless" or gm.unit is not None:  # a stretch needs no unit
+        unit = require_unit(gm, name, family)
+        geom = geom * scale_to_si(unit, family, what=f"column {gm.header!r} of {name}")
     problems.check_values(geom, gm.header, positive=gm.key != "strain")
 
     # ---- sigma
@@ -755,18 +724,8 @@ def _load_one(
         {k: v["d0_m"] for k, v in meta_ch.items() if v.get("d0_m") is not None},
     )
 
-    lam = np.full(n, np.nan)
-    if gm.key == "stretch":
-        lam = geom
-    elif gm.key == "strain":
-        lam = 1.0 + geom
-        bad = keep & ~(lam > 0)
-        if bad.any():
-            raise DataError(
-                f"{name}, column {gm.header!r}: strain <= -1 (stretch <= 0) at "
-                f"{list_rows(table.where(bad, gm.header))}"
-            )
-    else:
+    r0_rows = None
+    if gm.key in NEEDS_R0:
         need = [c for c in ids_kept if c not in r0_map]
         if need:
             raise DataError(
@@ -775,30 +734,23 @@ def _load_one(
                 "r0=0.01 (m), r0='10 mm' or r0={'A': '10 mm', ...}, or add an 'r0 [mm]' column"
             )
         r0_rows = np.array([r0_map.get(c, np.nan) for c in ids], dtype=float)
-        if gm.key == "radius":
-            lam = geom / r0_rows
-        elif gm.key == "diameter":
-            lam = geom / (2.0 * r0_rows)
-        elif gm.key == "circumference":
-            lam = geom / (2.0 * np.pi * r0_rows)
-        else:  # volume of a sphere, V = 4/3 pi r0^3 lam^3
-            lam = np.cbrt(geom / (4.0 / 3.0 * np.pi * r0_rows**3))
+    lam = stretch_from_geometry(gm.key, geom, r0_rows)
+    if gm.key == "strain":
+        bad = keep & ~(lam > 0)
+        if bad.any():
+            raise DataError(
+                f"{name}, column {gm.header!r}: strain <= -1 (stretch <= 0) at "
+                f"{list_rows(table.where(bad, gm.header))}"
+            )
 
     # ---- duplicates (before branch detection, so that a repeated peak row is caught)
-    idx = np.flatnonzero(keep)
-    cols = [ids[idx], kinds[idx], lam[idx], value[idx], sigma[idx]]
-    if branches is not None:
-        cols.append(branches[idx])
-    dup, first = find_duplicates(cols)
-    sub = RawTable(name, None, (), None, (), {}, table.labels[idx])
-    keep_dup = apply_duplicate_policy(sub, dup, first, duplicates)
-    idx = idx[keep_dup]
+    cols = [ids, kinds, lam, value, sigma] + ([branches] if branches is not None else [])
+    idx = unique_rows(table, keep, cols, duplicates)
 
     ids, kinds, lam, value, sigma = ids[idx], kinds[idx], lam[idx], value[idx], sigma[idx]
     labels = table.labels[idx]
     if branches is None:
-        sub = RawTable(name, None, (), None, (), {}, labels)
-        branches = _detect_branches(sub, ids, kinds, lam)
+        branches = _detect_branches(name, labels, ids, kinds, lam)
     else:
         branches = branches[idx]
 

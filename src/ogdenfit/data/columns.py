@@ -18,9 +18,9 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 from ogdenfit.data.errors import DataError
-from ogdenfit.data.units import family_of, parse_unit
+from ogdenfit.data.units import EXAMPLE_UNIT, family_of, parse_unit
 
-__all__ = ["Spec", "Match", "split_header", "resolve_columns", "normalise"]
+__all__ = ["Spec", "Match", "split_header", "resolve_columns", "normalise", "require_unit"]
 
 _SEP = r"[\s_\-]+"
 
@@ -76,6 +76,21 @@ class Match:
     def name(self) -> str:
         """Key with the chamber number for indexed columns (``"stretch_2"``)."""
         return self.key if self.index is None else f"{self.key}_{self.index}"
+
+
+def require_unit(m: Match, source: str, family: str) -> str:
+    """The unit of a matched numeric column; a :class:`DataError` when it has none.
+
+    A unit is never guessed: the message shows how to write one (``'radius_1 [mm]'``) or
+    pass it (``units={'radius': 'mm'}``).
+    """
+    if m.unit is None:
+        unit = EXAMPLE_UNIT[family]
+        raise DataError(
+            f"{source}: column {m.header!r} has no unit; write it in the header, e.g. "
+            f"'{m.name} [{unit}]', or pass units={{{m.key!r}: {unit!r}}}"
+        )
+    return m.unit
 
 
 def normalise(text: str) -> str:

@@ -22,7 +22,6 @@ ends. Noise in V is therefore amplified by about 1/dt; smooth it yourself first 
 from __future__ import annotations
 
 import logging
-import math
 import os
 import re
 from collections.abc import Mapping, Sequence
@@ -33,18 +32,13 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
-from ogdenfit.data.calibration import _refuse_overwrite
-from ogdenfit.data.columns import Match, Spec, missing_message, resolve_columns
+from ogdenfit.data.columns import Match, Spec, missing_message, require_unit, resolve_columns
 from ogdenfit.data.errors import DataError, list_rows
+from ogdenfit.data.geometry import GEOMETRY_FAMILY, stretch_from_geometry
 from ogdenfit.data.sources import SourceInfo, sources_from_meta
-from ogdenfit.data.table import RawTable, read_table
+from ogdenfit.data.table import read_table
 from ogdenfit.data.units import quantity_to_si, scale_to_si
-from ogdenfit.data.validation import (
-    DuplicatePolicy,
-    RowProblems,
-    apply_duplicate_policy,
-    find_duplicates,
-)
+from ogdenfit.data.validation import DuplicatePolicy, RowProblems, unique_rows
 from ogdenfit.data.writing import write_csv
 
 __all__ = ["Recording", "load_recording", "INFLOW_SOURCES"]
@@ -295,7 +289,6 @@ class Recording:
         Metadata (r0, density, inflow source, sources) travels in a ``# ogdenfit-meta`` line;
         ``load_recording(path)`` gives back equal data. Written atomically, never over a source.
         """
-        _refuse_overwrite(path, self._sources)
         headers = {
             "time_s": "time [s]",
             "inflow_m3_s": "inflow [m^3/s]",
@@ -312,14 +305,13 @@ class Recording:
             "inflow_source": self._inflow_source,
             "sources": [s.to_dict() for s in self._sources],
         }
-        comments = [f"source: {s.name} (sha256 {s.sha256})" for s in self._sources]
         return write_csv(
             path,
             self._frame,
             headers,
             title=f"ogdenfit recording {self._name!r}: tidy, SI units",
             meta=meta,
-            comments=comments,
+            sources=self._sources,
         )
 
 
@@ -347,15 +339,6 @@ def _r0_arg(value: Any, n: int) -> list[float | None]:
         if v is not None and v <= 0:
             raise DataError(f"r0 of chamber {i} must be > 0; got {v} m")
     return out
-
-
-def _needs_unit(m: Match, name: str, example: str) -> str:
-    if m.unit is None:
-        raise DataError(
-            f"{name}: column {m.header!r} has no unit; write it like '{example}' or pass "
-            f"units={{{m.key!r}: '{example.split('[')[1].rstrip(']')}'}}"
-        )
-    return m.unit
 
 
 def load_recording(
@@ -436,7 +419,7 @@ def load_recording(
         )
     tm = matched["time"]
     t = table.numeric(tm.header, decimal=decimal) * scale_to_si(
-        _needs_unit(tm, tname, "time [s]"), "time", what=f"column {tm.header!r} of {tname}"
+        require_unit(tm, tname, "time"), "time", what=f"column {tm.header!r} of {tname}"
     )
     problems.check_values(t, tm.header)
 
@@ -473,7 +456,7 @@ def load_recording(
 
     inflow = pump = None
     if fm is not None:
-        unit = _needs_unit(fm, tname, "inflow [mL/min]")
+        unit = require_unit(fm, tname, "volume_rate")
         fam = fm.family
         inflow = table.numeric(fm.header, decimal=decimal) * scale_to_si(
             unit, fam or "volume_rate", what=f"column {fm.header!r} of {tname}"
@@ -485,7 +468,7 @@ def load_recording(
         else:
             inflow_source = "volume_rate"
     if pm is not None:
-        unit = _needs_unit(pm, tname, "pump_volume [mL]")
+        unit = require_unit(pm, tname, "volume")
         pump = table.numeric(pm.header, decimal=decimal) * scale_to_si(
             unit, pm.family or "volume", what=f"column {pm.header!r} of {tname}"
         )
@@ -545,41 +528,26 @@ def load_recording(
                     i,
                     gm.header,
                 )
-        family = (
-            "dimensionless"
-            if gm.key == "stretch"
-            else ("volume" if gm.key == "volume" else "length")
-        )
+        family = GEOMETRY_FAMILY[gm.key]
         values = table.numeric(gm.header, decimal=decimal)
-        if gm.key != "stretch":
-            values = values * scale_to_si(
-                _needs_unit(gm, tname, f"{gm.key}_{i} [mm]"),
-                family,
-                what=f"column {gm.header!r} of {tname}",
-            )
-        elif gm.unit is not None:
-            values = values * scale_to_si(gm.unit, family, what=f"column {gm.header!r}")
+        if family != "dimensionless" or gm.unit is not None:  # a stretch needs no unit
+            unit = require_unit(gm, tname, family)
+            values = values * scale_to_si(unit, family, what=f"column {gm.header!r} of {tname}")
         problems.check_values(values, gm.header, positive=True)
-        if gm.key != "stretch":
-            r = r0_list[i - 1]
-            if r is None:
-                raise DataError(
-                    f"{tname}: column {gm.header!r} is a {gm.key}; turning it into a stretch "
-                    f"needs r0 of chamber {i}: pass r0='10 mm' (all chambers), a list of "
-                    f"{n}, or {{{i}: '10 mm'}}"
-                )
-            factor = {"radius": r, "diameter": 2 * r, "circumference": 2 * math.pi * r}
-            if gm.key == "volume":
-                values = np.cbrt(values / (4.0 / 3.0 * math.pi * r**3))
-            else:
-                values = values / factor[gm.key]
-        stretch_cols[i] = values
+        r = r0_list[i - 1]
+        if gm.key != "stretch" and r is None:
+            raise DataError(
+                f"{tname}: column {gm.header!r} is a {gm.key}; turning it into a stretch "
+                f"needs r0 of chamber {i}: pass r0='10 mm' (all chambers), a list of "
+                f"{n}, or {{{i}: '10 mm'}}"
+            )
+        stretch_cols[i] = stretch_from_geometry(gm.key, values, r)
 
     pressure_cols: dict[int, NDArray[np.float64]] = {}
     for i in p_indices:
         m = matched[f"pressure_{i}"]
         values = table.numeric(m.header, decimal=decimal) * scale_to_si(
-            _needs_unit(m, tname, f"pressure_{i} [kPa]"),
+            require_unit(m, tname, "pressure"),
             "pressure",
             what=f"column {m.header!r} of {tname}",
         )
@@ -596,10 +564,7 @@ def load_recording(
         data[f"pressure_{i}_Pa"] = pressure_cols[i]
     if pump is not None:
         data["pump_volume_m3"] = pump
-    idx = np.flatnonzero(keep)
-    dup, first = find_duplicates([v[idx] for v in data.values()])
-    sub = RawTable(tname, None, (), None, (), {}, table.labels[idx])
-    idx = idx[apply_duplicate_policy(sub, dup, first, duplicates)]
+    idx = unique_rows(table, keep, list(data.values()), duplicates)
     data = {k: v[idx] for k, v in data.items()}
     labels = table.labels[idx]
 

@@ -208,6 +208,16 @@ def _parse_meta(line: str, name: str) -> dict[str, Any]:
     return meta
 
 
+def _comment_line(
+    body: str, name: str, comments: list[str], meta: dict[str, Any] | None
+) -> dict[str, Any] | None:
+    """A ``#`` line above the header: the metadata line (parsed, returned) or a comment (kept)."""
+    if body.startswith(META_PREFIX):
+        return _parse_meta(body, name)
+    comments.append(body)
+    return meta
+
+
 def _sniff_delimiter(header_line: str, suffix: str) -> str:
     if suffix in {".tsv", ".tab"}:
         return "\t"
@@ -230,11 +240,7 @@ def _read_text(path: Path, name: str, delimiter: str | None) -> RawTable:
         if not s:
             continue
         if s.startswith("#"):
-            body = s[1:].strip()
-            if body.startswith(META_PREFIX):
-                meta = _parse_meta(body, name)
-            else:
-                comments.append(body)
+            meta = _comment_line(s[1:].strip(), name, comments, meta)
             continue
         header_at = i
         break
@@ -347,10 +353,7 @@ def _read_excel(path: Path, name: str, sheet: str | int | None) -> RawTable:
             body = " ".join(
                 str(v).strip() for v in row if v is not None and str(v).strip() not in ("", "nan")
             )[1:].strip()
-            if body.startswith(META_PREFIX):
-                meta = _parse_meta(body, name)
-            else:
-                comments.append(body)
+            meta = _comment_line(body, name, comments, meta)
             continue
         header_at = i
         break

@@ -36,6 +36,7 @@ from numpy.typing import ArrayLike, NDArray
 from ogdenfit.data.errors import DataError
 
 __all__ = [
+    "EXAMPLE_UNIT",
     "FAMILIES",
     "convert",
     "family_of",
@@ -68,6 +69,19 @@ _DESCRIPTION = {
     "mass_rate": "a mass flow rate (e.g. kg/s, g/s)",
     "density": "a density (e.g. kg/m^3, g/cm^3)",
     "dimensionless": "dimensionless (e.g. '-', '1' or '%')",
+}
+
+#: a unit of each family to show in messages (``write it like 'radius [mm]'``)
+EXAMPLE_UNIT: dict[str, str] = {
+    "pressure": "kPa",
+    "length": "mm",
+    "volume": "mL",
+    "time": "s",
+    "volume_rate": "mL/min",
+    "mass": "g",
+    "mass_rate": "g/s",
+    "density": "g/cm^3",
+    "dimensionless": "-",
 }
 
 #: spellings offered as close matches when a unit is not recognised

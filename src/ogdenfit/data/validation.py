@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 from ogdenfit.data.errors import DataError, list_rows, warn
 from ogdenfit.data.table import RawTable
 
-__all__ = ["RowProblems", "find_duplicates", "DuplicatePolicy"]
+__all__ = ["RowProblems", "find_duplicates", "unique_rows", "DuplicatePolicy"]
 
 DuplicatePolicy = Literal["drop", "keep", "raise"]
 
@@ -101,21 +101,40 @@ def find_duplicates(
     return dup, first
 
 
-def apply_duplicate_policy(
+def unique_rows(
     table: RawTable,
-    dup: NDArray[np.bool_],
-    first: NDArray[np.intp],
+    keep: NDArray[np.bool_],
+    columns: Sequence[NDArray[np.generic]],
     policy: DuplicatePolicy,
-) -> NDArray[np.bool_]:
-    """Drop (with a warning), keep, or raise on rows that repeat an earlier row exactly.
+) -> NDArray[np.intp]:
+    """Rows (among ``keep``) that do not repeat an earlier kept row in every given column.
 
-    Returns the rows to keep.
+    Repeats are dropped with a :class:`DataWarning` naming both rows (``"drop"``), kept
+    (``"keep"``) or refused with a :class:`DataError` (``"raise"``).
+
+    Parameters
+    ----------
+    table : RawTable
+        The source (for its name and row labels).
+    keep : ndarray of bool
+        Rows still in play (after invalid rows were dropped).
+    columns : sequence of ndarray
+        Full-length columns compared (SI values and ids).
+    policy : {"drop", "keep", "raise"}
+
+    Returns
+    -------
+    ndarray of int
+        Indices of the rows kept, in order.
     """
     if policy not in ("drop", "keep", "raise"):
         raise ValueError(f"duplicates must be 'drop', 'keep' or 'raise'; got {policy!r}")
+    idx = np.flatnonzero(keep)
+    dup, first = find_duplicates([np.asarray(c)[idx] for c in columns])
     if not dup.any() or policy == "keep":
-        return np.ones(len(dup), dtype=bool)
-    pairs = [f"{table.labels[i]} repeats {table.labels[first[i]]}" for i in np.flatnonzero(dup)]
+        return idx
+    labels = table.labels[idx]
+    pairs = [f"{labels[i]} repeats {labels[first[i]]}" for i in np.flatnonzero(dup)]
     text = list_rows(pairs)
     if policy == "raise":
         raise DataError(f"{table.name}: duplicated rows: {text}")
@@ -123,4 +142,4 @@ def apply_duplicate_policy(
         f"{table.name}: dropped {int(dup.sum())} duplicated row(s) (identical to an earlier "
         f"row in every column): {text}; pass duplicates='keep' to keep them"
     )
-    return ~dup
+    return idx[~dup]

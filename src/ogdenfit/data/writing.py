@@ -12,9 +12,21 @@ from typing import Any
 import pandas as pd
 
 from ogdenfit._version import __version__
+from ogdenfit.data.sources import SourceInfo
 from ogdenfit.data.table import META_PREFIX
 
-__all__ = ["write_csv"]
+__all__ = ["write_csv", "refuse_overwrite"]
+
+
+def refuse_overwrite(path: str | os.PathLike[str], sources: Sequence[SourceInfo]) -> None:
+    """Raise ``ValueError`` if ``path`` is one of the files the data were read from."""
+    target = Path(path).resolve()
+    for s in sources:
+        try:
+            if Path(s.name).resolve() == target:
+                raise ValueError(f"refusing to overwrite the input file {s.name!r}")
+        except OSError:
+            continue
 
 
 def write_csv(
@@ -24,18 +36,27 @@ def write_csv(
     *,
     title: str,
     meta: Mapping[str, Any],
-    comments: Sequence[str] = (),
+    sources: Sequence[SourceInfo] = (),
 ) -> Path:
     """Write ``frame`` to ``path`` (temp file + ``os.replace``), renaming columns to ``headers``.
 
     Floats are written with full (round-trip) precision. The first lines are ``#`` comments:
-    a title, the provenance comments, and ``# ogdenfit-meta: {json}`` with ``meta``.
+    a title, one ``source:`` line per source (name and SHA-256), and
+    ``# ogdenfit-meta: {json}`` with ``meta``. A path that is one of the ``sources`` is refused
+    (inputs are never overwritten).
 
     Returns
     -------
     pathlib.Path
         The written path.
+
+    Raises
+    ------
+    ValueError
+        If ``path`` is one of the sources.
     """
+    refuse_overwrite(path, sources)
+    comments = [f"source: {s.name} (sha256 {s.sha256})" for s in sources]
     path = Path(path)
     out = frame.rename(columns=dict(headers))
     lines = [f"# {title} (written by ogdenfit {__version__})"]
