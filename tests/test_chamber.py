@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -120,11 +121,59 @@ def test_gent_pressure_grows_without_bound_towards_lock_up():
     gaps = np.array([1e-2, 1e-4, 1e-6, 1e-8])
     p = ch.pressure(lock * (1 - gaps))
     assert np.all(np.isfinite(p)) and np.all(np.diff(p) > 0)
-    assert p[-1] > 1e5 * p[0] / 1e2
-    with pytest.raises(ValueError, match="lock-up"):
-        ch.pressure(lock)
-    with pytest.raises(ValueError, match="lock-up"):
-        ch.pressure([1.5, lock * 1.01])
+    # a simple pole: p ~ 1/(Jm - (I1 - 3)) ~ 1/gap, so each factor 100 closer is ~100x the
+    # pressure (to within the slow factor lam^-1 - lam^-7 and the first-order gap)
+    np.testing.assert_allclose(p[1:] / p[:-1], 100.0, rtol=2e-2)
+    for beyond in (lock, lock * (1 + 1e-12), lock * 1.01, 40.0):
+        with pytest.raises(ValueError, match=rf"lam = {re.escape(repr(beyond))} is at or beyond"):
+            ch.pressure([1.5, beyond])
+    # never a NaN: in compression too the law stops at its lock-up with an error
+    with pytest.raises(ValueError, match="lock-up in equibiaxial"):
+        gent.energy(0.3)
+
+
+@pytest.mark.parametrize("mode", ["uniaxial", "equibiaxial", "planar"])
+def test_gent_lock_up_stretch_of_each_mode(mode):
+    """I1 - 3 = Jm at the lock-up stretch of the mode (I1 from the principal stretches)."""
+    gent = of.Gent(mu=0.3e6, jm=25.0)
+    lock = gent.max_stretch(mode)
+    i1 = {
+        "uniaxial": lock**2 + 2 / lock,
+        "equibiaxial": 2 * lock**2 + lock**-4,
+        "planar": lock**2 + 1 + lock**-2,
+    }[mode]
+    assert i1 - 3 == pytest.approx(25.0, rel=1e-12)
+    assert np.isfinite(gent.nominal_stress(lock * (1 - 1e-9), mode))
+    with pytest.raises(ValueError, match=rf"lock-up in {mode} tension"):
+        gent.nominal_stress(lock * (1 + 1e-9), mode)
+    # laws without lock-up
+    assert of.NeoHookean(1e5).max_stretch(mode) == math.inf
+
+
+class _Parabola:
+    """A stand-in law with T'(lam) = g - lam exactly: one maximum, at lam = g."""
+
+    def __init__(self, g):
+        self.g = g
+
+    def tension(self, lam, order=0):
+        lam = np.asarray(lam, dtype=float)
+        return [self.g * lam - lam**2 / 2, self.g - lam, -np.ones_like(lam)][order]
+
+    def max_stretch(self, mode="equibiaxial"):
+        return math.inf
+
+
+def test_a_root_exactly_on_the_search_grid_is_found():
+    from ogdenfit import chamber as chamber_module
+
+    grid = np.geomspace(1.0, chamber_module.DEFAULT_SEARCH_STRETCH, chamber_module._GRID_POINTS)
+    g = float(grid[1234])  # dp/dlam is exactly 0.0 at this grid point
+    ch = of.Chamber(_Parabola(g), r0=1.0, d0=1.0)
+    assert float(ch.dpressure(g)) == 0.0
+    lp = ch.limit_points()
+    assert lp is not None and lp.lam_a == g and lp.lam_b is None
+    assert [e.kind for e in lp.extrema] == ["max"]
 
 
 def test_every_extremum_is_reported_for_a_wiggly_law():

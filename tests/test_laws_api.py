@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -45,13 +46,41 @@ def test_from_dict_rejects_wrong_parameters():
         of.laws.from_dict({"name": "gent"})
 
 
+def _stretch_methods(law):
+    ch = of.Chamber(law, r0=0.01, d0=1e-3)
+    return {
+        "energy": law.energy,
+        "nominal_stress": lambda x: law.nominal_stress(x, "uniaxial"),
+        "nominal_stress_gradient": lambda x: law.nominal_stress_gradient(x, "planar"),
+        "path_energy": lambda x: law.path_energy(x, "equibiaxial", 2),
+        "tension": lambda x: law.tension(x, 2),
+        "tension_gradient": law.tension_gradient,
+        "Chamber.pressure": ch.pressure,
+        "Chamber.dpressure": ch.dpressure,
+        "Chamber.d2pressure": ch.d2pressure,
+        "Chamber.pressure_gradient": ch.pressure_gradient,
+        "Chamber.volume": ch.volume,
+        "Chamber.dpressure_dvolume": ch.dpressure_dvolume,
+    }
+
+
+@pytest.mark.parametrize("name", of.laws.names())
 @pytest.mark.parametrize("bad", [0.0, -1.0, math.nan, math.inf, -math.inf])
-def test_bad_stretch_names_argument_and_value(bad):
-    law = of.laws.get("ogden3")
-    with pytest.raises(ValueError, match=r"lam must be finite and > 0.*got"):
-        law.nominal_stress([1.0, bad, 2.0], "uniaxial")
-    with pytest.raises(ValueError, match="index 1"):
-        of.Chamber(law, r0=0.01, d0=1e-3).pressure([1.0, bad])
+def test_bad_stretch_names_argument_value_and_index_in_every_method(name, bad):
+    for method, call in _stretch_methods(of.laws.get(name)).items():
+        with pytest.raises(ValueError) as info:
+            call([1.0, 1.5, bad, 2.0])
+        assert (
+            str(info.value) == f"lam must be finite and > 0 (a stretch); got {bad!r} at index 2"
+        ), method
+        with pytest.raises(ValueError, match=rf"got {re.escape(repr(bad))}$"):
+            call(np.float64(bad))  # a scalar: no index, and shown as a plain number
+
+
+def test_bad_volume_names_the_value():
+    ch = of.Chamber(of.laws.get("gent"), r0=0.01, d0=1e-3)
+    with pytest.raises(ValueError, match=r"^volume must be finite and > 0 \(m\^3\); got -1.0$"):
+        ch.stretch_from_volume(np.array([1e-6, -1.0]))
 
 
 def test_bad_mode():
@@ -85,14 +114,34 @@ def test_bad_ogden_terms():
 def test_bad_chamber_geometry(kwargs, arg):
     base = {"r0": 0.01, "d0": 1e-3}
     base.update(kwargs)
-    with pytest.raises(ValueError, match=rf"^{arg} must"):
+    with pytest.raises(ValueError, match=rf"^{arg} must.*; got {re.escape(repr(kwargs[arg]))}$"):
         of.Chamber(of.laws.get("gent"), **base)
+    with pytest.raises(ValueError, match=rf"^{arg} must.*; got {re.escape(repr(kwargs[arg]))}$"):
+        of.Chamber(of.laws.get("gent"), **{k: np.float64(v) for k, v in base.items()})
 
 
-@pytest.mark.parametrize("jm", [0.0, -5.0, math.inf])
+@pytest.mark.parametrize("jm", [0.0, -5.0, math.inf, math.nan, "abc"])
 def test_bad_gent_jm(jm):
-    with pytest.raises(ValueError, match="jm must be"):
+    with pytest.raises(ValueError, match=rf"^jm must be.*; got {re.escape(repr(jm))}$"):
         of.Gent(mu=1e5, jm=jm)
+
+
+@pytest.mark.parametrize(
+    ("make", "arg", "value"),
+    [
+        (lambda v: of.NeoHookean(mu=v), "mu", math.nan),
+        (lambda v: of.MooneyRivlin(c10=1e5, c01=v), "c01", math.inf),
+        (lambda v: of.Yeoh(c10=1e5, c20=0.0, c30=v), "c30", "x"),
+        (lambda v: of.Gent(mu=v, jm=30.0), "mu", None),
+        (lambda v: of.Ogden(mu=[1e5, v], alpha=[2.0, 3.0]), "mu", math.nan),
+        (lambda v: of.Ogden(mu=[1e5], alpha=v), "alpha", []),
+    ],
+)
+def test_bad_law_parameters_name_the_argument_and_value(make, arg, value):
+    with pytest.raises(ValueError, match=rf"^{arg} must") as info:
+        make(value)
+    assert "got" in str(info.value)
+    assert repr(value) in str(info.value) or str(value) in str(info.value)
 
 
 def test_stability_conditions_say_which_fails():

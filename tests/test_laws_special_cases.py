@@ -120,3 +120,99 @@ def test_small_strain_moduli(law, mu0):
     for mode, factor in (("uniaxial", 3.0), ("planar", 4.0), ("equibiaxial", 6.0)):
         slope = (law.nominal_stress(1 + h, mode) - law.nominal_stress(1 - h, mode)) / (2 * h)
         assert slope == pytest.approx(factor * mu0, rel=1e-6)
+
+
+# ---------------------------------------------------------------------------- textbook stresses
+# Principal stretches of each incompressible mode, and the nominal stress of an invariant
+# law W(I1, I2) along the loaded direction in terms of W1 = dW/dI1 and W2 = dW/dI2
+# (e.g. Ogden, Non-linear elastic deformations, ch. 7): written here from the textbook,
+# independently of the power-path machinery in ogdenfit.laws.base.
+def _principal(lam, mode):
+    return {
+        "uniaxial": (lam, lam**-0.5, lam**-0.5),
+        "equibiaxial": (lam, lam, lam**-2),
+        "planar": (lam, np.ones_like(lam), lam**-1),
+    }[mode]
+
+
+def _invariants(lam, mode):
+    l1, l2, l3 = _principal(lam, mode)
+    return l1**2 + l2**2 + l3**2, l1**-2 + l2**-2 + l3**-2
+
+
+def _invariant_stress(lam, mode, w1, w2):
+    return {
+        "uniaxial": 2 * (lam - lam**-2) * (w1 + w2 / lam),
+        "equibiaxial": 2 * (lam - lam**-5) * (w1 + lam**2 * w2),
+        "planar": 2 * (lam - lam**-3) * (w1 + w2),
+    }[mode]
+
+
+GENT = (0.3e6, 40.0)
+YEOH = (0.2e6, -1.2e3, 40.0)
+STRETCH = {  # inside Gent's lock-up (Jm = 40) in every mode
+    "uniaxial": np.linspace(0.4, 6.0, 30),
+    "equibiaxial": np.linspace(0.6, 4.0, 30),
+    "planar": np.linspace(0.4, 5.0, 30),
+}
+
+
+def _gent_textbook(lam, mode):
+    mu, jm = GENT
+    x = _invariants(lam, mode)[0] - 3
+    energy = -0.5 * mu * jm * np.log(1 - x / jm)
+    return energy, _invariant_stress(lam, mode, 0.5 * mu / (1 - x / jm), 0.0)
+
+
+def _yeoh_textbook(lam, mode):
+    c1, c2, c3 = YEOH
+    x = _invariants(lam, mode)[0] - 3
+    energy = c1 * x + c2 * x**2 + c3 * x**3
+    return energy, _invariant_stress(lam, mode, c1 + 2 * c2 * x + 3 * c3 * x**2, 0.0)
+
+
+def _mooney_textbook(lam, mode, c10=0.2e6, c01=0.05e6):
+    i1, i2 = _invariants(lam, mode)
+    return c10 * (i1 - 3) + c01 * (i2 - 3), _invariant_stress(lam, mode, c10, c01)
+
+
+def _ogden_textbook(lam, mode, mu=(0.63e6, 0.0012e6, -0.01e6), alpha=(1.3, 5.0, -2.0)):
+    stretches = _principal(lam, mode)
+    energy = sum(m / a * (sum(s**a for s in stretches) - 3) for m, a in zip(mu, alpha, strict=True))
+    # P = dW/dlam1 - (lam3/lam1) dW/dlam3 (lam3 the free, traction-free direction)
+    l1, _, l3 = stretches
+    stress = sum(m * (l1 ** (a - 1) - l3**a / l1) for m, a in zip(mu, alpha, strict=True))
+    return energy, stress
+
+
+@pytest.mark.parametrize("mode", sorted(MODES))
+@pytest.mark.parametrize(
+    ("law", "textbook"),
+    [
+        (of.Gent(*GENT), _gent_textbook),
+        (of.Yeoh(*YEOH), _yeoh_textbook),
+        (of.MooneyRivlin(0.2e6, 0.05e6), _mooney_textbook),
+        (of.Ogden(mu=[0.63e6, 0.0012e6, -0.01e6], alpha=[1.3, 5.0, -2.0]), _ogden_textbook),
+    ],
+    ids=["gent", "yeoh", "mooney-rivlin", "ogden3"],
+)
+def test_energy_and_nominal_stress_match_the_textbook_in_every_mode(law, textbook, mode):
+    lam = STRETCH[mode]
+    energy, stress = textbook(lam, mode)
+    scale = np.max(np.abs(stress))
+    np.testing.assert_allclose(
+        law.nominal_stress(lam, mode), stress, rtol=1e-11, atol=1e-12 * scale
+    )
+    np.testing.assert_allclose(
+        law.path_energy(lam, mode), energy, rtol=1e-11, atol=1e-12 * np.max(np.abs(energy))
+    )
+
+
+def test_gent_balloon_pressure_textbook():
+    """Gent's inflated thin sphere: p = 2 mu (d0/r0)(lam^-1 - lam^-7) / (1 - x/Jm)."""
+    mu, jm = GENT
+    lam = STRETCH["equibiaxial"][STRETCH["equibiaxial"] >= 1.0]
+    x = 2 * lam**2 + lam**-4 - 3
+    expected = 2 * mu * 0.03 * (lam**-1 - lam**-7) / (1 - x / jm)
+    pressure = of.Chamber(of.Gent(mu, jm), r0=0.01, d0=3e-4).pressure(lam)
+    np.testing.assert_allclose(pressure, expected, rtol=1e-12)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -26,7 +28,7 @@ def as_stretch(lam: ArrayLike, name: str = "lam") -> NDArray[np.float64]:
     bad = ~np.isfinite(arr) | (arr <= 0.0)
     if np.any(bad):
         idx = np.unravel_index(int(np.argmax(bad)), arr.shape) if arr.ndim else ()
-        value = arr[idx]
+        value = float(arr[idx])
         where = f" at index {idx[0] if len(idx) == 1 else idx}" if arr.ndim else ""
         raise ValueError(f"{name} must be finite and > 0 (a stretch); got {value!r}{where}")
     return arr
@@ -34,24 +36,32 @@ def as_stretch(lam: ArrayLike, name: str = "lam") -> NDArray[np.float64]:
 
 def positive_scalar(value: float, name: str, unit: str = "") -> float:
     """Check that ``value`` is a finite, strictly positive real number and return it as float."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a positive number{_u(unit)}; got {value!r}") from None
+    v = _as_float(value, name, unit, "a positive number")
     if not np.isfinite(v) or v <= 0.0:
-        raise ValueError(f"{name} must be finite and > 0{_u(unit)}; got {value!r}")
+        raise ValueError(f"{name} must be finite and > 0{_u(unit)}; got {shown(value)}")
     return v
 
 
 def finite_scalar(value: float, name: str, unit: str = "") -> float:
     """Check that ``value`` is a finite real number and return it as float."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a finite number{_u(unit)}; got {value!r}") from None
+    v = _as_float(value, name, unit, "a finite number")
     if not np.isfinite(v):
-        raise ValueError(f"{name} must be finite{_u(unit)}; got {value!r}")
+        raise ValueError(f"{name} must be finite{_u(unit)}; got {shown(value)}")
     return v
+
+
+def shown(value: Any) -> str:
+    """``value`` as an error message shows it: numpy scalars as plain Python numbers."""
+    if isinstance(value, np.generic):
+        value = value.item()
+    return repr(value)
+
+
+def _as_float(value: Any, name: str, unit: str, what: str) -> float:
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be {what}{_u(unit)}; got {shown(value)}") from None
 
 
 def _u(unit: str) -> str:

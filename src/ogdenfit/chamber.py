@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
-from ogdenfit._validation import finite_scalar, positive_scalar
+from ogdenfit._validation import as_stretch, finite_scalar, positive_scalar, shown
 
 logger = logging.getLogger(__name__)
 
@@ -141,20 +141,20 @@ class Chamber:
 
     # ------------------------------------------------------------------ volume
     def volume(self, lam: ArrayLike) -> Array:
-        """Volume ``4/3 pi (r0 lam)**3``, m^3."""
-        return self.volume0 * np.asarray(lam, dtype=float) ** 3
+        """Volume ``4/3 pi (r0 lam)**3``, m^3 (``lam`` finite and > 0)."""
+        return self.volume0 * as_stretch(lam) ** 3
 
     def stretch_from_volume(self, volume: ArrayLike) -> Array:
         """Stretch of the chamber holding ``volume`` (m^3, > 0)."""
         v = np.asarray(volume, dtype=float)
         if np.any(~np.isfinite(v) | (v <= 0)):
             bad = v[~np.isfinite(v) | (v <= 0)].ravel()[0]
-            raise ValueError(f"volume must be finite and > 0 (m^3); got {bad!r}")
+            raise ValueError(f"volume must be finite and > 0 (m^3); got {shown(bad)}")
         return np.cbrt(v / self.volume0)
 
     def dpressure_dvolume(self, lam: ArrayLike) -> Array:
         """dF/dV at stretch ``lam``: ``dp/dlam / (4 pi r0**3 lam**2)``, Pa/m^3."""
-        lam_arr = np.asarray(lam, dtype=float)
+        lam_arr = as_stretch(lam)
         return self.dpressure(lam_arr) / (4.0 * math.pi * self.r0**3 * lam_arr**2)
 
     # ------------------------------------------------------------------ limit points
@@ -180,17 +180,21 @@ class Chamber:
         if math.isfinite(lock):
             upper = min(upper, 1.0 + (lock - 1.0) * (1.0 - 1e-9))
         if upper <= 1.0:
-            raise ValueError(f"lam_max must be > 1; got {lam_max!r}")
+            raise ValueError(f"lam_max must be > 1; got {shown(lam_max)}")
         grid = np.geomspace(1.0, upper, _GRID_POINTS)
         slope = self.dpressure(grid)
-        sign = np.sign(slope)
+        # bracket between neighbouring grid points where the slope is non-zero, so that a
+        # root lying exactly on a grid point is bracketed too (and a touching zero is not)
+        nz = np.flatnonzero(slope != 0.0)
         extrema: list[Extremum] = []
-        for i in np.nonzero(sign[:-1] * sign[1:] < 0)[0]:
+        for i, j in zip(nz[:-1], nz[1:], strict=True):
+            if slope[i] * slope[j] > 0:
+                continue
             lam = float(
                 brentq(
                     lambda x: float(self.dpressure(x)),
                     grid[i],
-                    grid[i + 1],
+                    grid[j],
                     xtol=1e-300,
                     rtol=4 * np.finfo(float).eps,
                     maxiter=200,
