@@ -274,3 +274,20 @@ def test_a_chain_scene_imports_the_simulator_but_not_emcee(tmp_path):
     assert "ogdenfit.simulate" in loaded and "ogdenfit.chain" in loaded
     assert "lmfit" in loaded  # it calibrates
     assert "emcee" not in loaded and "ogdenfit.sampling" not in loaded
+
+
+def test_never_overwrites_a_bundled_dataset(tmp_path, capsys, monkeypatch):
+    import shutil
+
+    import ogdenfit as of
+
+    # a stand-in copy, so that a regression cannot damage the real bundled file
+    real = Path(str(of.datasets.path("treloar1944")))
+    copy = tmp_path / "bundled" / real.name
+    copy.parent.mkdir()
+    shutil.copyfile(real, copy)
+    monkeypatch.setattr(of.datasets, "path", lambda name: copy if name == "treloar1944" else real)
+    before = copy.read_bytes()
+    assert main(["run", str(scene_file(tmp_path)), "--out", str(copy), "-q"]) == 2
+    assert "refusing to overwrite an input" in capsys.readouterr().err
+    assert copy.read_bytes() == before

@@ -153,7 +153,14 @@ class DataStage(Stage):
         return DataConfig(dataset, tuple(files), options, chambers, kinds, branches)
 
     def inputs(self, config: DataConfig) -> tuple[Path, ...]:
-        return config.files
+        if config.dataset is None:
+            return config.files
+        from ogdenfit import datasets
+
+        try:  # the bundled file is an input too: a report must never replace it
+            return (Path(str(datasets.path(config.dataset))),)
+        except FileNotFoundError:  # reported when the stage loads it
+            return ()
 
     def load(self, cfg: DataConfig, file: str) -> tuple[Any, tuple[str, ...]]:
         """Load the data of ``cfg``; returns it and the loader's warnings."""
