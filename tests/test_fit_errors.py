@@ -168,3 +168,16 @@ def test_dataframe_and_arrays_and_mixed_lists(balloons):
     assert both.success
     assert both.params["scale"] == pytest.approx(1 / 1.2, rel=0.01)
     assert both.params["c[C]"] == pytest.approx(0.3, abs=0.01)
+
+
+def test_array_kinds_use_the_loaders_vocabulary():
+    """fit(kind=...) accepts what load_calibration accepts (one vocabulary), and nothing else."""
+    lam = np.linspace(1.1, 3.0, 10)
+    val = ogden_stress(lam, (4e5,), (2.0,), "planar")
+    for alias in ("pure shear", "PS", "Pure-Shear", "planar_tension"):
+        res = of.fit("neo-hookean", (lam, val), kind=alias, starts=1)
+        assert set(res.problem.observations.kind) == {"planar"}
+        frame = pd.DataFrame({"mode": [alias] * lam.size, "stretch": lam, "stress [Pa]": val})
+        assert of.load_calibration(frame).kinds == ("planar",)
+    with pytest.raises(ValueError, match=r"kind argument: unknown test kind 'shear'"):
+        of.fit("gent", (lam, val), kind="shear")

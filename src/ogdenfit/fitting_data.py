@@ -33,22 +33,9 @@ from ogdenfit._validation import as_stretch, positive_scalar
 
 logger = logging.getLogger(__name__)
 
-#: kinds of calibration points; "inflation" holds a gauge pressure, the others a nominal stress
-KINDS: tuple[str, ...] = ("inflation", "uniaxial", "equibiaxial", "planar")
-STRESS_MODES: tuple[str, ...] = KINDS[1:]
 BRANCH_CHOICES: tuple[str, ...] = ("both", "loading", "unloading")
+#: the tidy columns of :class:`ogdenfit.data.CalibrationData` (``CALIBRATION_COLUMNS``)
 _TIDY = ("chamber", "kind", "stretch", "value_Pa", "branch", "sigma_Pa")
-_KIND_ALIASES = {
-    "pressure": "inflation",
-    "balloon": "inflation",
-    "ut": "uniaxial",
-    "et": "equibiaxial",
-    "eb": "equibiaxial",
-    "biaxial": "equibiaxial",
-    "ps": "planar",
-    "pure-shear": "planar",
-    "pure_shear": "planar",
-}
 
 
 def _ro(arr: NDArray[Any]) -> NDArray[Any]:
@@ -162,11 +149,20 @@ class Observations:
 
 
 def _canonical_kind(kind: Any, where: str) -> str:
-    key = str(kind).strip().lower()
-    key = _KIND_ALIASES.get(key, key)
-    if key not in KINDS:
-        raise ValueError(f"{where}: unknown kind {kind!r}; known: {', '.join(KINDS)}")
-    return key
+    """``"UT"`` -> ``"uniaxial"``, ...: the loaders' vocabulary (:mod:`ogdenfit.data.vocab`)."""
+    from ogdenfit.data.vocab import canonical_kind
+
+    return canonical_kind(str(kind), where=f"{where}: ")
+
+
+def _canonical_kinds(kinds: Any, name: str) -> NDArray[np.object_]:
+    """Canonical kind of every row (each distinct spelling looked up once)."""
+    texts = [str(k) for k in kinds]
+    canon: dict[str, str] = {}
+    for i, k in enumerate(texts):
+        if k not in canon:
+            canon[k] = _canonical_kind(k, f"{name}, row {i}")
+    return np.array([canon[k] for k in texts], dtype=object)
 
 
 def _geometry_arg(value: Any, name: str) -> dict[str, float] | float | None:
@@ -184,10 +180,7 @@ def _from_tidy(frame: Any, chambers: Mapping[str, Any] | None, name: str, source
         geo[str(cid)] = (getattr(info, "r0", None), getattr(info, "d0", None))
     return {
         "chamber": np.array([str(c) for c in cols["chamber"]], dtype=object),
-        "kind": np.array(
-            [_canonical_kind(k, f"{name}, row {i}") for i, k in enumerate(cols["kind"])],
-            dtype=object,
-        ),
+        "kind": _canonical_kinds(cols["kind"], name),
         "stretch": np.asarray(cols["stretch"], dtype=float),
         "value": np.asarray(cols["value_Pa"], dtype=float),
         "sigma": np.asarray(cols["sigma_Pa"], dtype=float),

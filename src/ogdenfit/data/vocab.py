@@ -16,7 +16,16 @@ MODES: tuple[str, ...] = KINDS[1:]
 BRANCHES: tuple[str, ...] = ("loading", "unloading")
 
 _KIND_ALIASES: dict[str, tuple[str, ...]] = {
-    "inflation": ("inflation", "inflate", "balloon", "bulge", "sphere", "spherical", "bubble"),
+    "inflation": (
+        "inflation",
+        "inflate",
+        "balloon",
+        "bulge",
+        "sphere",
+        "spherical",
+        "bubble",
+        "pressure",
+    ),
     "uniaxial": (
         "uniaxial",
         "ut",
