@@ -157,3 +157,23 @@ def test_a_fitted_model_is_a_valid_start(result):
     again = of.fit(result.model, result.problem.observations, starts=1)
     assert again.success and again.chi2 == pytest.approx(result.chi2, rel=1e-9)
     np.testing.assert_allclose(again.x, result.x, rtol=1e-6)
+
+
+def test_shared_output_helpers(tmp_path):
+    from ogdenfit._format import fmt, json_number, jsonable, readonly, write_text_atomic
+
+    assert fmt(None) == "-" and fmt(math.nan) == "nan" and fmt(math.inf) == "inf"
+    assert fmt(math.inf, nonfinite="-") == "-" and fmt(1234.5678, ".3g") == "1.23e+03"
+    assert json_number(math.nan) is None and json_number(np.float32(2.5)) == 2.5
+    doc = jsonable({"a": (np.int64(3), np.float64(math.inf)), 1: [True, None, "x"]})
+    assert doc == {"a": [3, None], "1": [True, None, "x"]}
+    json.dumps(doc, allow_nan=False)
+    arr = readonly([1, 2], float)
+    assert arr.dtype == float and not arr.flags.writeable
+    target = tmp_path / "a" / "f.txt"
+    write_text_atomic(target, "old\n", mkdir=True)
+
+    with pytest.raises(TypeError):
+        write_text_atomic(target, 123)  # type: ignore[arg-type]  # a failed write ...
+    assert target.read_text() == "old\n"  # ... leaves the old file
+    assert [p.name for p in target.parent.iterdir()] == ["f.txt"]  # and no temp file

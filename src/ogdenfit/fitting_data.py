@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ogdenfit._format import readonly
 from ogdenfit._validation import as_stretch, positive_scalar
 
 logger = logging.getLogger(__name__)
@@ -38,10 +39,7 @@ BRANCH_CHOICES: tuple[str, ...] = ("both", "loading", "unloading")
 _TIDY = ("chamber", "kind", "stretch", "value_Pa", "branch", "sigma_Pa")
 
 
-def _ro(arr: NDArray[Any]) -> NDArray[Any]:
-    arr = np.array(arr, copy=True)
-    arr.flags.writeable = False
-    return arr
+_ro = readonly
 
 
 @dataclass(frozen=True, eq=False)

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ogdenfit._format import readonly as _ro
 from ogdenfit.fitting_data import Observations, as_observations
 from ogdenfit.fitting_kernels import SHARE, PathKernel
 from ogdenfit.fitting_params import LawTransform, transform_for
@@ -797,9 +798,3 @@ def _weights(obs: Observations, weighting: str, floor: float) -> tuple[str, Arra
     for _, _, idx in obs.blocks():
         out[idx] = np.maximum(absy[idx], floor * absy[idx].max())
     return weighting, out, note
-
-
-def _ro(arr: NDArray[Any]) -> NDArray[Any]:
-    arr = np.array(arr, copy=True)
-    arr.flags.writeable = False
-    return arr

@@ -13,7 +13,6 @@ import html
 import json
 import math
 import os
-import tempfile
 import types
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -23,6 +22,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ogdenfit._format import fmt as _fmt
+from ogdenfit._format import json_number as _num
+from ogdenfit._format import jsonable as _jsonable
+from ogdenfit._format import readonly, write_text_atomic
 from ogdenfit._version import __version__
 from ogdenfit.chamber import Chamber
 from ogdenfit.laws.base import HyperelasticLaw
@@ -37,25 +40,7 @@ SCHEMA_VERSION = 1
 
 
 def _ro(arr: ArrayLike) -> Array:
-    out = np.array(arr, dtype=float, copy=True)
-    out.flags.writeable = False
-    return out
-
-
-def _num(x: float | None) -> float | None:
-    """JSON-safe number (NaN/inf -> None)."""
-    if x is None:
-        return None
-    x = float(x)
-    return x if math.isfinite(x) else None
-
-
-def _fmt(x: float | None, spec: str = ".6g") -> str:
-    if x is None:
-        return "-"
-    if isinstance(x, float) and math.isnan(x):
-        return "nan"
-    return format(x, spec)
+    return readonly(arr, float)
 
 
 # =========================================================================== limit points
@@ -344,38 +329,13 @@ class FittedModel:
 
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write the model as JSON, atomically (temporary file + rename). Returns the path."""
-        target = Path(path)
         text = json.dumps(self.to_dict(), indent=2, allow_nan=False)
-        target.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                fh.write(text + "\n")
-            os.replace(tmp, target)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
-        return target
+        return write_text_atomic(path, text + "\n", mkdir=True)
 
     def __repr__(self) -> str:
         ps = ", ".join(f"{k}={v:.6g}" for k, v in self.params.items())
         extra = f", asymmetry={dict(self.asymmetry)}" if len(self.asymmetry) > 1 else ""
         return f"FittedModel({self.name}: {ps}{extra})"
-
-
-def _jsonable(obj: Any) -> Any:
-    if isinstance(obj, Mapping):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, (bool, str)) or obj is None:
-        return obj
-    if isinstance(obj, (int, np.integer)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        return _num(float(obj))
-    return str(obj)
 
 
 def load_model(path: str | os.PathLike[str]) -> FittedModel:

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
+from ogdenfit._format import write_text_atomic
 from ogdenfit._version import __version__
 from ogdenfit.data.sources import SourceInfo
 from ogdenfit.data.table import META_PREFIX
@@ -63,15 +63,4 @@ def write_csv(
     lines += [f"# {c}" for c in comments]
     lines.append(f"# {META_PREFIX} {json.dumps(dict(meta), sort_keys=True)}")
     body = out.to_csv(index=False, lineterminator="\n")
-    text = "\n".join(lines) + "\n" + body
-    directory = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    return write_text_atomic(path, "\n".join(lines) + "\n" + body, newline="")
