@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import base64
 import json
 import os
 import subprocess
@@ -13,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from ogdenfit.cli import main
+from ogdenfit.report.builder import external_references
 from ogdenfit.scene import bundled_scene_path, bundled_scenes, load_scene
 
 CHAMBER_SCENE = """
@@ -260,10 +262,45 @@ def test_bundled_scene_runs_with_exactly_its_sections(name, tmp_path, monkeypatc
     out = tmp_path / "reports" / f"{name}.html"
     html = out.read_text(encoding="utf-8")
     assert sections(html) == EXPECTED_SECTIONS[name]
+    assert external_references(html) == [], "the report must be self-contained"
+    ids = set(re.findall(r'id="(section-[^"]+)"', html))
+    missing = sorted(expected_parts(scene) - ids)
+    assert not missing, f"{name}: parts its stages call for are missing: {missing}"
+    for b64 in re.findall(r'<img src="data:image/png;base64,([^"]+)"', html):
+        assert base64.b64decode(b64, validate=True)[:8] == b"\x89PNG\r\n\x1a\n"
     if name in SEQUENCES:
         assert re.findall(r'<span class="state">([01]+)</span>', html) == SEQUENCES[name]
     if "sample" in EXPECTED_SECTIONS[name]:
-        assert 'id="section-sample-corner"' in html and "λ: posterior 95 %" in html
+        assert "λ: posterior 95 %" in html
+        for diagnostic in ("acceptance", "effective samples", "burn-in / thinning", "τ [steps]"):
+            assert diagnostic in html
+    # provenance: versions, seeds, data hashes and run times
+    for stage in scene.stage_names[:-1]:
+        assert f'<th scope="row">{stage}</th>' in html
+    assert "scene SHA-256" in html and re.search(r"sha256 ogdenfit:\w+\.csv", html)
+
+
+def expected_parts(scene) -> set[str]:
+    """Ids of the figures and tables each stage of ``scene`` must put in the report."""
+    parts = {"provenance-versions", "provenance-timing", "provenance-inputs"}
+    if "data" in scene.configs:
+        kinds = "stress" if scene.configs["data"].dataset == "treloar1944" else "inflation"
+        parts |= {"data-points", "data-sources", f"data-{kinds}"}
+    if "calibrate" in scene.configs:
+        laws = scene.configs["calibrate"].laws
+        for law in laws:  # each fit with its residuals, and its parameter table
+            parts |= {f"calibrate-{law}", f"calibrate-fit-{law}", f"calibrate-params-{law}"}
+        if len(laws) > 1:
+            parts.add("calibrate-comparison")
+    if "sample" in scene.configs:
+        parts |= {"sample-corner", "sample-parameters", "sample-derived", "sample-predictive"}
+    if "chamber" in scene.configs:
+        parts |= {"chamber-inflation", "chamber-modes", "chamber-chamber", "chamber-limit-points"}
+    if "simulate" in scene.configs:
+        parts |= {"simulate-trajectories", "simulate-transitions", "simulate-protocol"}
+        if scene.configs["simulate"].n > 1:
+            parts |= {"simulate-flows", "simulate-tubes"}
+    return {f"section-{p}" for p in parts}
 
 
 def test_a_chain_scene_imports_the_simulator_but_not_emcee(tmp_path):

@@ -14,7 +14,7 @@ import pytest
 
 import ogdenfit as of
 from ogdenfit import plots
-from ogdenfit.report.builder import OutputError, render, write_report
+from ogdenfit.report.builder import OutputError, external_references, render, write_report
 from ogdenfit.scene import load_scene
 from ogdenfit.stages.base import Section, Table, fmt, fmt_pm
 from ogdenfit.stages.runner import run_scene
@@ -96,6 +96,61 @@ def test_report_is_self_contained(page):
     assert not re.search(r"url\((?!['\"]?data:)", text), "CSS must not load anything"
     assert "@import" not in text
     assert "<style>" in text
+
+
+@pytest.mark.parametrize(
+    ("snippet", "found"),
+    [
+        ("<script>alert(1)</script>", "<script> element"),
+        ('<img src="https://example.org/a.png" alt="x">', "<img src='https://example.org/a.png'>"),
+        ('<img src="a.png" alt="x">', "<img src='a.png'>"),
+        ('<img srcset="b.png 2x" src="data:image/png;base64,AA" alt="x">', "srcset"),
+        ('<link rel="stylesheet" href="s.css">', "<link href='s.css'>"),
+        ('<a href="http://example.org">x</a>', "<a href='http://example.org'>"),
+        ('<svg><image xlink:href="f.png"/></svg>', "xlink:href"),
+        ('<body onload="go()">', "event handler"),
+        ("<style>body { background: url(bg.png) }</style>", "url()"),
+        ("<style>@import 'x.css';</style>", "@import"),
+        ("<p style=\"background: url('x.png')\">x</p>", "<p style>"),
+        ('<iframe srcdoc="x"></iframe>', "<iframe> element"),
+        ('<meta http-equiv="refresh" content="0; url=http://x">', "refresh"),
+    ],
+)
+def test_external_references_catches_what_a_browser_would_fetch_or_run(snippet, found):
+    page = f"<!DOCTYPE html><html><head><style>p {{ color: red }}</style></head><body>{snippet}"
+    problems = external_references(page + "</body></html>")
+    assert len(problems) == 1 and found in problems[0], problems
+
+
+def test_external_references_accepts_data_uris_and_fragments(page):
+    text, _ = page
+    assert external_references(text) == []
+    ok = (
+        '<img src="data:image/png;base64,AA" alt="x"><a href="#section-data">x</a>'
+        '<svg><use xlink:href="#m1"/></svg><style>i { background: url("data:,") }</style>'
+        '<link rel="icon" href="data:,">'
+    )
+    assert external_references(ok) == []
+
+
+def test_render_refuses_a_report_that_is_not_self_contained(run):
+    import dataclasses
+
+    from ogdenfit.stages.base import Figure
+
+    leaky = Figure(
+        "leak",
+        "c",
+        "a",
+        "image/svg+xml",
+        '<svg><image href="https://example.org/x.png"/></svg>',
+        10,
+        10,
+    )
+    sections = list(run.sections)
+    sections[0] = dataclasses.replace(sections[0], figures=(*sections[0].figures, leaky))
+    with pytest.raises(RuntimeError, match="not self-contained.*example.org"):
+        render(dataclasses.replace(run, sections=tuple(sections)))
 
 
 def test_every_image_is_a_decodable_png_of_its_stated_size(page, run):

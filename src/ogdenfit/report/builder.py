@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import html.parser
 import logging
 import os
+import re
 import tempfile
 from collections.abc import Iterable
 from pathlib import Path
@@ -11,7 +13,7 @@ from typing import Any
 
 from ogdenfit.stages.runner import RunResult
 
-__all__ = ["render", "write_report", "environment", "OutputError"]
+__all__ = ["render", "write_report", "environment", "external_references", "OutputError"]
 
 logger = logging.getLogger(__name__)
 
@@ -54,7 +56,7 @@ def render(run: RunResult) -> str:
     css = env.loader.get_source(env, "style.css")[0]
     template = env.get_template("base.html.j2")
     scene = run.scene
-    return template.render(
+    document = template.render(
         scene=scene,
         sections=run.sections,
         run=run,
@@ -62,6 +64,81 @@ def render(run: RunResult) -> str:
         version=ogdenfit.__version__,
         started=run.started.replace(microsecond=0).isoformat().replace("+00:00", " UTC"),
     )
+    problems = external_references(document)
+    if problems:  # a template or figure bug: never hand out a report that phones home
+        raise RuntimeError(f"the report is not self-contained: {'; '.join(problems[:5])}")
+    return document
+
+
+#: attributes whose value a browser fetches (or, for ``action``, sends to)
+_URL_ATTRIBUTES = frozenset(
+    {
+        "src",
+        "href",
+        "xlink:href",
+        "srcset",
+        "data",
+        "action",
+        "formaction",
+        "poster",
+        "background",
+        "manifest",
+        "ping",
+        "cite",
+    }
+)
+#: elements that run code or embed other documents
+_ACTIVE_TAGS = frozenset({"script", "iframe", "frame", "object", "embed", "applet", "base"})
+_CSS_URL = re.compile(r"url\(\s*(?!['\"]?(?:data:|#))", re.IGNORECASE)
+
+
+class _References(html.parser.HTMLParser):
+    def __init__(self) -> None:
+        super().__init__(convert_charrefs=True)
+        self.found: list[str] = []
+        self._in_style = False
+
+    def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
+        if tag in _ACTIVE_TAGS:
+            self.found.append(f"<{tag}> element")
+        self._in_style = tag == "style"
+        for key, value in attrs:
+            value = (value or "").strip()
+            if key.startswith("on"):
+                self.found.append(f"<{tag} {key}=...> event handler (JavaScript)")
+            elif key in _URL_ATTRIBUTES and value and not value.startswith(("data:", "#")):
+                self.found.append(f"<{tag} {key}={value[:80]!r}>")
+            elif key == "style":
+                self._css(value, f"<{tag} style>")
+            elif key == "http-equiv" and value.lower() == "refresh":
+                self.found.append(f"<{tag} http-equiv=refresh>")
+
+    def handle_endtag(self, tag: str) -> None:
+        if tag == "style":
+            self._in_style = False
+
+    def handle_data(self, data: str) -> None:
+        if self._in_style:
+            self._css(data, "<style>")
+
+    def _css(self, css: str, where: str) -> None:
+        if _CSS_URL.search(css):
+            self.found.append(f"{where}: url() that is not a data: URI")
+        if "@import" in css.lower():
+            self.found.append(f"{where}: @import")
+
+
+def external_references(document: str) -> list[str]:
+    """What in an HTML ``document`` would make a browser fetch or run something.
+
+    Scripts, frames and objects, event-handler attributes, URLs that are not ``data:`` URIs
+    or ``#fragments`` (in ``src``, ``href``, ``srcset``, ...: stylesheet links too), CSS
+    ``url()`` and ``@import``, and meta refreshes. A self-contained report gives ``[]``.
+    """
+    parser = _References()
+    parser.feed(document)
+    parser.close()
+    return parser.found
 
 
 def _umask() -> int:
