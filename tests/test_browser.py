@@ -138,10 +138,11 @@ class DevTools:
                 return msg.get("result", {})
             self.events.append(msg)
 
-    def wait_for(self, event: str, session: str) -> None:
+    def wait_for(self, event: str, session: str, since: int = 0) -> None:
+        """Read until ``event`` arrives on ``session`` (among the events from ``since`` on)."""
         deadline = time.monotonic() + TIMEOUT
         while not any(
-            e.get("method") == event and e.get("sessionId") == session for e in self.events
+            e.get("method") == event and e.get("sessionId") == session for e in self.events[since:]
         ):
             self.events.append(self._read(deadline))
 
@@ -194,9 +195,54 @@ CHECKS = """
 """
 
 
+def visit(tools: DevTools, sid: str, page: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """Load ``page``; returns what :data:`CHECKS` measured and the events of this load."""
+    since = len(tools.events)
+    tools.call("Page.navigate", {"url": page.as_uri()}, session=sid)
+    tools.wait_for("Page.loadEventFired", sid, since)
+    result = tools.call(
+        "Runtime.evaluate", {"expression": CHECKS, "returnByValue": True}, session=sid
+    )
+    return json.loads(result["result"]["value"]), tools.events[since:]
+
+
+def problems(events: list[dict[str, Any]]) -> dict[str, list[Any]]:
+    """Console errors, failed loads and requests for anything but the page's own file."""
+    errors = [e["params"] for e in events if e.get("method") == "Runtime.exceptionThrown"]
+    errors += [
+        e["params"]["entry"]
+        for e in events
+        if e.get("method") == "Log.entryAdded" and e["params"]["entry"]["level"] == "error"
+    ]
+    errors += [
+        e["params"]
+        for e in events
+        if e.get("method") == "Runtime.consoleAPICalled"
+        and e["params"]["type"] in ("error", "assert")
+    ]
+    failed = [e["params"] for e in events if e.get("method") == "Network.loadingFailed"]
+    urls = [
+        e["params"]["request"]["url"]
+        for e in events
+        if e.get("method") == "Network.requestWillBeSent"
+    ]
+    return {"errors": errors, "failed": failed, "urls": urls}
+
+
+#: a page with what the checks must catch: an image that does not decode, and one that is
+#: not there (a failed load, logged as an error)
+CONTROL_PAGE = """<!DOCTYPE html><html><head><title>control</title></head><body>
+<img src="data:image/png;base64,iVBORw0KGgoAAAANSUhEUgAAAAEAAAAB" alt="truncated">
+<img src="no-such-figure.png" alt="missing">
+</body></html>
+"""
+
+
 def test_report_renders_in_headless_chromium(tmp_path):
     binary = chromium()
     report, stages = report_under_test(tmp_path)
+    control = tmp_path / "control.html"
+    control.write_text(CONTROL_PAGE, encoding="utf-8")
     profile = tempfile.mkdtemp(prefix="ogdenfit-chromium-", dir=tmp_path)
     tools = DevTools(binary, profile)
     try:
@@ -207,12 +253,9 @@ def test_report_renders_in_headless_chromium(tmp_path):
         for method in ("Page.enable", "Runtime.enable", "Log.enable", "Network.enable"):
             tools.call(method, session=sid)
         tools.call("Emulation.setScriptExecutionDisabled", {"value": True}, session=sid)
-        tools.call("Page.navigate", {"url": report.as_uri()}, session=sid)
-        tools.wait_for("Page.loadEventFired", sid)
-        result = tools.call(
-            "Runtime.evaluate", {"expression": CHECKS, "returnByValue": True}, session=sid
-        )
-        info = json.loads(result["result"]["value"])
+        # the negative control first: the checks below must be able to fail
+        control_info, control_events = visit(tools, sid, control)
+        info, events = visit(tools, sid, report)
         height = min(int(info["height"]), 16000)
         tools.call(
             "Emulation.setDeviceMetricsOverride",
@@ -227,6 +270,12 @@ def test_report_renders_in_headless_chromium(tmp_path):
     (ARTIFACTS / "report.png").write_bytes(png)
     shutil.copyfile(report, ARTIFACTS / "report.html")
 
+    # the control page: both broken images, the failed load and its logged error are seen
+    assert [i["ok"] for i in control_info["imgs"]] == [False, False], control_info["imgs"]
+    found = problems(control_events)
+    assert found["failed"] and found["errors"], found
+    assert any(u.endswith("no-such-figure.png") for u in found["urls"])
+
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
     assert info["title"].endswith("ogdenfit report")
     assert info["scripts"] == 0
@@ -238,26 +287,8 @@ def test_report_renders_in_headless_chromium(tmp_path):
     assert info["overflow"] <= 0, f"page is {info['overflow']} px wider than the window"
     assert info["text"] > 500
 
-    methods = [e.get("method") for e in tools.events]
-    errors = [e["params"] for e in tools.events if e.get("method") == "Runtime.exceptionThrown"]
-    errors += [
-        e["params"]["entry"]
-        for e in tools.events
-        if e.get("method") == "Log.entryAdded" and e["params"]["entry"]["level"] == "error"
-    ]
-    errors += [
-        e["params"]
-        for e in tools.events
-        if e.get("method") == "Runtime.consoleAPICalled"
-        and e["params"]["type"] in ("error", "assert")
-    ]
-    assert not errors, f"console errors: {errors}"
-    failed = [e["params"] for e in tools.events if e.get("method") == "Network.loadingFailed"]
-    assert not failed, f"failed loads: {failed}"
-    urls = [
-        e["params"]["request"]["url"]
-        for e in tools.events
-        if e.get("method") == "Network.requestWillBeSent"
-    ]
-    assert urls and all(u.startswith(("file:", "data:")) for u in urls), urls
-    assert "Page.loadEventFired" in methods
+    found = problems(events)
+    assert not found["errors"], f"console errors: {found['errors']}"
+    assert not found["failed"], f"failed loads: {found['failed']}"
+    assert found["urls"] and all(u.startswith(("file:", "data:")) for u in found["urls"])
+    assert any(e.get("method") == "Page.loadEventFired" for e in events)
