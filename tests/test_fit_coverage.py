@@ -2,8 +2,14 @@
 
 Each coverage check counts, per parameter, how often the Wald interval ``value +/- 1.96 se``
 holds the true value over N independent synthetic data sets, and accepts the count if it lies
-within three binomial standard deviations of 0.95 N. The fits are the fast path
-(``starts=1``) from the registry's default law, which knows nothing of the truth.
+within three binomial standard deviations of 0.95 N.
+
+The fits must not be helped by the truth. The registry's default ``ogden2`` has the truth's
+exponents (1.3, 5.0), so the Ogden fits here start elsewhere: from exponents drawn afresh for
+every data set (log-uniform in [0.5, 3] and [3.5, 12]; only the sign pattern, both positive as
+for any latex-like law, is shared with the truth) through the fast path (``starts=1``), or from
+:data:`START` with the default multi-start. Each fit must also be at least as good as the truth
+itself (chi-square at the fit <= at the true parameters), i.e. not stuck in a worse optimum.
 """
 
 from __future__ import annotations
@@ -17,6 +23,8 @@ import ogdenfit as of
 from test_fit_synth import CHAMBERS, balloon_data, gent_stress, ogden_tension
 
 LEVEL = 0.95
+#: a latex-like start away from the truth (exponents 2.5 and 9 instead of 1.3 and 5)
+START = of.Ogden(mu=[1e5, 1e3], alpha=[2.5, 9.0])
 
 
 def _within_binomial(hits: int, n: int, p: float = LEVEL) -> bool:
@@ -45,9 +53,14 @@ def test_truth_json_matches_the_chambers_used_here(truth):
         assert (g["r0_m"], g["d0_m"], g["c"]) == pytest.approx((r0, d0, c))
 
 
+def _true_theta(res, truth) -> np.ndarray:
+    return np.array([truth["params"][n] for n in res.names])
+
+
 def test_bundled_balloon_set_recovers_its_truth(truth):
-    res = of.fit("ogden2", of.datasets.load("synthetic_balloons"))
+    res = of.fit(START, of.datasets.load("synthetic_balloons"))
     assert res.success and res.weighting == "sigma" and not res.covariance_scaled
+    assert res.chi2 <= res.problem.chi2(_true_theta(res, truth))
     err = res.stderr
     for name, value in truth["params"].items():
         assert abs(res.params[name] - value) < 3.5 * err[name], name
@@ -68,10 +81,13 @@ def test_coverage_over_fresh_balloon_sets(truth):
     hits: dict[str, int] = {}
     lp_hits = dict.fromkeys(("lam_a", "p_a", "lam_b", "p_b"), 0)
     z = 1.959963984540054
+    starts = np.random.default_rng(2024)
     for seed in range(n_sets):
         data = balloon_data(lambda lam: ogden_tension(lam, mu, alpha), np.random.default_rng(seed))
-        res = of.fit("ogden2", data, starts=1)
+        a = np.exp(starts.uniform(np.log([0.5, 3.5]), np.log([3.0, 12.0])))
+        res = of.fit(of.Ogden(mu=[1e5, 1e3], alpha=a), data, starts=1)
         assert res.success
+        assert res.chi2 <= res.problem.chi2(_true_theta(res, truth)), seed
         for name, (lo, hi) in res.interval(LEVEL).items():
             hits[name] = hits.get(name, 0) + int(lo <= truth["params"][name] <= hi)
         lp = res.limit_points[0]
@@ -90,7 +106,8 @@ def test_coverage_over_fresh_balloon_sets(truth):
 
 def test_coverage_with_estimated_noise_scaled_covariance():
     """Gent on three nominal-stress modes, noise sd unknown to the fit: absolute weights and the
-    covariance scaled by the reduced chi-square."""
+    covariance scaled by the reduced chi-square. Start: the registry's Gent (mu = 400 kPa,
+    jm = 90), not the truth (300 kPa, 60)."""
     n_sets = 150
     mu, jm = 3.0e5, 60.0
     hits = {"mu": 0, "jm": 0}
@@ -105,6 +122,7 @@ def test_coverage_with_estimated_noise_scaled_covariance():
         )
         res = of.fit("gent", data, starts=1, limit_points=False)
         assert res.success and res.covariance_scaled and res.weighting == "absolute"
+        assert res.chi2 <= res.problem.chi2(np.array([mu, jm]))
         ci = res.interval(LEVEL)
         hits["mu"] += int(ci["mu"][0] <= mu <= ci["mu"][1])
         hits["jm"] += int(ci["jm"][0] <= jm <= ci["jm"][1])
@@ -124,7 +142,7 @@ def one_fit(truth):
     data = balloon_data(
         lambda lam: ogden_tension(lam, truth["mu"], truth["alpha"]), np.random.default_rng(123)
     )
-    return of.fit("ogden2", data, starts=1)
+    return of.fit(START, data, starts=1)
 
 
 def test_limit_point_gradient_matches_finite_differences(one_fit):
@@ -180,7 +198,7 @@ def test_limit_point_spread_over_data_sets(truth):
     values, errors = [], []
     for seed in range(1000, 1150):
         data = balloon_data(lambda lam: ogden_tension(lam, mu, alpha), np.random.default_rng(seed))
-        lp = of.fit("ogden2", data, starts=1).limit_points[0]
+        lp = of.fit(START, data, starts=1).limit_points[0]
         values.append((lp.lam_a, lp.p_a, lp.lam_b, lp.p_b))
         errors.append((lp.lam_a_err, lp.p_a_err, lp.lam_b_err, lp.p_b_err))
     spread = np.std(np.array(values), axis=0, ddof=1)

@@ -102,15 +102,30 @@ def test_mooney_rivlin_stability_bound_is_active_and_reported(fits, treloar):
     assert any("c01 is at the lower bound" in w and "c01 >= 0" in w for w in res.warnings)
 
 
-@pytest.mark.parametrize("name", ["ogden3", "gent", "mooney-rivlin", "yeoh"])
-@pytest.mark.parametrize("factor", [10.0, 0.1])
-def test_start_ten_times_away_reaches_the_same_optimum(treloar, fits, name, factor):
+def _ten_times_away(law, pattern):
+    """Every parameter 10x or 0.1x its optimum, alternating (``pattern`` 0 or 1), so that no
+    common rescaling of the moduli (which the fit's start-up does in closed form) undoes it; a
+    modulus sitting at 0 (a stability bound) starts at the largest modulus instead."""
+    x = law.to_vector()
+    moduli = np.array([s.unit == "Pa" for s in law.param_specs])
+    big = np.abs(x[moduli]).max()
+    x = np.where(moduli & (np.abs(x) < 1e-3 * big), big, x)
+    x = x * np.where((np.arange(x.size) + pattern) % 2 == 0, 10.0, 0.1)
+    if law.family == "ogden":
+        k = len(x) // 2
+        x[k:] = np.clip(x[k:], -29.0, 29.0)  # alpha beyond the +-30 bound is no law
+    return law.from_vector(x)
+
+
+@pytest.mark.parametrize("name", ["ogden3", "gent", "mooney-rivlin", "yeoh", "neo-hookean"])
+@pytest.mark.parametrize("pattern", [0, 1])
+def test_start_ten_times_away_reaches_the_same_optimum(treloar, fits, name, pattern):
     ref = fits[name] if name in fits else of.fit(name, treloar)
-    x = ref.law.to_vector() * factor
-    if name == "ogden3":
-        x[3:] = np.clip(x[3:], -29.0, 29.0)  # alpha beyond the +-30 bound is no law
-    start = ref.law.from_vector(x)
-    res = of.fit(start, treloar, starts=1)
+    start = _ten_times_away(ref.law, pattern)
+    moved = np.abs(np.log(np.abs(start.to_vector() / ref.law.to_vector())))
+    clipped = np.abs(start.to_vector()) == 29.0
+    assert np.all(moved[np.isfinite(moved) & ~clipped] >= np.log(10.0) - 1e-12)
+    res = of.fit(start, treloar, starts=1)  # a single local fit: no multi-start help
     assert res.success
     assert res.chi2 == pytest.approx(ref.chi2, rel=1e-8)
     if name == "ogden3":
@@ -122,6 +137,31 @@ def test_start_ten_times_away_reaches_the_same_optimum(treloar, fits, name, fact
             rtol=1e-6,
             atol=1e-6 * np.abs(ref.law.to_vector()).max(),
         )
+
+
+@pytest.mark.parametrize("pattern", [0, 1])
+def test_start_ten_times_away_on_the_balloon_set(pattern):
+    """The same for inflation data with four chambers and asymmetry factors."""
+    data = of.datasets.load("synthetic_balloons")
+    ref = of.fit("ogden2", data)
+    res = of.fit(_ten_times_away(ref.law, pattern), data, starts=1)
+    assert res.success and res.chi2 == pytest.approx(ref.chi2, rel=1e-8)
+    np.testing.assert_allclose(_terms(res.law), _terms(ref.law), rtol=1e-5)  # terms may swap
+    np.testing.assert_allclose(res.x[4:], ref.x[4:], rtol=1e-5)  # c[B], c[C], c[D]
+
+
+def test_multistart_escapes_a_bad_start(treloar):
+    """A wrong sign pattern (mu_3, alpha_3 > 0) or two identical terms trap a single local fit;
+    the seeded multi-start (the default) gets out and reaches the best optimum."""
+    best = of.fit("ogden3", treloar).chi2
+    for start in (
+        of.Ogden(mu=[3e5, 1e3, 1e3], alpha=[2.0, 4.0, 6.0]),  # all exponents positive
+        of.Ogden(mu=[2e5, 2e5, 2e5], alpha=[2.0, 2.0, 2.0]),  # three identical terms
+    ):
+        trapped = of.fit(start, treloar, starts=1)
+        assert trapped.chi2 > 1.1 * best
+        res = of.fit(start, treloar)
+        assert res.success and res.chi2 == pytest.approx(best, rel=1e-6)
 
 
 def test_multistart_is_seeded_and_reproducible(treloar, fits):
