@@ -5,6 +5,7 @@ from __future__ import annotations
 import base64
 import json
 import os
+import re
 import subprocess
 import sys
 import textwrap
@@ -328,3 +329,31 @@ def test_never_overwrites_a_bundled_dataset(tmp_path, capsys, monkeypatch):
     assert main(["run", str(scene_file(tmp_path)), "--out", str(copy), "-q"]) == 2
     assert "refusing to overwrite an input" in capsys.readouterr().err
     assert copy.read_bytes() == before
+
+
+def test_progress_bars_on_a_terminal_and_never_with_q(tmp_path, capsys, monkeypatch):
+    path = scene_file(tmp_path)
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
+    assert main(["run", str(path), "--out", str(tmp_path / "a.html")]) == 0
+    bar = re.compile(r"one: .*\d/3 \[")  # tqdm: the scene's name, stages done of 3
+    err = capsys.readouterr().err
+    assert bar.search(err) and "chamber" in err, err
+    assert main(["run", str(path), "--out", str(tmp_path / "b.html"), "-q"]) == 0
+    assert capsys.readouterr().err == ""
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: False)  # a log file: no bars
+    assert main(["run", str(path), "--out", str(tmp_path / "c.html")]) == 0
+    err = capsys.readouterr().err
+    assert err.startswith("scene one") and not bar.search(err), err
+
+
+def test_interrupted_run_exits_130_and_writes_nothing(tmp_path, capsys, monkeypatch):
+    from ogdenfit.stages import get_stage
+
+    def interrupted(ctx):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(get_stage("chamber"), "run", interrupted)
+    out = tmp_path / "r.html"
+    assert main(["run", str(scene_file(tmp_path)), "--out", str(out)]) == 130
+    assert "interrupted; no report written" in capsys.readouterr().err
+    assert not out.exists() and not list(tmp_path.glob(".r.html*"))

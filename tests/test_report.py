@@ -321,10 +321,12 @@ grid = 200
 """
 
 
-def test_work_precision_section_measures_error_against_a_tight_reference(tmp_path):
+def test_work_precision_section_measures_error_against_a_tight_reference(tmp_path, capsys):
     path = tmp_path / "wp.toml"
     path.write_text(textwrap.dedent(WORK_PRECISION), encoding="utf-8")
-    run = run_scene(load_scene(path))
+    run = run_scene(load_scene(path), progress=True)
+    # the long stage shows its own progress bar over the runs (4 of them)
+    assert re.search(r"workprecision: runs: .*\d/4 \[", capsys.readouterr().err)
     assert run.stage_names == ("chamber", "simulate", "workprecision", "provenance")
     records = {(r["method"], r["rtol"]): r for r in run.section("workprecision").value}
     assert set(records) == {("rodas4", 1e-3), ("rodas4", 1e-6), ("BDF", 1e-3), ("BDF", 1e-6)}
