@@ -376,3 +376,29 @@ def test_calibrate_and_workprecision_tables(tmp_path):
     assert "reference_rtol = 0.0001: must be tighter than the smallest rtol" in msg
     cfg = load_scene(write(tmp_path, CHAIN + "[workprecision]\nrtols = [1e-6, 1e-3]\n"))
     assert cfg.configs["workprecision"].rtols == (1e-3, 1e-6)  # loose to tight
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("chamber = 3\n", "scene.toml: [chamber] = 3: must be a table"),
+        ('[[chamber]]\nlaw = "gent"\n', "scene.toml: [chamber] = [{'law': 'gent'}]: must be a"),
+        ("scene = 'x'\n" + CHAMBER, "scene.toml: [scene] = 'x': must be a table"),
+    ],
+)
+def test_a_stage_table_that_is_not_a_table(tmp_path, text, message):
+    assert error_of(tmp_path, text).startswith(message)
+
+
+def test_short_keys_get_close_matches_too(tmp_path):
+    text = CHAMBER.replace('"ogden3"', '"gent"') + "params = { mu = 4e5, jn = 30 }\n"
+    msg = error_of(tmp_path, text)
+    assert "[chamber.params]: unknown key 'jn'; did you mean 'jm'? (known keys: mu, jm)" in msg
+
+
+def test_range_messages_read_well(tmp_path):
+    msg = error_of(tmp_path, "[scene]\nseed = 99999999999999999999\n" + CHAMBER)
+    assert msg.endswith("seed = 99999999999999999999: must be <= 9223372036854775807")
+    text = CHAMBER.replace('"ogden3"', '"gent"') + 'params = { mu = 4e5, jm = "20 mm" }\n'
+    msg = error_of(tmp_path, text)
+    assert msg.endswith("jm = '20 mm': is a length, but a plain number is expected")

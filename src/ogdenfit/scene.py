@@ -133,7 +133,9 @@ def close_matches(word: str, candidates: Iterable[str]) -> str:
     lowered: dict[str, str] = {}
     for c in candidates:
         lowered.setdefault(str(c).lower(), str(c))
-    close = difflib.get_close_matches(str(word).lower(), list(lowered), n=3, cutoff=0.6)
+    # short names differ by a larger fraction for one wrong letter ('jn' for 'jm')
+    cutoff = 0.5 if len(str(word)) <= 4 else 0.6
+    close = difflib.get_close_matches(str(word).lower(), list(lowered), n=3, cutoff=cutoff)
     return f"; did you mean {' or '.join(repr(lowered[c]) for c in close)}?" if close else ""
 
 
@@ -175,9 +177,9 @@ def to_si(value: Any, family: str, where: Where) -> float:
             try:
                 number = float(q.to(target).magnitude)
             except Exception:
+                example = "" if family == "dimensionless" else f" (e.g. {examples})"
                 raise where.error(
-                    f"is {_kind_of(q)}, but {_article(family)} is expected (e.g. {examples})",
-                    value,
+                    f"is {_kind_of(q)}, but {_article(family)} is expected{example}", value
                 ) from None
     else:
         number = float(value)
@@ -224,10 +226,9 @@ class TableReader:
 
     def __init__(self, table: Mapping[str, Any], where: Where, base_dir: Path) -> None:
         if not isinstance(table, Mapping):
-            raise Where(where.file).error(
-                f"[{where.table}] must be a table (key = value lines under a [{where.table}] "
-                "header)",
-                table,
+            raise SceneError(
+                f"{where.file}: [{where.table}] = {_show(table)}: must be a table (key = value "
+                f"lines under a [{where.table}] header)"
             )
         self._table = table
         self.where = where
@@ -469,9 +470,9 @@ class TableReader:
         where = where or self.where.at(key)
         shown = value if shown is _REQUIRED else shown
         if minimum is not None and value < minimum:
-            raise where.error(f"must be >= {minimum:g}", shown)
+            raise where.error(f"must be >= {_bound(minimum)}", shown)
         if maximum is not None and value > maximum:
-            raise where.error(f"must be <= {maximum:g}", shown)
+            raise where.error(f"must be <= {_bound(maximum)}", shown)
 
     def _quantity(
         self,
@@ -493,6 +494,11 @@ class TableReader:
         if maximum is not None and number > maximum:
             raise where.error(f"must be <= {maximum:g}{suffix}", value)
         return number
+
+
+def _bound(limit: float) -> str:
+    """A range limit as written in messages: integers in full, floats short."""
+    return str(limit) if isinstance(limit, int) else f"{limit:g}"
 
 
 def spec_unit_family(unit: str) -> str:
