@@ -96,10 +96,16 @@ def test_bad_input_exit_code_and_messages(tmp_path, capsys):
     assert copy.read_bytes() == DATA.read_bytes()
 
 
-def test_a_fit_that_did_not_converge_exits_1(capsys):
-    code = main(["fit", str(DATA), "--law", "ogden3", "--starts", "1", "--max-nfev", "2"])
+def test_a_fit_that_did_not_converge_exits_1(tmp_path, capsys):
+    out = tmp_path / "m.json"
+    argv = ["fit", str(DATA), "--law", "ogden3", "--starts", "1", "--max-nfev", "2"]
+    code = main([*argv, "--out", str(out)])
     assert code == 1
-    assert "NOT CONVERGED" in capsys.readouterr().out
+    text = capsys.readouterr().out
+    assert "NOT CONVERGED" in text
+    assert f"fitted model written to {out} (NOT converged" in text
+    with pytest.warns(UserWarning, match="did NOT converge"):
+        assert not of.load_model(out).converged
 
 
 def test_a_fit_does_not_import_emcee():

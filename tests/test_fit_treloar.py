@@ -190,6 +190,23 @@ def test_compare_laws_ranks_by_aic(treloar):
     assert row["lam_a"] == pytest.approx(results["gent"].limit_points[0].lam_a)
 
 
+def test_compare_laws_never_ranks_a_fit_that_did_not_converge(treloar, monkeypatch):
+    """A non-converged fit with any chi-square is ranked after the converged ones, no delta."""
+    import ogdenfit.fitting as fitting
+
+    real = fitting.fit
+
+    def fit(law, data, **kw):  # the Ogden-3 fit is stopped after two evaluations
+        return real(law, data, **({**kw, "max_nfev": 2} if law == "ogden3" else kw))
+
+    monkeypatch.setattr(fitting, "fit", fit)
+    table = of.compare_laws(treloar, laws=["ogden3", "neo-hookean", "gent"], starts=1)
+    assert list(table["law"]) == ["gent", "neo-hookean", "ogden3"]
+    assert list(table["success"]) == [True, True, False]
+    assert table.loc[0, "delta_aic"] == 0 and np.isnan(table.loc[2, "delta_aic"])
+    assert np.isnan(table.loc[2, "delta_bic"])
+
+
 def test_relative_weighting_handles_the_zero_stress_point(treloar):
     res = of.fit("ogden3", treloar, weighting="relative", starts=4)
     assert res.success and np.all(np.isfinite(res.residuals))

@@ -98,6 +98,11 @@ def test_model_behaves_as_a_law(result):
     assert c_ch.c == result.params["c[C]"] and c_ch.r0 == pytest.approx(0.0097)
     assert set(model.chambers()) == {"A", "B", "C", "D"}
     assert of.laws.from_dict(model.to_dict()).params == law.params
+    # the family's own attributes too
+    assert model.mu == law.mu and model.alpha == law.alpha and model.n_terms == 2
+    with pytest.raises(AttributeError, match="has no attribute 'jm'"):
+        _ = model.jm
+    assert model.converged and "NOT" not in repr(model)
 
 
 def test_save_and_load_round_trip(result, tmp_path):
@@ -177,3 +182,14 @@ def test_shared_output_helpers(tmp_path):
         write_text_atomic(target, 123)  # type: ignore[arg-type]  # a failed write ...
     assert target.read_text() == "old\n"  # ... leaves the old file
     assert [p.name for p in target.parent.iterdir()] == ["f.txt"]  # and no temp file
+
+
+def test_a_model_of_a_fit_that_did_not_converge_says_so(result, tmp_path):
+    res = of.fit("ogden2", result.problem.observations, starts=1, max_nfev=2)
+    assert not res.success
+    model = res.model
+    assert not model.converged and "NOT converged" in repr(model)
+    path = model.save(tmp_path / "bad.json")
+    with pytest.warns(UserWarning, match="did NOT converge"):
+        back = of.load_model(path)
+    assert not back.converged and back.fit["success"] is False

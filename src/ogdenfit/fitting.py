@@ -477,8 +477,10 @@ def compare_laws(
     pandas.DataFrame
         One row per law, best first: ``law, n_params, chi2, redchi, rmse_Pa, r2, aic, bic,
         delta_aic, delta_bic, lam_a, lam_a_err, p_a_Pa, p_a_err_Pa, lam_b, p_b_Pa, success,
-        n_warnings, systematic_blocks``. A law whose fit fails with an error gets a row with
-        the error in ``error``. (And the dict of results when ``return_results``.)
+        n_warnings, systematic_blocks``. Converged fits are ranked by the criterion; fits that
+        did not converge come after them with ``delta_aic``/``delta_bic`` NaN, and a law whose
+        fit fails with an error gets a last row with the error in ``error``. (And the dict of
+        results when ``return_results``.)
     """
     import pandas as pd
 
@@ -512,7 +514,16 @@ def compare_laws(
         rows.append(row)
     table = pd.DataFrame(rows)
     if "aic" in table:
-        table["delta_aic"] = table["aic"] - table["aic"].min()
-        table["delta_bic"] = table["bic"] - table["bic"].min()
-        table = table.sort_values([criterion, "rmse_Pa"], na_position="last").reset_index(drop=True)
+        # a fit that did not converge is no candidate: ranked after every converged one, with
+        # no delta (its criteria are not those of an optimum)
+        ok = table["success"].astype(bool).to_numpy()
+        for col in ("aic", "bic"):
+            best = table.loc[ok, col].min() if ok.any() else math.nan
+            table[f"delta_{col}"] = np.where(ok, table[col] - best, math.nan)
+        table = (
+            table.assign(_failed=~ok)
+            .sort_values(["_failed", criterion, "rmse_Pa"], na_position="last")
+            .drop(columns="_failed")
+            .reset_index(drop=True)
+        )
     return (table, results) if return_results else table

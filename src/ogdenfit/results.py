@@ -14,6 +14,7 @@ import json
 import math
 import os
 import types
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -149,6 +150,22 @@ class FittedModel:
         object.__setattr__(self, "covariance", _ro(self.covariance))
         for name in ("asymmetry", "geometry", "fixed", "fit", "provenance"):
             object.__setattr__(self, name, types.MappingProxyType(dict(getattr(self, name))))
+
+    def __getattr__(self, name: str) -> Any:
+        """The law's own attributes (``mu``, ``alpha``, ``n_terms``, ``jm``, ``c10``, ...)."""
+        if name.startswith("_") or name == "law":
+            raise AttributeError(name)
+        try:
+            return getattr(self.law, name)
+        except AttributeError:
+            raise AttributeError(
+                f"'FittedModel' of {self.law.name} has no attribute {name!r}"
+            ) from None
+
+    @property
+    def converged(self) -> bool:
+        """True when the fit that made this model converged (``fit["success"]``)."""
+        return bool(self.fit.get("success", False))
 
     # ------------------------------------------------------------------ law interface
     @property
@@ -335,11 +352,15 @@ class FittedModel:
     def __repr__(self) -> str:
         ps = ", ".join(f"{k}={v:.6g}" for k, v in self.params.items())
         extra = f", asymmetry={dict(self.asymmetry)}" if len(self.asymmetry) > 1 else ""
-        return f"FittedModel({self.name}: {ps}{extra})"
+        state = "" if self.converged else " NOT converged"
+        return f"FittedModel({self.name}{state}: {ps}{extra})"
 
 
 def load_model(path: str | os.PathLike[str]) -> FittedModel:
     """Read a :class:`FittedModel` saved with :meth:`FittedModel.save`.
+
+    A model whose fit did not converge loads (it is what the file holds) with a
+    ``UserWarning`` saying so; ``model.converged`` is then False.
 
     Raises
     ------
@@ -355,7 +376,15 @@ def load_model(path: str | os.PathLike[str]) -> FittedModel:
         data = json.loads(p.read_text(encoding="utf-8"))
     except json.JSONDecodeError as exc:
         raise ValueError(f"{p} is not valid JSON: {exc}") from None
-    return FittedModel.from_dict(data, source=str(p))
+    model = FittedModel.from_dict(data, source=str(p))
+    if not model.converged:
+        warnings.warn(
+            f"{p}: this model comes from a fit that did NOT converge "
+            f"({model.fit.get('message', 'no message')}); its parameters are not a solution",
+            UserWarning,
+            stacklevel=2,
+        )
+    return model
 
 
 # =========================================================================== fit result

@@ -148,12 +148,13 @@ def run(args: argparse.Namespace) -> int:
     print(res.report())
     if args.out:
         models = res.models
+        flag = "" if res.success else " (NOT converged: the file records success=false)"
         if len(models) == 1:
             path = next(iter(models.values())).save(args.out)
-            print(f"\nfitted model written to {path}")
+            print(f"\nfitted model written to {path}{flag}")
         else:
             out = Path(args.out)
             for slot, m in models.items():
                 path = m.save(out.with_name(f"{out.stem}_{slot}{out.suffix or '.json'}"))
-                print(f"fitted model of {slot} written to {path}")
+                print(f"fitted model of {slot} written to {path}{flag}")
     return 0 if res.success else 1
