@@ -283,3 +283,63 @@ def test_everything_invalid_is_an_error_even_when_dropping(tmp_path: Path) -> No
     f.write_text("stretch,pressure [kPa]\n1,\n2,\n")
     with pytest.raises(DataError, match="every row is invalid"):
         of.load_calibration(f, drop_invalid=True)
+
+
+# ---- broken copies of every bundled dataset ------------------------------------------------
+
+
+def _bundled(name: str):
+    entry = of.datasets.info(name)
+    src = Path(str(of.datasets.path(name)))
+    loader = of.load_calibration if entry.kind == "calibration" else of.load_recording
+    return src, (lambda path, **kw: loader(path, **{**dict(entry.kwargs), **kw}))
+
+
+@pytest.mark.parametrize("name", of.datasets.names())
+def test_broken_copies_of_every_bundled_dataset(tmp_path: Path, name: str) -> None:
+    """Each bundled file, broken five ways: errors name the file, line, column and cell; the
+    repairable cases drop exactly the bad rows with a warning saying which and why."""
+    src, load = _bundled(name)
+    lines = _lines(src)
+    h = _header_index(lines)
+    header = lines[h].split(",")
+    n_rows = len(lines) - h - 1
+    col = next(i for i, c in enumerate(header) if c.startswith(("pressure", "nominal_stress")))
+    line_no = h + 1 + 3  # 1-based file line of the 3rd data row
+
+    f = _broken(tmp_path, src, lambda ls: _set_cell(ls, line_no, col, "1.2.3"), "a.csv")
+    with pytest.raises(DataError) as exc:
+        load(f)
+    assert str(exc.value).startswith(
+        f"{f}, column {header[col]!r}: not a number at line {line_no}: '1.2.3'"
+    )
+
+    f = _broken(tmp_path, src, lambda ls: _set_cell(ls, line_no, col, "nan"), "b.csv")
+    with pytest.raises(DataError, match=rf"^{re.escape(str(f))}: empty or NaN cell"):
+        load(f)
+    with pytest.warns(DataWarning, match=rf"dropped 1 of {n_rows} rows.*line {line_no} \('nan'\)"):
+        assert len(load(f, drop_invalid=True)) == n_rows - 1
+
+    f = _broken(tmp_path, src, lambda ls: ls.insert(line_no, ls[line_no - 1]), "c.csv")
+    with pytest.warns(DataWarning, match=rf"line {line_no + 1} repeats line {line_no}\b"):
+        assert len(load(f)) == n_rows
+
+    renamed = ",".join(f"q{i}" for i in range(len(header)))
+    f = _broken(tmp_path, src, lambda ls: ls.__setitem__(h, renamed), "d.csv")
+    with pytest.raises(DataError, match=rf"^{re.escape(str(f))}: no .*columns present: 'q0', 'q1'"):
+        load(f)
+
+    f = _broken(tmp_path, src, lambda ls: ls.__delitem__(slice(h + 1, None)), "e.csv")
+    with pytest.raises(DataError, match="has a header line but no data rows"):
+        load(f)
+
+    if of.datasets.info(name).kind == "recording":  # time must increase
+
+        def swap(ls: list[str]) -> None:
+            ls[line_no - 1], ls[line_no] = ls[line_no], ls[line_no - 1]
+
+        f = _broken(tmp_path, src, swap, "f.csv")
+        with pytest.raises(
+            DataError, match=rf"time must increase strictly.*line {line_no + 1} \(t = "
+        ):
+            load(f)

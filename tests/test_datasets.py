@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import importlib.util
+import json
+import subprocess
+import sys
 import warnings
 from pathlib import Path
 
@@ -140,3 +143,23 @@ def test_repository_fallback_points_at_data_folder() -> None:
         Path(str(datasets.path("treloar1944"))).read_bytes()
         == (root / "treloar1944.csv").read_bytes()
     )
+
+
+def test_bundled_data_are_reachable_from_a_normal_install(tmp_path):
+    """After a normal (non-editable) install, as CI's ``pip install .`` makes it, every dataset
+    loads from the package's own copy (``ogdenfit/_bundled_data``) in any working directory,
+    with no source tree on the path (``python -I``)."""
+    code = (
+        "import json, ogdenfit, ogdenfit.datasets as d\n"
+        "print(json.dumps({'file': ogdenfit.__file__, 'root': str(d.data_root()),\n"
+        "                  'n': {n: len(d.load(n)) for n in d.names()}}))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-I", "-c", code], cwd=tmp_path, capture_output=True, text=True
+    )
+    assert out.returncode == 0, out.stderr
+    info = json.loads(out.stdout)
+    if Path(info["file"]).resolve().is_relative_to(REPO / "src"):
+        pytest.skip("ogdenfit is installed in editable mode here (CI installs it normally)")
+    assert Path(info["root"]).name == "_bundled_data"
+    assert info["n"] == {n: len(datasets.load(n)) for n in datasets.names()}
