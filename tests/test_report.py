@@ -242,6 +242,8 @@ def test_table_rows_must_match_the_header():
         (16482.0, 37.0, "(1.6482 ± 0.0037)×10⁴"),
         (-2.0, 0.5, "−2.00 ± 0.50"),
         (0.5, None, "0.5"),
+        # an error far below the digits worth showing (neo-Hookean: lam_A = 7^(1/6) exactly)
+        (7 ** (1 / 6), 7.9e-12, "1.383088 ± 8×10⁻¹²"),
     ],
 )
 def test_value_with_uncertainty_formatting(value, err, text):
@@ -272,6 +274,11 @@ def test_plot_functions_take_ax_and_return_it():
     got = sorted(v for m in marks for v in (float(m.get_xdata()[0]), float(m.get_ydata()[0])))
     want = sorted([lp.lam_a, lp.p_a / 1e3, lp.lam_b, lp.p_b / 1e3])
     assert got == pytest.approx(want, rel=1e-12)
+    # the label of A sits inside the axes, above the maximum
+    fig.canvas.draw()
+    label = next(t for t in ax.texts if t.get_text().startswith("A ("))
+    box = label.get_window_extent()
+    assert ax.get_window_extent().contains(box.x1, box.y1)
     fig, ax = new_figure()
     assert plots.nominal_stress_by_mode(ch.law, ax) is ax
     fig, ax = new_figure()
@@ -291,6 +298,16 @@ def test_plot_functions_take_ax_and_return_it():
     fig, _ = new_figure(nrows=0)
     axes = plots.corner(np.random.default_rng(1).normal(size=(400, 3)), ["a", "b", "c"], fig)
     assert axes.shape == (3, 3) and not axes[0, 2].get_visible()
+    # a pressure column is drawn in kPa (label, data and truth alike); the input is untouched
+    draws = np.column_stack([np.random.default_rng(2).normal(4e5, 2e4, 400), np.ones(400)])
+    before = draws.copy()
+    fig, _ = new_figure(nrows=0)
+    axes = plots.corner(draws, ["mu_1 [Pa]", "alpha_1"], fig, truths=[4.1e5, 1.0])
+    assert axes[1, 0].get_xlabel() == "mu_1 [kPa]" and axes[1, 1].get_xlabel() == "alpha_1"
+    assert 350 < np.mean(axes[0, 0].get_xlim()) < 450
+    truth_lines = [ln for ln in axes[0, 0].get_lines() if ln.get_linestyle() == "-"]
+    assert truth_lines[0].get_xdata()[0] == pytest.approx(410.0)
+    np.testing.assert_array_equal(draws, before)
     # ax=None: a new pyplot figure
     import matplotlib.pyplot as plt
 

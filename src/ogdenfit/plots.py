@@ -163,7 +163,10 @@ def inflation_curve(
     ax.set_xlabel("stretch λ = r/r₀")
     ax.set_ylabel("pressure p [kPa]")
     ax.set_xlim(1.0, hi)
-    ax.set_ylim(bottom=0.0)
+    top = float(np.nanmax(p))
+    if band is not None:
+        top = max(top, float(np.nanmax(up)) * _KPA)
+    ax.set_ylim(0.0, 1.12 * top)  # room above the curve for the label of A
     ax.grid(True, alpha=0.3)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=8, loc="lower right")
@@ -338,13 +341,15 @@ def corner(
 ) -> Any:
     """Corner plot: 1-D histograms on the diagonal, 2-D histograms below it.
 
-    Uses the ``corner`` package when installed (its look is the common one), else draws
-    the same layout with matplotlib alone.
+    The layout of the ``corner`` package, drawn with matplotlib alone: dashed lines mark
+    the ``quantiles`` of each marginal, solid ones the ``truths``.
 
     Parameters
     ----------
     samples : array_like, shape (n, k)
     labels : sequence of str, length k
+        Axis labels; a column labelled ``"... [Pa]"`` is shown in kPa or MPa when its
+        values are that large (its label and ``truths`` follow).
     fig : matplotlib Figure, optional
         Figure to draw on (a new one when None).
     truths : sequence of float, optional
@@ -355,12 +360,25 @@ def corner(
     ndarray of Axes, shape (k, k)
         Upper-triangle axes are hidden.
     """
-    x = np.asarray(samples, dtype=float)
+    x = np.array(samples, dtype=float)  # a copy: columns may be rescaled below
     if x.ndim != 2 or x.shape[1] != len(labels):
         raise ValueError(
             f"samples must have shape (n, {len(labels)}) to match labels; got {x.shape}"
         )
     k = x.shape[1]
+    labels = list(labels)
+    if truths is not None:
+        truths = [float(t) for t in truths]
+    for j in range(k):  # pressures in the unit that reads best (labels say "[Pa]")
+        if labels[j].endswith("[Pa]"):
+            size = float(np.nanmedian(np.abs(x[:, j])))
+            factor, unit = (
+                (1e-6, "MPa") if size >= 1e6 else (1e-3, "kPa") if size >= 1e3 else (1, "Pa")
+            )
+            x[:, j] = x[:, j] * factor
+            labels[j] = f"{labels[j][:-4]}[{unit}]"
+            if truths is not None:
+                truths[j] *= factor
     if fig is None:
         import matplotlib.pyplot as plt
 

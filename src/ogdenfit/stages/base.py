@@ -317,6 +317,8 @@ def fmt_pm(value: float, err: float | None, unit: str = "", digits: int = 2) -> 
     if err is None or not math.isfinite(float(err)) or float(err) <= 0:
         return fmt(value, 5, unit)
     v, e = float(value), float(err)
+    if v != 0 and e < 1e-6 * abs(v):  # an error far below the shown digits: both short
+        return f"{fmt(v, 7)} ± {fmt(e, 1)} {unit}".rstrip()
     scale = 10 ** (math.floor(math.log10(abs(v))) if v != 0 else 0)
     if abs(scale) >= 1e4 or abs(scale) <= 1e-3:
         exp = int(math.log10(scale))

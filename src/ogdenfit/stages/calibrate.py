@@ -288,7 +288,11 @@ class CalibrateStage(Stage):
                 f"Ranked by {cfg.criterion.upper()}, {value.best} fits best "
                 f"(RMSE {_pressure(best.rmse)})."
             )
-        facts = [("data", best.data_summary)]
+        # the fit's hash is of the points it fitted (after selection and units), unlike the
+        # file hashes of the data section: say so, so the two are not taken for one
+        facts = [
+            ("fitted points", best.data_summary.replace("; sha256 ", "; SHA-256 of the values "))
+        ]
         return Section(
             stage=self.name,
             title=self.title,

@@ -209,13 +209,17 @@ class ChamberStage(Stage):
             f"{chamber.d0 * 1e3:.3g} mm, c = {chamber.c:.3g}",
             fontsize=9,
         )
+        caption = (
+            "Inflation curve p(λ). Circles: limit point A (maximum); squares: B (minimum); "
+            "grey: the bistable window p_B < p < p_A; dashed: the unstable (falling) branch."
+        )
+        if band is not None:
+            caption += " Coloured band: 95 % posterior band of p(λ) (narrow where the data pin it)."
         figures = [
             ctx.embed(
                 fig,
                 "inflation",
-                "Inflation curve p(λ). Circles: limit point A "
-                "(maximum); squares: B (minimum); shaded: the bistable window "
-                "p_B < p < p_A; dashed: the unstable (falling) branch.",
+                caption,
                 alt=f"pressure against stretch of the {law.name} chamber",
             )
         ]
