@@ -130,6 +130,28 @@ def test_coverage_with_estimated_noise_scaled_covariance():
         assert _within_binomial(h, n_sets), f"{name}: {h}/{n_sets}"
 
 
+def test_coverage_with_few_points_uses_students_t():
+    """Five points, one modulus (neo-Hookean: linear in mu), noise estimated: 4 degrees of
+    freedom. The intervals use Student's t and cover 95 %; normal-quantile intervals of the
+    same fits would cover only about 88 % (checked too, so the test can tell them apart)."""
+    from scipy.stats import norm
+
+    n_sets, mu, sd = 300, 3.0e5, 2.0e4
+    lam = np.linspace(1.2, 3.0, 5)
+    hits = hits_normal = 0
+    z = float(norm.ppf(0.5 + LEVEL / 2))
+    for seed in range(n_sets):
+        rng = np.random.default_rng(seed)
+        y = mu * (lam - lam**-2) + sd * rng.standard_normal(lam.size)  # uniaxial nominal stress
+        res = of.fit("neo-hookean", (lam, y), kind="uniaxial", starts=1, limit_points=False)
+        assert res.success and res.covariance_scaled and res.dof == 4
+        lo, hi = res.interval(LEVEL)["mu"]
+        hits += int(lo <= mu <= hi)
+        hits_normal += int(abs(res.params["mu"] - mu) <= z * res.stderr["mu"])
+    assert _within_binomial(hits, n_sets), f"{hits}/{n_sets}"
+    assert not _within_binomial(hits_normal, n_sets) and hits_normal < LEVEL * n_sets
+
+
 def _limit_points(problem, theta, cid):
     r0, d0 = problem.observations.geometry[cid]
     un = problem.unpack(theta)

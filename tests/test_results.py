@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.stats import t as student_t
 
 import ogdenfit as of
 from ogdenfit.results import SCHEMA_VERSION, FittedModel
@@ -43,7 +44,12 @@ def test_result_contents(result):
     assert result.r2 == pytest.approx(1 - np.sum(table["residual_Pa"] ** 2) / ss)
     assert result.asymmetry["A"] == 0.0 and result.asymmetry["C"] == result.params["c[C]"]
     lo, hi = result.interval(0.95)["mu_1"]
+    assert not result.covariance_scaled  # sigma known: normal quantile
     assert (hi - lo) / 2 == pytest.approx(1.959964 * result.stderr["mu_1"], rel=1e-6)
+    scaled = of.fit("ogden2", result.problem.observations, starts=1, scale_covar=True)
+    lo, hi = scaled.interval(0.95)["mu_1"]  # noise estimated: Student's t, the fit's dof
+    t975 = float(student_t.ppf(0.975, scaled.dof))
+    assert (hi - lo) / 2 == pytest.approx(t975 * scaled.stderr["mu_1"], rel=1e-9)
 
 
 def test_result_is_immutable(result):

@@ -509,10 +509,21 @@ class FitResult:
         )
 
     def interval(self, level: float = 0.95) -> dict[str, tuple[float, float]]:
-        """Wald confidence intervals ``value -/+ z stderr`` at ``level`` (normal quantile)."""
-        from scipy.stats import norm
+        """Wald confidence intervals ``value -/+ q stderr`` at ``level`` (fixed parameters:
+        zero width).
 
-        z = float(norm.ppf(0.5 + level / 2))
+        ``q`` is the normal quantile when the covariance is not scaled (the sigma are the
+        noise), and Student's t quantile with :attr:`dof` degrees of freedom when it is scaled
+        by the reduced chi-square (the noise level was estimated from the residuals; exact for
+        a model linear in its parameters, and it matters for small data sets: with 4 degrees
+        of freedom a normal-quantile "95 %" interval covers only about 88 %).
+        """
+        from scipy.stats import norm, t
+
+        if not 0 < level < 1:
+            raise ValueError(f"level must be in (0, 1); got {level!r}")
+        q = 0.5 + level / 2
+        z = float(t.ppf(q, self.dof) if self.covariance_scaled else norm.ppf(q))
         err = self.stderr
         return {k: (v - z * err[k], v + z * err[k]) for k, v in self.params.items()}
 
