@@ -25,6 +25,13 @@ def test_fit_prints_the_report_and_saves_the_model(tmp_path, capsys):
     model = of.load_model(out)
     direct = of.fit("gent", of.load_calibration(DATA), starts=3)
     assert model.law.params == pytest.approx(direct.law.params, rel=1e-9)
+    # provenance: the file read (its own hash) and the points fitted
+    import hashlib
+
+    (source,) = model.provenance["sources"]
+    assert source["name"] == str(DATA)
+    assert source["sha256"] == hashlib.sha256(DATA.read_bytes()).hexdigest()
+    assert model.provenance["data_sha256"] == direct.problem.observations.sha256
 
 
 def test_bundled_dataset_by_name_with_fixed_exponents(capsys):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import datetime
 import json
 import math
 
@@ -124,6 +125,9 @@ def test_save_and_load_round_trip(result, tmp_path):
     assert dict(back.geometry) == dict(model.geometry)
     assert back.provenance["data_sha256"] == result.problem.observations.sha256
     assert back.provenance["ogdenfit_version"] == of.__version__
+    made = datetime.datetime.fromisoformat(back.provenance["created_utc"])
+    age = datetime.datetime.now(datetime.UTC) - made
+    assert made.tzinfo is not None and datetime.timedelta(0) <= age < datetime.timedelta(hours=1)
     assert back.fit["weighting"] == "sigma" and back.fit["success"] is True
     doc = json.loads(path.read_text())
     assert doc["schema_version"] == SCHEMA_VERSION and doc["law"] == "ogden2"
