@@ -709,19 +709,15 @@ def _load_one(
     # ---- per-chamber geometry
     meta_ch = (table.meta or {}).get("chambers", {}) if table.meta else {}
     ids_kept = list(dict.fromkeys(ids[keep]))
-    r0_map = _combine_geometry(
-        "r0",
-        name,
-        _geometry_arg(r0, "r0", ids_kept),
-        _geometry_column(table, matched.get("r0"), ids, keep, decimal),
-        {k: v["r0_m"] for k, v in meta_ch.items() if v.get("r0_m") is not None},
-    )
-    d0_map = _combine_geometry(
-        "d0",
-        name,
-        _geometry_arg(d0, "d0", ids_kept),
-        _geometry_column(table, matched.get("d0"), ids, keep, decimal),
-        {k: v["d0_m"] for k, v in meta_ch.items() if v.get("d0_m") is not None},
+    r0_map, d0_map = (
+        _combine_geometry(
+            key,
+            name,
+            _geometry_arg(arg, key, ids_kept),
+            _geometry_column(table, matched.get(key), ids, keep, decimal),
+            {k: v[f"{key}_m"] for k, v in meta_ch.items() if v.get(f"{key}_m") is not None},
+        )
+        for key, arg in (("r0", r0), ("d0", d0))
     )
 
     r0_rows = None
