@@ -73,8 +73,7 @@ def test_own_file_in_kpa_with_radius_mm_end_to_end(tmp_path, capsys):
     assert "converged" in capsys.readouterr().out
     model = of.load_model(out)
     assert model.geometry == {"my_balloon": (pytest.approx(r0), pytest.approx(d0))}
-    data = of.load_calibration(csv, r0=r0, d0=d0)
-    direct = of.fit("ogden2", data, starts=3)
+    direct = of.fit("ogden2", csv, r0=r0, d0=d0, starts=3)  # a path: r0 reaches the loader
     lp = of.Chamber(model, r0=r0, d0=d0).limit_points()
     est = direct.limit_points[0]
     assert lp.lam_a == pytest.approx(est.lam_a, rel=1e-9)

@@ -207,7 +207,8 @@ def _parts(
     if isinstance(data, (str, os.PathLike)):
         from ogdenfit.data import load_calibration
 
-        cal = load_calibration(data, kind=kind, chamber=chamber)
+        # r0/d0 go to the loader too: a radius/diameter/volume column needs r0 to be a stretch
+        cal = load_calibration(data, kind=kind, chamber=chamber, r0=r0, d0=d0)
         return _parts(cal, None, None, None, None, None)
     try:
         import pandas as pd
@@ -218,7 +219,7 @@ def _parts(
             return _from_tidy(data, None, "<DataFrame>", ())
         from ogdenfit.data import load_calibration
 
-        cal = load_calibration(data, kind=kind, chamber=chamber)
+        cal = load_calibration(data, kind=kind, chamber=chamber, r0=r0, d0=d0)
         return _parts(cal, None, None, None, None, None)
     if isinstance(data, (tuple, list)) and len(data) in (2, 3):
         if kind is None:
