@@ -44,6 +44,12 @@ def test_ogden3_beats_ogdens_own_parameters(fits, treloar):
     assert res.success and res.law.stability_violations() == []
     assert res.rmse == pytest.approx(_rms(res.law, treloar), rel=1e-12)
     assert res.rmse < _rms(OGDEN_1972, treloar)
+    # the registry's ogden3 (the default start) is Ogden's own law, so a descent from it can
+    # only improve on it; from an unrelated start the fit reaches the same, better optimum
+    assert of.laws.get("ogden3").to_vector() == pytest.approx(OGDEN_1972.to_vector(), rel=0.02)
+    far = of.fit(of.Ogden(mu=[1e5, 1e5, -1e5], alpha=[1.0, 3.0, -1.0]), treloar)
+    assert far.success and far.chi2 == pytest.approx(res.chi2, rel=1e-6)
+    assert far.rmse < _rms(OGDEN_1972, treloar)
     assert res.n_data == 56 and {b.kind for b in res.blocks} == {
         "uniaxial",
         "equibiaxial",
