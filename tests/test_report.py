@@ -250,6 +250,21 @@ def test_value_with_uncertainty_formatting(value, err, text):
     assert fmt_pm(value, err) == text
 
 
+def test_recorded_warnings_become_notes_even_when_the_block_raises():
+    import warnings
+
+    from ogdenfit.stages.base import recorded_warnings
+
+    with recorded_warnings() as caught:
+        warnings.warn("first", UserWarning, stacklevel=1)
+        warnings.warn("first", UserWarning, stacklevel=1)  # "always": repeats are kept
+    assert caught == ["first", "first"]
+    with pytest.raises(ValueError), recorded_warnings() as caught:
+        warnings.warn("before the error", RuntimeWarning, stacklevel=1)
+        raise ValueError("boom")
+    assert caught == ["before the error"]
+
+
 def test_fmt_special_values():
     assert (
         fmt(None) == "–"

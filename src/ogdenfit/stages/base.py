@@ -10,10 +10,12 @@ This module is light: it imports neither matplotlib nor any science beyond numpy
 
 from __future__ import annotations
 
+import contextlib
 import math
+import warnings
 import zlib
 from abc import ABC, abstractmethod
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
@@ -33,6 +35,7 @@ __all__ = [
     "Table",
     "fmt",
     "fmt_pm",
+    "recorded_warnings",
 ]
 
 
@@ -271,18 +274,22 @@ class Stage(ABC):
     title: ClassVar[str]
     #: one line for ``ogdenfit run --list``
     description: ClassVar[str] = ""
+    #: stages that must run before this one (what the default :meth:`needs` returns)
+    requires: ClassVar[tuple[str, ...]] = ()
+    #: why, appended to the error when one is missing (the default :meth:`need_reason`)
+    requires_reason: ClassVar[str] = ""
 
     @abstractmethod
     def configure(self, reader: TableReader | None, info: SceneInfo) -> Any:
         """Validate this stage's table into a frozen config (raise ``SceneError``)."""
 
     def needs(self, config: Any) -> tuple[str, ...]:
-        """Stages that must run before this one, given its config."""
-        return ()
+        """Stages that must run before this one, given its config (default: :attr:`requires`)."""
+        return self.requires
 
     def need_reason(self, config: Any, need: str) -> str:
         """Why this stage needs ``need`` (appended to the error when it is missing)."""
-        return ""
+        return self.requires_reason
 
     def inputs(self, config: Any) -> tuple[Path, ...]:
         """Files this stage reads (the report must never overwrite them)."""
@@ -292,8 +299,31 @@ class Stage(ABC):
     def run(self, ctx: StageContext) -> Section:
         """Do the work and return the report section."""
 
+    def section(self, **fields: Any) -> Section:
+        """This stage's :class:`Section` (its ``stage`` and ``title`` filled in)."""
+        return Section(stage=self.name, title=self.title, **fields)
+
     def __repr__(self) -> str:
         return f"<stage {self.name!r} reads [{self.table}]>"
+
+
+@contextlib.contextmanager
+def recorded_warnings() -> Iterator[list[str]]:
+    """Collect the messages of every warning raised inside the block, for a section's notes.
+
+    The list is filled when the block ends (also when it raises)::
+
+        with recorded_warnings() as caught:
+            result = fit(...)
+        notes = list(caught)
+    """
+    messages: list[str] = []
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            yield messages
+        finally:
+            messages.extend(str(w.message) for w in caught)
 
 
 # ---------------------------------------------------------------------------- formatting

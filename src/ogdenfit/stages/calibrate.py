@@ -28,7 +28,15 @@ from typing import Any
 import numpy as np
 
 from ogdenfit.scene import SceneError, SceneInfo, TableReader, close_matches
-from ogdenfit.stages.base import Section, Stage, StageContext, Table, fmt, fmt_pm
+from ogdenfit.stages.base import (
+    Section,
+    Stage,
+    StageContext,
+    Table,
+    fmt,
+    fmt_pm,
+    recorded_warnings,
+)
 
 __all__ = ["STAGE", "CalibrateConfig", "CalibrateValue"]
 
@@ -135,6 +143,8 @@ class CalibrateStage(Stage):
     table = "calibrate"
     title = "Calibration"
     description = "least-squares fits of the laws to [data], residuals, uncertainties, ranking"
+    requires = ("data",)
+    requires_reason = " (the calibration data)"
 
     def configure(self, reader: TableReader | None, info: SceneInfo) -> CalibrateConfig:
         assert reader is not None
@@ -186,15 +196,7 @@ class CalibrateStage(Stage):
         criterion = reader.string("criterion", default="aic", choices=("aic", "bic"))
         return CalibrateConfig(tuple(canonical), tuple(opts), criterion)
 
-    def needs(self, config: CalibrateConfig) -> tuple[str, ...]:
-        return ("data",)
-
-    def need_reason(self, config: CalibrateConfig, need: str) -> str:
-        return " (the calibration data)"
-
     def run(self, ctx: StageContext) -> Section:
-        import warnings
-
         from ogdenfit.fitting import compare_laws
 
         cfg: CalibrateConfig = ctx.config
@@ -205,8 +207,7 @@ class CalibrateStage(Stage):
         elif "fixed" in options:
             options["fixed"] = list(options["fixed"])
         seed = ctx.seed_for("fit")
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
+        with recorded_warnings() as caught:
             try:
                 table, results = compare_laws(
                     data,
@@ -228,7 +229,7 @@ class CalibrateStage(Stage):
             )
         ranking = tuple(str(x) for x in table["law"])
         value = CalibrateValue(dict(results), ranking, failures)
-        notes = [str(w.message) for w in caught]
+        notes = list(caught)
         notes += [f"{law}: the fit failed: {msg}" for law, msg in failures.items()]
         return self._section(ctx, value, table, notes, seed)
 
@@ -293,9 +294,7 @@ class CalibrateStage(Stage):
         facts = [
             ("fitted points", best.data_summary.replace("; sha256 ", "; SHA-256 of the values "))
         ]
-        return Section(
-            stage=self.name,
-            title=self.title,
+        return self.section(
             summary=summary,
             figures=figures,
             tables=tables,

@@ -109,6 +109,7 @@ class ChamberStage(Stage):
     table = "chamber"
     title = "Chamber: limit points and bistable window"
     description = "inflation curve p(λ) of one chamber, its limit points and bistable window"
+    requires_reason = ' (law = "calibrated" takes the law from the fit)'
 
     def configure(self, reader: TableReader | None, info: SceneInfo) -> ChamberConfig:
         assert reader is not None
@@ -145,9 +146,6 @@ class ChamberStage(Stage):
 
     def needs(self, config: ChamberConfig) -> tuple[str, ...]:
         return ("calibrate",) if config.calibrated else ()
-
-    def need_reason(self, config: ChamberConfig, need: str) -> str:
-        return ' (law = "calibrated" takes the law from the fit)'
 
     def build(self, ctx: StageContext) -> tuple[Any, str]:
         """The chamber of this scene and where its law came from."""
@@ -299,9 +297,7 @@ class ChamberStage(Stage):
             if lp is not None and lp.lam_b is not None
             else ""
         )
-        return Section(
-            stage=self.name,
-            title=self.title,
+        return self.section(
             summary=summary,
             figures=figures,
             tables=tables,

@@ -18,14 +18,13 @@ Scene table::
 from __future__ import annotations
 
 import logging
-import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from ogdenfit.scene import SceneInfo, TableReader, Where, close_matches
-from ogdenfit.stages.base import Section, Stage, StageContext, Table, fmt
+from ogdenfit.stages.base import Section, Stage, StageContext, Table, fmt, recorded_warnings
 
 __all__ = ["STAGE", "DataConfig", "DataValue"]
 
@@ -167,8 +166,7 @@ class DataStage(Stage):
         import ogdenfit as of
 
         where = Where(file, "data")
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
+        with recorded_warnings() as caught:
             try:
                 if cfg.dataset is not None:
                     data = of.datasets.load(cfg.dataset, **cfg.options)
@@ -179,7 +177,7 @@ class DataStage(Stage):
                     data = data.select(chamber=cfg.chambers, kind=cfg.kinds, branch=cfg.branches)
             except (ValueError, FileNotFoundError) as exc:
                 raise where.error(str(exc)) from None
-        notes = tuple(str(w.message) for w in caught)
+        notes = tuple(caught)
         for n in notes:
             logger.warning("%s", n)
         return data, notes
@@ -283,9 +281,7 @@ class DataStage(Stage):
             summary = f"{entry.summary}."
             extra["provenance_note"] = datasets.provenance(cfg.dataset)
         prov = {f"sha256 {s.name}": s.sha256 for s in data.sources}
-        return Section(
-            stage=self.name,
-            title=self.title,
+        return self.section(
             summary=summary,
             figures=figures,
             tables=tables,

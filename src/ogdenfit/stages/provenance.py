@@ -113,9 +113,7 @@ class ProvenanceStage(Stage):
                     detail_rows,
                 )
             )
-        return Section(
-            stage=self.name,
-            title=self.title,
+        return self.section(
             summary="What produced this report, so that it can be reproduced.",
             facts=facts,
             tables=tables,

@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from ogdenfit.scene import SceneError, SceneInfo, TableReader, to_si
-from ogdenfit.stages.base import Section, Stage, StageContext, Table, fmt
+from ogdenfit.stages.base import Section, Stage, StageContext, Table, fmt, recorded_warnings
 
 __all__ = ["STAGE", "SimulateConfig", "SimulateValue", "SegmentSpec"]
 
@@ -178,6 +178,8 @@ class SimulateStage(Stage):
     table = "simulate"
     title = "Chain simulation"
     description = "a chain of [chamber] copies under a pump protocol: trajectories and states"
+    requires = ("chamber",)
+    requires_reason = " (the chain is made of copies of that chamber)"
 
     def configure(self, reader: TableReader | None, info: SceneInfo) -> SimulateConfig:
         assert reader is not None
@@ -244,12 +246,6 @@ class SimulateStage(Stage):
             n, asym, tuple(tubes), viscosity, density, segs, init, method, rtol, n_grid
         )
 
-    def needs(self, config: SimulateConfig) -> tuple[str, ...]:
-        return ("chamber",)
-
-    def need_reason(self, config: SimulateConfig, need: str) -> str:
-        return " (the chain is made of copies of that chamber)"
-
     # ------------------------------------------------------------------ building
     def build(self, ctx: StageContext) -> tuple[Any, Any]:
         """The chain and protocol of this scene."""
@@ -285,8 +281,6 @@ class SimulateStage(Stage):
         return chain, protocol
 
     def run(self, ctx: StageContext) -> Section:
-        import warnings
-
         from ogdenfit.simulate import simulate
 
         cfg: SimulateConfig = ctx.config
@@ -306,13 +300,12 @@ class SimulateStage(Stage):
             kwargs["rtol"] = cfg.rtol
         if cfg.initial_stretch is not None:
             kwargs["initial_stretch"] = cfg.initial_stretch
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
+        with recorded_warnings() as caught:
             try:
                 traj = simulate(chain, protocol, **kwargs)
             except ValueError as exc:  # e.g. an until_volume target on the wrong side
                 raise SceneError(f"[simulate] protocol: {exc}") from None
-        note += [str(w.message) for w in caught]
+        note += caught
         for w in traj.warnings:
             if w not in note:
                 note.append(w)
@@ -516,9 +509,7 @@ class SimulateStage(Stage):
             f", viscosity {chain.fluid.viscosity:g} Pa s, density {chain.fluid.density:g} kg/m^3",
             "protocol": " + ".join(_describe(seg) for seg in protocol.segments),
         }
-        return Section(
-            stage=self.name,
-            title=self.title,
+        return self.section(
             summary=summary,
             figures=figures,
             tables=tables,

@@ -57,6 +57,8 @@ class WorkPrecisionStage(Stage):
     table = "workprecision"
     title = "Work-precision of the ODE methods"
     description = "error against run time of the integrators on the [simulate] chain"
+    requires = ("simulate",)
+    requires_reason = " (its chain and protocol are the problem measured)"
 
     def configure(self, reader: TableReader | None, info: SceneInfo) -> WorkPrecisionConfig:
         assert reader is not None
@@ -75,12 +77,6 @@ class WorkPrecisionStage(Stage):
         return WorkPrecisionConfig(
             tuple(methods), tuple(sorted(rtols, reverse=True)), ref, ref_method, repeats, grid
         )
-
-    def needs(self, config: WorkPrecisionConfig) -> tuple[str, ...]:
-        return ("simulate",)
-
-    def need_reason(self, config: WorkPrecisionConfig, need: str) -> str:
-        return " (its chain and protocol are the problem measured)"
 
     def run(self, ctx: StageContext) -> Section:
         import warnings
@@ -248,9 +244,7 @@ class WorkPrecisionStage(Stage):
                     f"{best['time'] * 1e3:.3g} ms, error {best['error']:.2g}",
                 )
             )
-        return Section(
-            stage=self.name,
-            title=self.title,
+        return self.section(
             summary="How much accuracy each second of run time buys on this scene's chain "
             "and protocol.",
             figures=figures,
