@@ -81,6 +81,8 @@ def test_report_states_policies_and_numbers(result):
     for name in result.names:
         assert name in text
     assert "limit points" in text and "A: lam" in text
+    assert "A (reference, c = 0): A: lam" in text
+    assert f"C (c = {result.params['c[C]']:+.4g}): A: lam" in text
     html = result._repr_html_()
     assert html.startswith("<div") and "<table>" in html and "c[B]" in html
 

@@ -683,11 +683,13 @@ class FitResult:
                     if lp.lam_b is not None
                     else "B: none (p falls for ever after A)"
                 )
-                label = (
-                    lp.chamber
-                    if lp.chamber.startswith("tension")
-                    else (f"{lp.chamber} (c = {lp.c:+.4g})")
-                )
+                refs = {m.reference for m in self.models.values()}
+                if lp.chamber.startswith("tension"):
+                    label = lp.chamber
+                elif lp.chamber in refs:
+                    label = f"{lp.chamber} (reference, c = 0)"
+                else:
+                    label = f"{lp.chamber} (c = {lp.c:+.4g})"
                 lines.append(f"  {label}: {a}; {b}")
         lines.append("")
         if self.warnings:
