@@ -202,6 +202,14 @@ def test_report_command_calibrates_from_flags(tmp_path):
     html = out.read_text(encoding="utf-8")
     assert sections(html) == ["data", "calibrate", "provenance"]
     assert 'id="section-calibrate-comparison"' in html
+    # both laws are bistable on Treloar's data: A and B each with a standard error
+    table = html.split('id="section-calibrate-comparison"', 1)[1].split("</table>", 1)[0]
+    rows = re.findall(r"<tr><th scope=\"row\">\d</th>(.*?)</tr>", table)
+    assert len(rows) == 2
+    for row in rows:
+        cells = re.findall(r"<td[^>]*>(.*?)</td>", row)
+        lam_a, p_a, lam_b = cells[6], cells[7], cells[8]
+        assert all(" ± " in c for c in (lam_a, p_a, lam_b)), cells
 
 
 def test_verbose_logs_each_stage(tmp_path):

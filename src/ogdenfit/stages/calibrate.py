@@ -105,19 +105,23 @@ class CalibrateValue:
             )
         return ch if c is None else replace(ch, c=c)
 
+    def reference_estimate(self, fit: str | None) -> Any:
+        """The fit's limit points (with standard errors) of its reference chamber, or None."""
+        res = self.results[self.chosen(fit)]
+        if not res.limit_points:
+            return None
+        reference = self.model(fit).reference
+        return next((e for e in res.limit_points if e.chamber == reference), res.limit_points[0])
+
     def limit_point_errors(self, fit: str | None, chamber: Any) -> dict[str, float]:
         """Standard errors of lam_a, p_a, lam_b, p_b for ``chamber`` (a chamber of the fit).
 
         The fit propagates them for its own chambers; pressures scale with ``(1 + c) d0/r0``
         and stretches do not depend on it, so they carry over to any geometry.
         """
-        res = self.results[self.chosen(fit)]
-        if not res.limit_points:
+        est = self.reference_estimate(fit)
+        if est is None:
             return {}
-        model = self.model(fit)
-        est = next(
-            (e for e in res.limit_points if e.chamber == model.reference), res.limit_points[0]
-        )
         ratio = chamber.scale / ((1.0 + est.c) * est.d0 / est.r0)
         out = {}
         for key in ("lam_a", "p_a", "lam_b", "p_b"):
@@ -336,14 +340,14 @@ class CalibrateStage(Stage):
                     fmt(row["delta_bic"], 3),
                     _pm(row.get("lam_a"), row.get("lam_a_err")),
                     _pm(row.get("p_a_Pa"), row.get("p_a_err_Pa"), p_scale),
-                    _pm(row.get("lam_b"), None),
+                    _pm(row.get("lam_b"), _lam_b_err(value.reference_estimate(law))),
                     "yes" if row["success"] else "NO",
                 )
             )
         note = (
             f"Ranked by {criterion.upper()} (smaller is better); Δ against the best; "
-            "each fit below lists its AIC and BIC. λ_A ± one standard error, propagated "
-            "from the fit. "
+            "each fit below lists its AIC and BIC. λ_A, p_A and λ_B ± one standard error, "
+            "propagated from the fit. "
         )
         if stress_only:
             note += (
@@ -481,6 +485,10 @@ def _model_curve(res: Any, chamber: str, kind: str, lam: Any, block: Any) -> Any
         return np.interp(
             lam, block["stretch"].to_numpy()[order], block["fitted_Pa"].to_numpy()[order]
         )
+
+
+def _lam_b_err(estimate: Any) -> float | None:
+    return None if estimate is None else estimate.lam_b_err
 
 
 def _pressure_unit(value: float) -> tuple[str, float]:
