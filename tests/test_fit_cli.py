@@ -127,3 +127,24 @@ def test_a_fit_does_not_import_emcee():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "True"]
+
+
+def test_bad_rows_from_the_command_line(tmp_path, capsys):
+    """The loader's advice is given in the command's own options, and they work."""
+    lines = DATA.read_text().splitlines()
+    h = next(i for i, ln in enumerate(lines) if not ln.startswith("#"))
+    lines[h + 3] = lines[h + 3].rsplit(",", 1)[0] + ",nan"  # file line h + 4
+    lines.insert(h + 6, lines[h + 5])  # file line h + 7 repeats h + 6
+    broken = tmp_path / "treloar_broken.csv"
+    broken.write_text("\n".join(lines) + "\n")
+    argv = ["fit", str(broken), "--law", "gent", "--starts", "1"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert f"at line {h + 4} ('nan')" in err and "pass --drop-invalid to drop" in err
+    assert main([*argv, "--drop-invalid"]) == 0
+    captured = capsys.readouterr()
+    assert f"warning: {broken}: dropped 1 of 57 rows: empty or NaN cell" in captured.err
+    assert f"line {h + 7} repeats line {h + 6}; pass --duplicates keep" in captured.err
+    assert "55 points" in captured.out  # 56 + 1 repeated - 1 NaN - 1 repeat
+    assert main([*argv, "--drop-invalid", "--duplicates", "raise"]) == 2
+    assert "duplicated rows" in capsys.readouterr().err

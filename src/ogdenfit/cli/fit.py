@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
+import warnings
 from pathlib import Path
 
 
@@ -48,6 +50,18 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--d0", help="stress-free wall thickness of every chamber: metres or e.g. '0.3 mm'"
     )
     p.add_argument("--kind", help="test kind when the file has no kind column")
+    p.add_argument(
+        "--drop-invalid",
+        action="store_true",
+        help="drop rows with empty/NaN/infinite cells or non-positive stretch (with a warning "
+        "naming them) instead of stopping",
+    )
+    p.add_argument(
+        "--duplicates",
+        default="drop",
+        choices=("drop", "keep", "raise"),
+        help="rows identical to an earlier one: drop with a warning (default), keep, or stop",
+    )
     p.add_argument("--reference", help="reference chamber (c = 0)")
     p.add_argument("--no-asymmetry", action="store_true", help="no per-chamber asymmetry factors")
     p.add_argument("--per-chamber-law", action="store_true", help="one law per chamber")
@@ -93,7 +107,13 @@ def _length(text: str | None, option: str) -> float | None:
 
 
 def _load(
-    data: str, kind: str | None, *, r0: float | None = None, d0: float | None = None
+    data: str,
+    kind: str | None,
+    *,
+    r0: float | None = None,
+    d0: float | None = None,
+    drop_invalid: bool = False,
+    duplicates: str = "drop",
 ) -> object:
     """A calibration file (read with the chamber geometry, if given) or a bundled dataset."""
     from ogdenfit import datasets
@@ -101,7 +121,9 @@ def _load(
     from ogdenfit.data.table import missing_file_error
 
     if os.path.exists(data):
-        return load_calibration(data, kind=kind, r0=r0, d0=d0)
+        return load_calibration(
+            data, kind=kind, r0=r0, d0=d0, drop_invalid=drop_invalid, duplicates=duplicates
+        )
     known = [n for n in datasets.names() if datasets.info(n).kind == "calibration"]
     if data in known:
         return datasets.load(data)
@@ -118,11 +140,27 @@ def _load(
 
 def run(args: argparse.Namespace) -> int:
     """Fit, print the report, optionally save the model; 0 converged, 1 not converged."""
+    from ogdenfit.data import DataError, DataWarning
     from ogdenfit.fitting import fit
 
     r0 = _length(args.r0, "--r0")
     d0 = _length(args.d0, "--d0")
-    data = _load(args.data, args.kind, r0=r0, d0=d0)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", DataWarning)
+        try:
+            data = _load(
+                args.data,
+                args.kind,
+                r0=r0,
+                d0=d0,
+                drop_invalid=args.drop_invalid,
+                duplicates=args.duplicates,
+            )
+        except DataError as exc:  # the loader's advice, in the command's options
+            raise DataError(str(exc).replace("drop_invalid=True", "--drop-invalid")) from None
+    for w in caught:  # what the loader dropped, said in the command's own words
+        text = str(w.message).replace("pass duplicates='keep'", "pass --duplicates keep")
+        print(f"ogdenfit fit: warning: {text}", file=sys.stderr)
     if (
         args.out
         and os.path.exists(args.data)
