@@ -327,12 +327,12 @@ class CalibrateStage(Stage):
         for i, row in enumerate(records):
             law = row["law"]
             if law not in value.results:
-                rows.append((str(i + 1), law, "–", "–", "–", "–", "–", "–", "–", "–", "failed"))
+                rows.append((str(i + 1), f"{law} (failed)", *("–",) * 8))
                 continue
             rows.append(
                 (
                     str(i + 1),
-                    law,
+                    law if row["success"] else f"{law} (NOT converged)",
                     str(row["n_params"]),
                     fmt(row["rmse_Pa"] * r_scale, 4),
                     fmt(row["r2"], 5),
@@ -341,7 +341,6 @@ class CalibrateStage(Stage):
                     _pm(row.get("lam_a"), row.get("lam_a_err")),
                     _pm(row.get("p_a_Pa"), row.get("p_a_err_Pa"), p_scale),
                     _pm(row.get("lam_b"), _lam_b_err(value.reference_estimate(law))),
-                    "yes" if row["success"] else "NO",
                 )
             )
         note = (
@@ -369,7 +368,6 @@ class CalibrateStage(Stage):
                 "λ_A",
                 p_head,
                 "λ_B",
-                "ok",
             ),
             rows,
             note=note,
