@@ -482,7 +482,12 @@ class SimulateStage(Stage):
             (
                 "solver",
                 f"{stats.method}: {stats.n_steps} steps ({stats.n_rejected} rejected), "
-                f"{stats.wall_time:.3g} s",
+                f"{stats.wall_time:.3g} s"
+                + (
+                    " (on a first run after installing, this includes compiling the kernel)"
+                    if "numba" in str(stats.method)
+                    else ""
+                ),
             ),
             ("tolerance", f"rtol = {traj.tolerance.rtol:.3g}: {traj.tolerance.reason}"),
             ("volume invariant", f"max relative error {traj.volume_error:.2g}"),
