@@ -35,6 +35,21 @@ def test_dpressure_dvolume_matches_finite_difference_in_volume():
     np.testing.assert_allclose(ch.dpressure_dvolume(lam), numeric, rtol=1e-6)
 
 
+@pytest.mark.parametrize(
+    "law",
+    [TRELOAR_OGDEN, of.Gent(mu=0.3e6, jm=40.0), of.MooneyRivlin(0.2e6, 0.02e6)],
+    ids=["ogden3", "gent", "mooney-rivlin"],
+)
+def test_pressure_derivatives_match_finite_differences(law):
+    ch = of.Chamber(law, r0=0.012, d0=2e-4, c=-0.2)
+    lam = np.linspace(1.05, 4.0, 30)
+    h = 1e-5
+    for analytic, f in ((ch.dpressure, ch.pressure), (ch.d2pressure, ch.dpressure)):
+        numeric = (f(lam + h) - f(lam - h)) / (2 * h)
+        scale = np.max(np.abs(numeric))
+        np.testing.assert_allclose(analytic(lam), numeric, rtol=1e-6, atol=1e-8 * scale)
+
+
 def test_asymmetry_scales_the_pressure():
     base = of.Chamber(TRELOAR_OGDEN, r0=0.01, d0=3e-4)
     lam = np.linspace(1, 5, 9)
