@@ -365,3 +365,17 @@ def test_interrupted_run_exits_130_and_writes_nothing(tmp_path, capsys, monkeypa
     assert main(["run", str(scene_file(tmp_path)), "--out", str(out)]) == 130
     assert "interrupted; no report written" in capsys.readouterr().err
     assert not out.exists() and not list(tmp_path.glob(".r.html*"))
+
+
+def test_a_bad_out_path_fails_before_any_stage_runs(tmp_path, capsys, monkeypatch):
+    from ogdenfit.stages import get_stage
+
+    ran = []
+    monkeypatch.setattr(get_stage("chamber"), "run", lambda ctx: ran.append(1))
+    blocker = tmp_path / "notes.txt"
+    blocker.write_text("mine", encoding="utf-8")
+    assert main(["run", str(scene_file(tmp_path)), "--out", str(blocker / "r.html")]) == 2
+    assert f"{blocker} is a file, not a folder" in capsys.readouterr().err
+    assert main(["run", str(scene_file(tmp_path)), "--out", str(tmp_path)]) == 2
+    assert "is a directory" in capsys.readouterr().err
+    assert ran == [] and blocker.read_text(encoding="utf-8") == "mine"

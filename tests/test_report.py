@@ -225,6 +225,11 @@ def test_write_is_atomic_and_never_overwrites_inputs(tmp_path, scene_path):
     assert scene_path.read_bytes() == before
     with pytest.raises(OutputError, match="is a directory"):
         write_report("<p>x</p>", tmp_path)
+    blocker = tmp_path / "a-file"
+    blocker.write_text("x")
+    with pytest.raises(OutputError, match=r"a-file/sub/r.html: .*a-file is a file, not a folder"):
+        write_report("<p>x</p>", blocker / "sub" / "r.html")
+    assert blocker.read_text() == "x"
 
 
 # ---------------------------------------------------------------------------- parts

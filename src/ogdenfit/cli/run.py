@@ -145,7 +145,7 @@ def run_loaded(scene: Scene, out: Path, *, quiet: bool = False, command: str = "
     (or an internal error; ``-vv`` logs the traceback); 130: interrupted. Errors are one
     line on stderr.
     """
-    from ogdenfit.report.builder import OutputError, render, write_report
+    from ogdenfit.report.builder import OutputError, check_output, render, write_report
     from ogdenfit.scene import SceneError
     from ogdenfit.stages.base import StageError
     from ogdenfit.stages.runner import run_scene
@@ -154,8 +154,7 @@ def run_loaded(scene: Scene, out: Path, *, quiet: bool = False, command: str = "
     t0 = time.perf_counter()
     try:
         inputs = scene.inputs()
-        if out.expanduser().resolve() in inputs:
-            raise OutputError(f"--out {out}: refusing to overwrite an input of the scene")
+        check_output(out, inputs)  # before any work: a bad --out fails at once
         result = run_scene(scene, progress=progress)
         html = render(result)
         written = write_report(html, out, protect=inputs)

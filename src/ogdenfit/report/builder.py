@@ -13,7 +13,14 @@ from typing import Any
 
 from ogdenfit.stages.runner import RunResult
 
-__all__ = ["render", "write_report", "environment", "external_references", "OutputError"]
+__all__ = [
+    "render",
+    "write_report",
+    "check_output",
+    "environment",
+    "external_references",
+    "OutputError",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -147,6 +154,27 @@ def _umask() -> int:
     return mask
 
 
+def check_output(path: str | Path, protect: Iterable[Path] = ()) -> Path:
+    """The resolved report path, checked before any work is done.
+
+    Raises
+    ------
+    OutputError
+        When ``path`` is one of the ``protect`` files (the scene's inputs), an existing
+        directory, or lies below a file.
+    """
+    resolved = Path(path).expanduser().resolve()
+    for p in protect:
+        if Path(p).resolve() == resolved:
+            raise OutputError(f"--out {path}: refusing to overwrite an input of the scene")
+    if resolved.is_dir():
+        raise OutputError(f"--out {path}: is a directory; give a file name such as report.html")
+    blocking = next((p for p in resolved.parents if p.exists() and not p.is_dir()), None)
+    if blocking is not None:
+        raise OutputError(f"--out {path}: {blocking} is a file, not a folder")
+    return resolved
+
+
 def write_report(html: str, path: str | Path, protect: Iterable[Path] = ()) -> Path:
     """Write ``html`` to ``path`` atomically (temporary file + ``os.replace``).
 
@@ -156,17 +184,15 @@ def write_report(html: str, path: str | Path, protect: Iterable[Path] = ()) -> P
     Raises
     ------
     OutputError
-        When ``path`` is one of the protected inputs or an existing directory.
+        When ``path`` is one of the protected inputs, an existing directory, or a place
+        that cannot be written (its folder cannot be made, no permission).
     """
-    out = Path(path).expanduser()
-    resolved = out.resolve()
-    for p in protect:
-        if Path(p).resolve() == resolved:
-            raise OutputError(f"--out {path}: refusing to overwrite an input of the scene")
-    if resolved.is_dir():
-        raise OutputError(f"--out {path}: is a directory; give a file name such as report.html")
-    resolved.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{resolved.name}.", suffix=".tmp", dir=resolved.parent)
+    resolved = check_output(path, protect)
+    try:
+        resolved.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{resolved.name}.", suffix=".tmp", dir=resolved.parent)
+    except OSError as exc:  # a file where a folder should be, no permission, ...
+        raise OutputError(f"--out {path}: cannot write there: {exc.strerror or exc}") from None
     try:
         with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
             fh.write(html)
