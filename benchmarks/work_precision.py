@@ -73,6 +73,7 @@ class Reference:
     time: float
     check_time: float
     event_seq: tuple[str, ...]  # ogdenfit's event-based sequence of the check run
+    check: str = "rodas4 1e-12"  # which independent check was used
 
 
 # ---------------------------------------------------------------------------- evaluation
@@ -146,11 +147,22 @@ def reference(ctx: Context) -> Reference:
     t_ref = time.perf_counter() - t0
     if raw.status != "done" or not np.all(np.isfinite(raw.y)):
         raise RuntimeError(f"{case.name}: reference run failed: {raw.status} {raw.message}")
-    t0 = time.perf_counter()
-    chk = BY_KEY["rodas4"].run(ctx, REF_RTOL, atol, 3600.0)
-    t_chk = time.perf_counter() - t0
-    if chk.status != "done":
-        raise RuntimeError(f"{case.name}: reference check failed: {chk.message}")
+    # the independent check: ogdenfit's RODAS4 at 1e-12; where it cannot (its step budget),
+    # at 1e-11, then CVODE at 1e-12
+    chk = None
+    check_label = ""
+    for key, r in (("rodas4", REF_RTOL), ("rodas4", 1e-11), ("CVODE+J", REF_RTOL)):
+        t0 = time.perf_counter()
+        chk = BY_KEY[key].run(ctx, r, 1e-3 * r * case.v0, 3600.0)
+        t_chk = time.perf_counter() - t0
+        check_label = f"{key} {r:g}"
+        if chk.status == "done" and np.all(np.isfinite(chk.y)):
+            break
+        logger.warning(
+            "%s: reference check %s failed: %s", case.name, check_label, chk.message[:200]
+        )
+    else:
+        raise RuntimeError(f"{case.name}: every reference check failed")
     lam = stretch(case, raw.y)
     lc = stretch(case, chk.y)
     rel = np.abs(lc - lam) / lam
@@ -162,7 +174,9 @@ def reference(ctx: Context) -> Reference:
         logger.warning(
             "%s: grid sequence %s differs from the event sequence %s", case.name, seq, ev
         )
-    return Reference(lam, seq, float(rel.max()), float(rel[-1].max()), t_ref, t_chk, ev)
+    return Reference(
+        lam, seq, float(rel.max()), float(rel[-1].max()), t_ref, t_chk, ev, check_label
+    )
 
 
 def warm_up(ctx: Context) -> None:
@@ -681,14 +695,14 @@ def markdown(
     md += [
         "## References",
         "",
-        "| case | reference sequence | Radau+J rtol 1e-12 | check: rodas4 1e-12 | "
+        "| case | reference sequence | Radau+J rtol 1e-12 | independent check | "
         "grid difference (floor) | final difference |",
         "|---|---|---|---|---|---|",
     ]
     for name, ref in refs.items():
         md.append(
             f"| {name} | {' → '.join(ref.seq)} | {ref.time:.3g} s | "
-            f"{ref.check_time:.3g} s | {ref.floor_grid:.1e} | {ref.floor_final:.1e} |"
+            f"{ref.check}: {ref.check_time:.3g} s | {ref.floor_grid:.1e} | {ref.floor_final:.1e} |"
         )
     md += [
         "",
@@ -891,6 +905,29 @@ def plot(rows: list[dict[str, Any]], refs: dict[str, Reference], path: Path) -> 
     return data
 
 
+def _save_cache(
+    cache: Path | None, name: str, ref: Reference | None, rows: list[dict[str, Any]]
+) -> None:
+    if cache is None:
+        return
+    import pickle
+
+    cache.mkdir(parents=True, exist_ok=True)
+    tmp = cache / f"{name}.pkl.tmp"
+    with open(tmp, "wb") as f:
+        pickle.dump((ref, rows), f)
+    os.replace(tmp, cache / f"{name}.pkl")
+
+
+def _load_cache(cache: Path | None, name: str) -> tuple[Any, list[dict[str, Any]]] | None:
+    if cache is None or not (cache / f"{name}.pkl").exists():
+        return None
+    import pickle
+
+    with open(cache / f"{name}.pkl", "rb") as f:
+        return pickle.load(f)
+
+
 # ---------------------------------------------------------------------------- main
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -905,6 +942,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-profile", action="store_true")
     ap.add_argument("--out", default=str(REPORTS / "work_precision"))
     ap.add_argument("--scaling-point", default="", help=argparse.SUPPRESS)
+    ap.add_argument(
+        "--cache",
+        default="",
+        help="directory: save each case's rows there and "
+        "reuse them on the next run (a crash or a split run loses nothing)",
+    )
     args = ap.parse_args(argv)
     if args.scaling_point:
         import json
@@ -928,13 +971,24 @@ def main(argv: list[str] | None = None) -> int:
     refs: dict[str, Reference] = {}
     contexts: dict[str, Context] = {}
     t_start = time.perf_counter()
-    for name in args.cases.split(","):
+    cache = Path(args.cache) if args.cache else None
+    for name in [c for c in args.cases.split(",") if c]:
         case = make_case(name, n_grid=args.grid)
         ctx = make_context(case)
-        warm_up(ctx)
-        ref = reference(ctx)
-        refs[name] = ref
         contexts[name] = ctx
+        hit = _load_cache(cache, name)
+        if hit is not None:
+            refs[name], case_rows = hit
+            rows += case_rows
+            logger.info("%s: %d rows from the cache %s", name, len(case_rows), cache)
+            continue
+        warm_up(ctx)
+        try:
+            ref = reference(ctx)
+        except Exception as err:  # noqa: BLE001 - one case must not sink the others
+            logger.error("%s: no reference, case skipped: %s", name, err)
+            continue
+        refs[name] = ref
         logger.info(
             "%s reference: %s (%.3g s; floor %.2g)",
             name,
@@ -942,10 +996,18 @@ def main(argv: list[str] | None = None) -> int:
             ref.time,
             ref.floor_grid,
         )
-        rows += sweep(case, ctx, ref, methods, rtols, args.budget, args.repeats)
+        case_rows = sweep(case, ctx, ref, methods, rtols, args.budget, args.repeats)
+        rows += case_rows
+        _save_cache(cache, name, ref, case_rows)
     if not args.no_scaling:
-        ns = tuple(int(x) for x in args.scaling_ns.split(","))
-        rows += scaling(ns, ("mild", "stiff"), args.repeats, args.budget)
+        hit = _load_cache(cache, "scaling")
+        if hit is not None:
+            rows += hit[1]
+        else:
+            ns = tuple(int(x) for x in args.scaling_ns.split(","))
+            sc = scaling(ns, ("mild", "stiff"), args.repeats, args.budget)
+            rows += sc
+            _save_cache(cache, "scaling", None, sc)
     prof = "" if args.no_profile else profile_default()
     fl = floors(rows)
     confirm_floors(fl, contexts, args.budget)
