@@ -18,6 +18,8 @@ Low-level access for other solvers: :class:`ChainODE` (``rhs``, ``jacobian_bande
 
 from __future__ import annotations
 
+import functools
+import inspect
 import logging
 import math
 import os
@@ -82,6 +84,17 @@ UNSTABLE_STEP = 1.0
 
 class ChamberEmptied(IntegrationError):
     """A chamber was deflated below ``min_stretch`` (raised with ``on_empty="raise"``)."""
+
+
+def _warn(message: str) -> None:
+    """``warnings.warn(message, RuntimeWarning)`` attributed to the first caller outside this
+    module (however :func:`simulate` was reached: the function, its wrapper or the module)."""
+    level = 2
+    frame = sys._getframe(1)
+    while frame is not None and frame.f_globals.get("__name__") == __name__:
+        frame = frame.f_back
+        level += 1
+    warnings.warn(message, RuntimeWarning, stacklevel=level)
 
 
 # ---------------------------------------------------------------------------- tolerance
@@ -720,7 +733,7 @@ def simulate(
         if on_empty == "raise":
             vs = dense(np.array([stop.time]))[0]
             raise ChamberEmptied(msg, stop.time, vs, "chamber reached min_stretch")
-        warnings.warn(msg, RuntimeWarning, stacklevel=2)
+        _warn(msg)
         logger.info(msg)
     return _analyse(chain, protocol, pieces, tol, stats, dense, ode, v0, t_end, stop, int(n_grid))
 
@@ -1132,7 +1145,7 @@ def _analyse(
             f"inflow"
         )
     for w in warns:
-        warnings.warn(w, RuntimeWarning, stacklevel=3)
+        _warn(w)
         logger.info(w)
 
     return Trajectory(
@@ -1166,6 +1179,40 @@ def _pumped(pieces: tuple[Piece, ...], t: Array) -> Array:
     return out
 
 
+class _PublicSimulate:
+    """The object ``ogdenfit.simulate.simulate``: the function :func:`simulate` that also
+    answers for the names of its module.
+
+    ``import ogdenfit as of; of.simulate(chain, protocol)`` is the API contract, while the
+    package attribute ``ogdenfit.simulate`` is also the submodule's name: depending on what was
+    imported first it holds the function (the package's lazy loader) or the module (the import
+    system binds a submodule to its parent). Either way it must be callable *and* have the
+    module's names (``import ogdenfit.simulate as sim; sim.Trajectory``). The module is made
+    callable by :class:`_CallableModule`; the function is wrapped here so that attribute
+    lookups it lacks go to the module. Signature, docstring, ``help()`` and pickling are those
+    of the function.
+    """
+
+    def __init__(self, fn: Any):
+        functools.update_wrapper(self, fn)
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Trajectory:
+        return self.__wrapped__(*args, **kwargs)
+
+    def __getattr__(self, name: str) -> Any:
+        # only called for names the function does not have: the module's names
+        try:
+            return getattr(sys.modules[__name__], name)
+        except AttributeError:
+            raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
+
+    def __reduce__(self) -> str:
+        return "simulate"  # pickled by reference, like a function
+
+    def __repr__(self) -> str:
+        return f"<function {__name__}.simulate>"
+
+
 class _CallableModule(types.ModuleType):
     """``ogdenfit.simulate`` is both this module and the function :func:`simulate`.
 
@@ -1179,4 +1226,7 @@ class _CallableModule(types.ModuleType):
         return simulate(*args, **kwargs)
 
 
+simulate = _PublicSimulate(simulate)  # type: ignore[assignment]
+#: the function's signature, for ``inspect.signature`` of the callable module
+__signature__ = inspect.signature(simulate)
 sys.modules[__name__].__class__ = _CallableModule
