@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import ogdenfit as of
@@ -109,6 +110,28 @@ def test_from_recording_makes_one_ramp_per_interval():
     assert sum(float(p.volume_in(p.t1)) for p in pieces) == pytest.approx(
         np.trapezoid(q, t), rel=1e-14
     )
+
+
+def test_from_recording_takes_a_recording_object():
+    frame = pd.DataFrame(
+        {
+            "time_s": [2.0, 3.0, 5.0],
+            "inflow_m3_s": [1e-9, 2e-9, 0.0],
+            "stretch_1": [1.0, 1.01, 1.02],
+            "stretch_2": [1.0, 1.0, 1.01],
+        }
+    )
+    rec = of.Recording(frame)
+    a = of.Protocol.from_recording(rec)
+    b = of.Protocol.from_recording(rec.time, rec.inflow)
+    assert a == b and len(a) == 2
+    assert a.resolve(GLY, 1e-6)[-1].t1 == pytest.approx(3.0)
+    with pytest.raises(ValueError, match="inflow must not be given"):
+        of.Protocol.from_recording(rec, rec.inflow)
+    with pytest.raises(ValueError, match="basis must be 'volume'"):
+        of.Protocol.from_recording(rec, basis="mass")
+    with pytest.raises(ValueError, match="needs a Recording"):
+        of.Protocol.from_recording([0.0, 1.0])
 
 
 @pytest.mark.parametrize(

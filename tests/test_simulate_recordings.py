@@ -44,3 +44,29 @@ def test_simulation_reproduces_the_recorded_truth(name):
         z = (f[f"stretch_{i}"].to_numpy() - sim[f"stretch_{i}"].to_numpy()) / sd
         # snaps move fast: a frame time error is invisible, so the whole record is ~N(0, 1)
         assert abs(np.mean(z)) < 0.15 and 0.85 < np.std(z) < 1.15, (i, np.mean(z), np.std(z))
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_a_loaded_recording_drives_the_simulation(name):
+    # of.load_recording's output plugs straight into Protocol.from_recording
+    truth = json.loads((RECORDINGS / f"{name}_truth.json").read_text(encoding="utf-8"))
+    chain, _ = chain_and_protocol(truth)
+    rec = of.load_recording(RECORDINGS / f"{name}.csv")
+    proto = of.Protocol.from_recording(rec)
+    assert len(proto) == len(rec) - 1
+    tr = of.simulate(chain, proto)
+    assert tr.states() == truth["states"]
+    assert tr.t_end == pytest.approx(rec.time[-1] - rec.time[0], rel=1e-12)
+    # pumped volume: the trapezoid rule on the recorded samples
+    assert tr.pumped_volume([tr.t_end])[0] == pytest.approx(
+        np.trapezoid(rec.inflow, rec.time), rel=1e-12
+    )
+    # the interpolation spreads each pump step over the frame gap that straddles it, which
+    # moves the pumped volume, hence every later transition, by at most half that gap
+    t = rec.time
+    gaps = [np.diff(t)[np.searchsorted(t, p["t1_s"]) - 1] for p in truth["protocol"][:-1]]
+    shift = 0.5 * sum(gaps)
+    want = np.array([x["time_s"] for x in truth["transitions"]])
+    got = tr.transitions()
+    assert got.chamber.tolist() == [x["chamber"] for x in truth["transitions"]]
+    assert np.all(np.abs(got.time.to_numpy() - want) <= shift + 1e-4 * want)

@@ -429,24 +429,52 @@ class Protocol:
 
     @classmethod
     def from_recording(
-        cls, time: ArrayLike, inflow: ArrayLike, basis: Basis = "volume"
+        cls, time: Any, inflow: ArrayLike | None = None, basis: Basis = "volume"
     ) -> Protocol:
         """Inflow taken from a recording, linearly interpolated between samples.
 
+        ``Protocol.from_recording(of.load_recording(path))`` takes a
+        :class:`~ogdenfit.data.Recording` directly; ``Protocol.from_recording(time, inflow)``
+        takes the two arrays.
+
         Parameters
         ----------
-        time : array_like
-            Sample times, s, strictly increasing (the protocol starts at ``time[0]``; only
-            differences matter).
-        inflow : array_like
-            Inflow at those times, m^3/s (or kg/s with ``basis="mass"``).
+        time : array_like or Recording
+            Sample times, s, strictly increasing (the protocol starts at ``time[0]``: time 0
+            of the simulation is the recording's first sample). Or a Recording, whose
+            ``time`` (s) and ``inflow`` (volume flow, m^3/s: the loader has already converted
+            mass rates and differentiated cumulative pump volumes) are used.
+        inflow : array_like, optional
+            Inflow at those times, m^3/s (or kg/s with ``basis="mass"``); required with
+            arrays, not allowed with a Recording.
         basis : {"volume", "mass"}
+            Unit of ``inflow``; a Recording's inflow is always a volume flow.
 
         Notes
         -----
         Each interval between two samples becomes a ramp segment, so integration restarts
-        at every sample (the interpolant has a kink there).
+        at every sample (the interpolant has a kink there). A step of the pump between two
+        samples is spread over that interval by the interpolation; the volume pumped is the
+        trapezoid rule on the samples.
         """
+        if hasattr(time, "time") and hasattr(time, "inflow") and not isinstance(time, np.ndarray):
+            rec = time
+            if inflow is not None:
+                raise ValueError(
+                    "inflow must not be given with a Recording (its inflow column is used); "
+                    f"got inflow={inflow!r}"
+                )
+            if basis != "volume":
+                raise ValueError(
+                    f"a Recording's inflow is a volume flow (m^3/s); basis must be 'volume', "
+                    f"got {basis!r}"
+                )
+            time, inflow = rec.time, rec.inflow
+        elif inflow is None:
+            raise ValueError(
+                "from_recording needs a Recording, or time and inflow arrays; got time "
+                f"{type(time).__name__} and no inflow"
+            )
         basis = _check_basis(basis)
         t = np.asarray(time, dtype=float)
         q = np.asarray(inflow, dtype=float)
