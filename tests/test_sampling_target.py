@@ -32,21 +32,79 @@ def _gent_problem(weighting="absolute", with_sigma=False, seed=0):
 
 def test_single_group_likelihood_is_the_problems_without_reference_points():
     problem, theta = _gent_problem()
+    assert problem.reference_points.tolist() == [True] + [False] * (LAM.size - 1)
+    assert problem.n_informative == LAM.size - 1 and problem.informative.sum() == LAM.size - 1
     nm = noise_model(problem, "fit", "all")
     assert nm.n_excluded == 1  # the (1, 0) reference point
     target = Target(problem, theta, nm)
     k = 3e3
     mine = target.log_likelihood(theta[None, :], np.array([[math.log(k)]]))[0]
-    # the Problem's likelihood counts the reference point as a Gaussian observation with a
-    # zero residual: it differs by exactly one such term
-    ref = problem.log_likelihood(theta, k)
-    one_point = -math.log(k) - math.log(problem.sigma[0]) - 0.5 * math.log(2 * math.pi)
-    assert mine == pytest.approx(ref - one_point, rel=1e-12)
-    # and the residual is the Problem's: chi2 term from problem.residual
+    # one noise group: the sampler's likelihood is the Problem's own
+    assert mine == pytest.approx(problem.log_likelihood(theta, k), rel=1e-12)
+    # and both are the Gaussian density of the residuals of the 12 measured points only
     r = problem.residual(theta)
-    n = LAM.size - 1
-    direct = -0.5 * np.sum(r**2) / k**2 - n * math.log(k) - 0.5 * n * math.log(2 * math.pi)
-    assert mine == pytest.approx(direct, rel=1e-12)
+    direct = np.sum(stats.norm.logpdf(r[1:], scale=k))
+    assert r[0] == 0.0 and mine == pytest.approx(direct, rel=1e-12)
+    batch = problem.log_likelihood(np.tile(theta, (3, 1)), np.array([k, 2 * k, 3 * k]))
+    assert batch[0] == pytest.approx(direct, rel=1e-12)
+    assert batch[2] == pytest.approx(np.sum(stats.norm.logpdf(r[1:], scale=3 * k)), rel=1e-12)
+
+
+def test_a_measured_value_at_stretch_one_is_a_measurement():
+    """Only (1, 0) points are definitions: a non-zero value read at stretch 1 is noise and
+    enters the likelihood (and the noise level) like any other point."""
+    law = of.Gent(mu=4e5, jm=40.0)
+    y = law.nominal_stress(LAM, "uniaxial")
+    y[0] = 1.5e3  # an offset read at the stress-free state
+    problem = Problem(law, (LAM, y), kind="uniaxial", weighting="absolute")
+    assert problem.n_informative == LAM.size and not problem.reference_points.any()
+    assert noise_model(problem, "fit", "all").n_excluded == 0
+    r = problem.residual(law.to_vector())
+    ll = problem.log_likelihood(law.to_vector(), 2e3)
+    assert ll == pytest.approx(np.sum(stats.norm.logpdf(r, scale=2e3)), rel=1e-12)
+
+
+def test_internal_coordinates_with_and_without_fixed_parameters():
+    """from_internal inverts to_internal, internal_jacobian is d theta / d u (central
+    differences) and log_abs_det_jacobian its log-determinant -- for all-free problems (the
+    fast path) and with fixed parameters (read from the cached fixed vector), batched."""
+    lam = np.linspace(1.05, 4.0, 12)
+    o = of.Ogden(mu=[4e5, 5e3, -2e3], alpha=[1.5, 5.0, -2.0])
+    y = o.nominal_stress(lam, "uniaxial")
+    g = of.Gent(mu=4e5, jm=40.0)
+    cases = [
+        Problem(o, (lam, y), kind="uniaxial"),
+        Problem(o, (lam, y), kind="uniaxial", fixed={"alpha_2": 5.0, "mu_3": -2e3}),
+        Problem(g, (lam, g.nominal_stress(lam, "uniaxial")), kind="uniaxial", fixed=["jm"]),
+        Problem("yeoh", (lam, y), kind="uniaxial"),
+    ]
+    rng = np.random.default_rng(5)
+    for problem in cases:
+        u0 = problem.to_internal(problem.x0)
+        u = u0 + 0.05 * rng.standard_normal((4, u0.size))
+        theta = problem.from_internal(u)
+        np.testing.assert_allclose(problem.to_internal(theta), u, rtol=1e-12, atol=1e-12)
+        if problem.fixed:
+            full = problem.fixed_vector()
+            assert np.all(problem.from_internal(u).shape == (4, problem.n_params))
+            for name, value in problem.fixed.items():
+                assert full[problem.full_names.index(name)] == value
+        logdet = problem.log_abs_det_jacobian(u)
+        for i in range(u.shape[0]):
+            jac = problem.internal_jacobian(u[i])
+            h = 1e-6 * np.maximum(np.abs(u[i]), 1.0)
+            fd = np.empty_like(jac)
+            for j in range(u0.size):
+                e = np.zeros(u0.size)
+                e[j] = h[j]
+                fd[:, j] = (problem.from_internal(u[i] + e) - problem.from_internal(u[i] - e)) / (
+                    2 * h[j]
+                )
+            np.testing.assert_allclose(jac, fd, rtol=1e-6, atol=1e-9 * np.abs(fd).max())
+            sign, want = np.linalg.slogdet(jac)
+            assert sign != 0 and logdet[i] == pytest.approx(want, rel=1e-10, abs=1e-10)
+            assert problem.log_abs_det_jacobian(u[i]) == pytest.approx(logdet[i], rel=1e-14)
+        assert problem.in_support(theta).all()
 
 
 def test_per_group_noise_sums_group_likelihoods():

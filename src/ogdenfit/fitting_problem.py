@@ -131,7 +131,17 @@ class Problem:
         Gaussian ``log L = -chi2/(2 k**2) - n log k - sum(log sigma) - n/2 log(2 pi)`` with
         ``k = noise_scale`` (the residual's standard deviation: 1 when ``sigma`` are true
         standard deviations; for ``"absolute"`` weights ``k`` is the noise in Pa). ``-inf``
-        outside the support. Scalar or (m,).
+        outside the support. Scalar or (m,). ``n`` and the sums run over the
+        :attr:`informative` points only.
+
+    **Reference points** (:attr:`reference_points`): points at stretch exactly 1 with value
+    exactly 0. Every law gives 0 there whatever its parameters, so their residual is 0 for
+    every ``theta``: they define the stress-free state and are no noisy measurements. The
+    likelihood leaves them out (:attr:`informative`, :attr:`n_informative`), and so do the
+    fit's degrees of freedom ``n_informative - p`` (and with them the reduced chi-square, a
+    scaled covariance, Student's t intervals and AIC/BIC); its minimum is unaffected (they
+    add 0 to ``chi2``). A point at stretch 1 with a measured non-zero value is a measurement
+    and counts.
 
     Internal coordinates (the optimiser's: every point of their box is stable) are available
     through :meth:`to_internal`, :meth:`from_internal` (both batched),
@@ -330,16 +340,22 @@ class Problem:
         self.notes = tuple(notes)
 
         # ---- enough data?
-        informative = int(np.sum(lam != 1.0))
-        if informative <= self.n_params:
+        off_reference = int(np.sum(lam != 1.0))
+        if off_reference <= self.n_params:
             raise ValueError(
                 f"{obs.name}: too few points for {start.name}: {self.n_params} free parameters "
-                f"({', '.join(self.names)}) but only {informative} point(s) with stretch != 1 "
+                f"({', '.join(self.names)}) but only {off_reference} point(s) with stretch != 1 "
                 "(the reference state carries no information); need more than "
                 f"{self.n_params}"
             )
         self._y = _ro(np.asarray(obs.value, dtype=float))
-        self._n_inform = informative
+        # reference points: stretch exactly 1 with value exactly 0 -- every law reproduces
+        # them for any parameters (zero residual), so they are definitions of the stress-free
+        # state, not noisy measurements
+        self.reference_points = _ro((lam == 1.0) & (self._y == 0.0))
+        self.informative = _ro(~self.reference_points)
+        self.n_informative = int(np.sum(self.informative))
+        self._log_sigma_sum = float(np.sum(np.log(self.sigma[self.informative])))
         logger.debug("problem: %s, %d points, parameters %s", start.name, n, self.names)
 
     # ================================================================== sizes and names
@@ -447,7 +463,10 @@ class Problem:
         """Gaussian log-likelihood of ``theta`` ((p,) -> float, (m, p) -> (m,)).
 
         ``log L = -chi2 / (2 k**2) - n log k - sum(log sigma_i) - (n/2) log(2 pi)``, with
-        ``k = noise_scale`` (broadcast over a batch); ``-inf`` outside the support.
+        ``k = noise_scale`` (broadcast over a batch); ``-inf`` outside the support. The sums
+        and ``n`` run over the :attr:`informative` points: the reference points (stretch 1,
+        value 0) have a zero residual for every ``theta`` and are no measurements (counted,
+        they would pull an estimated ``k`` down by ``sqrt(n_informative / n)``).
         """
         t = np.asarray(theta, dtype=float)
         batch = t.ndim > 1
@@ -455,11 +474,12 @@ class Problem:
         ok = np.atleast_1d(self.in_support(tt))
         out = np.full(tt.shape[0], -np.inf)
         if np.any(ok):
-            r = (self.model(tt[ok]) - self._y) / self.sigma
+            keep = self.informative
+            r = (self.model(tt[ok])[:, keep] - self._y[keep]) / self.sigma[keep]
             chi2 = np.sum(r * r, axis=-1)
             k = np.broadcast_to(np.asarray(noise_scale, dtype=float), (tt.shape[0],))[ok]
-            n = self.n_data
-            const = -np.sum(np.log(self.sigma)) - 0.5 * n * math.log(2 * math.pi)
+            n = self.n_informative
+            const = -self._log_sigma_sum - 0.5 * n * math.log(2 * math.pi)
             ll = -0.5 * chi2 / k**2 - n * np.log(k) + const
             out[ok] = np.where(np.isfinite(ll), ll, -np.inf)
         return out if batch else float(out[0])

@@ -11,8 +11,9 @@ deviation ``k_g`` in the residual's unit:
 ``k_g`` is a sampled parameter (``noise="fit"``) or fixed (``k = 1`` when ``sigma`` are the
 data's standard deviations, ``noise="fixed"``). Reference points of a curve (stretch exactly 1
 with value 0: every law gives exactly 0 there, whatever its parameters) are left out of
-``n_g``: they are definitions, not noisy measurements, and would otherwise pull ``k_g``
-down.
+``n_g``, as in :meth:`Problem.log_likelihood` (:attr:`Problem.informative`): they are
+definitions, not noisy measurements, and would otherwise pull ``k_g`` down. With one noise
+group this log-likelihood is exactly :meth:`Problem.log_likelihood` at ``k``.
 
 **Coordinates.** emcee moves in ``x = (u, log k)``: ``u`` are the Problem's internal
 coordinates (log-moduli, exponents with their sign held, ``log(1 + c)``, ``log s``), in
@@ -108,8 +109,7 @@ def noise_model(problem: Problem, noise: Any, grouping: str) -> NoiseModel:
         labels = ["*"] * len(chamber)
     keys = list(dict.fromkeys(labels))
     group = np.array([keys.index(lab) for lab in labels], dtype=int)
-    reference = (np.asarray(obs.stretch) == 1.0) & (np.asarray(obs.value) == 0.0)
-    group = np.where(reference, -1, group)
+    group = np.where(problem.informative, group, -1)  # reference points: no measurement
     names = ("noise",) if len(keys) == 1 else tuple(f"noise[{k}]" for k in keys)
     counts = np.bincount(group[group >= 0], minlength=len(keys))
     if np.any(counts == 0):
