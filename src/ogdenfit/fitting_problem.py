@@ -332,12 +332,16 @@ class Problem:
         self.fixed = dict(fixed_map)
         free = np.array([nm not in fixed_map for nm in full_names])
         self._free = _ro(free)
+        self._all_free = bool(free.all())
         self.names = tuple(nm for nm, f in zip(full_names, free, strict=True) if f)
 
         # ---- domain (Gent lock-up) and stability of the start
         x_full = self._feasible_start(x_full, notes)
         self._x_full0 = _ro(x_full)
         self.notes = tuple(notes)
+
+        # the internal coordinates of the full vector (fixed entries are read from it)
+        self._u_full0 = _ro(self._full_internal(self._x_full0)[0])
 
         # ---- enough data?
         off_reference = int(np.sum(lam != 1.0))
@@ -394,6 +398,8 @@ class Problem:
             raise ValueError(
                 f"theta must have {self.n_params} entries {self.names}; got shape {t.shape}"
             )
+        if self._all_free:
+            return t.copy() if t.ndim == 1 else t
         if t.ndim == 1:
             out = self._x_full0.copy()
             out[self._free] = t
@@ -636,6 +642,14 @@ class Problem:
                 parts.append(np.log(t[:, -1:]))
         return np.concatenate(parts, axis=1)
 
+    def _full_u(self, u2: Array) -> Array:
+        """Full internal matrix (m, F) of free internal rows ``u2`` (m, p); read only."""
+        if self._all_free:
+            return u2
+        full_u = np.tile(self._u_full0, (u2.shape[0], 1))
+        full_u[:, self._free] = u2
+        return full_u
+
     def to_internal(self, theta: ArrayLike) -> Array:
         """Internal coordinates ``u`` of free parameters ``theta`` ((p,) or (m, p))."""
         t = np.asarray(theta, dtype=float)
@@ -645,9 +659,7 @@ class Problem:
     def from_internal(self, u: ArrayLike) -> Array:
         """Free physical parameters ``theta`` of internal coordinates ``u`` ((p,) or (m, p))."""
         uu = np.asarray(u, dtype=float)
-        u2 = np.atleast_2d(uu)
-        full_u = np.tile(self._full_internal(self._x_full0)[0], (u2.shape[0], 1))
-        full_u[:, self._free] = u2
+        full_u = self._full_u(np.atleast_2d(uu))
         parts = [
             tr.from_internal(full_u[:, self._law_cols(i)]) for i, tr in enumerate(self.transforms)
         ]
@@ -661,7 +673,7 @@ class Problem:
     def internal_jacobian(self, u: ArrayLike) -> Array:
         """``d theta / d u`` at one internal point, shape (p, p)."""
         uu = np.asarray(u, dtype=float)
-        full_u = self._full_internal(self._x_full0)[0]
+        full_u = self._u_full0.copy()
         full_u[self._free] = uu
         blocks = [tr.jacobian(full_u[self._law_cols(i)]) for i, tr in enumerate(self.transforms)]
         if self._n_asym:
@@ -683,12 +695,13 @@ class Problem:
         """
         uu = np.asarray(u, dtype=float)
         u2 = np.atleast_2d(uu)
-        full_u = np.tile(self._full_internal(self._x_full0)[0], (u2.shape[0], 1))
-        full_u[:, self._free] = u2
+        full_u = self._full_u(u2)
         total = np.zeros(u2.shape[0])
         for i, tr in enumerate(self.transforms):
             cols = self._law_cols(i)
-            if tr.elementwise:
+            if tr.elementwise and self._all_free:
+                total += tr.log_abs_det_jacobian(full_u[:, cols])
+            elif tr.elementwise:
                 total += np.sum(tr.log_abs_diag(full_u[:, cols]) * self._free[cols], axis=1)
             else:  # coupled transforms are never partly fixed (checked at construction)
                 total += tr.log_abs_det_jacobian(full_u[:, cols])
@@ -701,7 +714,7 @@ class Problem:
 
     def internal_bounds(self, u_start: ArrayLike) -> tuple[Array, Array]:
         """Box of the free internal coordinates around ``u_start`` (sets Ogden sign patterns)."""
-        full_u = self._full_internal(self._x_full0)[0]
+        full_u = self._u_full0.copy()
         full_u[self._free] = np.asarray(u_start, dtype=float)
         lo, hi = [], []
         for i, tr in enumerate(self.transforms):
