@@ -1,5 +1,6 @@
 """simulate(): analytic cases, invariants, equilibria, the paper's state sequences, errors."""
 
+import json
 import warnings
 
 import numpy as np
@@ -254,9 +255,49 @@ def test_window_overlap_check_flags_two_identical_chambers_on_the_falling_branch
     assert window_overlaps(windows, ((0,), (1,), (2,))) == []
 
 
-def test_summary_is_plain_data():
-    import json
+def test_plausibility_check_flags_chambers_held_on_the_falling_branch():
+    # an exactly symmetric start on the falling branch is an unstable equilibrium: the
+    # simulation stays there (nothing breaks the symmetry), which the check must flag
+    with pytest.warns(RuntimeWarning, match="e-folds"):
+        held = of.simulate(chain(2), of.Protocol.hold(2e5), initial_stretch=2.0)
+    assert not held.plausible and held.states() == ["11"]
+    # a start 1e-6 apart parts within ln(1e6) e-folds: physics, no warning. The bigger one
+    # grows, the smaller one leaves the falling branch, and they settle at a common pressure
+    # in an equilibrium that is stable under volume exchange (k = dF/dV: 1/k1 + 1/k2 < 0)
+    parted = quiet(chain(2), of.Protocol.hold(2e5), initial_stretch=[2.0, 2.0 * (1 + 1e-6)])
+    end = parted.frame.iloc[-1]
+    assert end.stretch_1 < LP.lam_a < 2.0 < end.stretch_2
+    assert end.pressure_1 == pytest.approx(end.pressure_2, rel=1e-6)
+    k = [float(CH.dpressure_dvolume(x)) for x in (end.stretch_1, end.stretch_2)]
+    assert k[0] > 0 > k[1] and 1 / k[0] + 1 / k[1] < 0
+    # a real solver failure: rodas4 at rtol 1e-2 (far above the lag-derived 7e-6) holds two
+    # chambers on the falling branch together mid-run and gets the sequence wrong
+    proto = of.Protocol.inflate_hold_deflate(chain(3), rate=1e-9)
+    with pytest.warns(RuntimeWarning, match="falling branch"):
+        loose = of.simulate(chain(3), proto, rtol=1e-2)
+    assert not loose.plausible
+    assert loose.states() != ["000", "001", "011", "111", "110", "100", "000"]
 
+
+def test_summary_is_plain_data():
     tr = quiet(chain(2), of.Protocol.steps([(3e-9, 1e4)]))
     json.dumps(tr.summary())
     assert tr.summary()["states"] == tr.states()
+
+
+def test_fitted_models_from_fit_drive_the_chain_like_their_laws():
+    # each chamber its own fitted chamber (r0, d0, c from the balloon fit) of a FittedModel
+    res = of.fit("ogden2", of.datasets.load("synthetic_balloons"), starts=2)
+    fitted = list(res.model.chambers().values())
+    assert len({(c.r0, c.d0, c.c) for c in fitted}) == len(fitted) == 4
+    plain = [of.Chamber(res.model.law, r0=c.r0, d0=c.d0, c=c.c) for c in fitted]
+    runs = []
+    for chambers in (fitted, plain):
+        ch = of.Chain(chambers, tubes=TUBE, fluid=GLY)
+        runs.append(quiet(ch, of.Protocol.inflate_hold_deflate(ch, rate=1e-9)))
+    a, b = runs
+    assert a.solver.method == b.solver.method == "rodas4 (numba)"
+    assert a.states() == b.states() and a.plausible
+    np.testing.assert_allclose(a._dense.y, b._dense.y, rtol=1e-13)
+    json.dumps(a.summary())
+    json.dumps(a.chain.to_dict())

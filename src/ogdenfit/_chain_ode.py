@@ -380,3 +380,19 @@ def growth_rate_bound(k: Array, gsum: Array) -> float:
     if not neg.any():
         return 0.0
     return float(np.max(-2.0 * k[neg] * gsum[neg]))
+
+
+def growth_rate(lower: Array, diag: Array, upper: Array) -> float:
+    """Largest growth rate (1/s) of the chain's tridiagonal Jacobian, 0 when stable.
+
+    The eigenvalues of ``J = -L diag(k)`` are real (those of the symmetric
+    ``-L^(1/2) diag(k) L^(1/2)``); one is the zero of the conserved total volume, which is
+    left out. Dense eigenvalues, O(N^3): for checks, not for the integrator.
+    """
+    n = diag.size
+    if n < 2:
+        return 0.0
+    jac = np.diag(diag) + np.diag(upper, 1) + np.diag(lower, -1)
+    ev = np.linalg.eigvals(jac).real
+    ev = np.delete(ev, int(np.argmin(np.abs(ev))))
+    return float(max(np.max(ev), 0.0))

@@ -35,7 +35,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ogdenfit._chain_ode import ChainODE, growth_rate_bound, stability_indicator
+from ogdenfit._chain_ode import ChainODE, growth_rate, growth_rate_bound, stability_indicator
 from ogdenfit._events import (
     Thresholds,
     Transition,
@@ -80,6 +80,9 @@ ATOL_FRACTION = 1e-3
 FLOOR_SLACK = 1e-9
 #: an unstable chain must not be stepped faster than this many e-folds of its growth bound
 UNSTABLE_STEP = 1.0
+#: e-folds beyond ln(1/initial difference) that identical chambers started together on
+#: the falling branch may take to part (see :func:`_overlap_warning`)
+EFOLD_MARGIN = 5.0
 
 
 class ChamberEmptied(IntegrationError):
@@ -1134,11 +1137,11 @@ def _analyse(
     vol_err = float(np.max(np.abs(total - expected)) / np.sum(v0))
 
     warns: list[str] = []
+    lam0 = lam_fine[0]
     for a, b, chs in window_overlaps(windows, chain.identical_groups):
-        warns.append(
-            f"identical chambers {list(chs)} were on the falling branch of p(lam) together "
-            f"from t = {a:.6g} s to {b:.6g} s (a solver holding them on the unstable branch?)"
-        )
+        w = _overlap_warning(ode, dense, lam0, a, b, chs)
+        if w:
+            warns.append(w)
     if vol_err > max(1e-9, 100 * tol.rtol):
         warns.append(
             f"total volume drifted by {vol_err:.3g} of the initial volume from the integrated "
@@ -1165,6 +1168,50 @@ def _analyse(
         _unstable=tuple(unstable),
         _windows=tuple(tuple(w) for w in windows),
         _n_grid=n_grid,
+    )
+
+
+def _overlap_warning(
+    ode: ChainODE, dense: Any, lam0: Array, a: float, b: float, chs: tuple[int, ...]
+) -> str | None:
+    """The plausibility warning for identical chambers ``chs`` (1-based) on the falling
+    branch together from ``a`` to ``b`` (s), or None when that is physically possible.
+
+    Two identical chambers on the falling branch make the chain unstable (two negative
+    ``dF/dV``): the mode that separates them grows, so they cannot stay there together. A
+    run that starts with them apart and later has them there together was held on the
+    unstable branch by its solver: always a warning. A run that *starts* with them there
+    (``initial_stretch``) must let them part within the time the growing mode needs to
+    amplify their initial relative difference ``delta`` (at least round-off, 1e-16) to order
+    one: ``ln(1/delta)`` e-folds, plus a margin of :data:`EFOLD_MARGIN`; an exactly
+    symmetric start is an unstable equilibrium that only round-off could break.
+    """
+    idx = [c - 1 for c in chs]
+    if a > 0.0:
+        return (
+            f"identical chambers {list(chs)} were on the falling branch of p(lam) together "
+            f"from t = {a:.6g} s to {b:.6g} s (a solver holding them on the unstable branch?)"
+        )
+    delta = max(float(np.max(lam0[idx]) / np.min(lam0[idx]) - 1.0), 1e-16)
+    allowed = math.log(1.0 / delta) + EFOLD_MARGIN
+    t = np.linspace(a, b, 257)
+    mu = [growth_rate(*ode.jacobian_tridiagonal(v)) for v in dense(t)]
+    efolds = float(np.trapezoid(mu, t))
+    if efolds <= allowed:
+        logger.info(
+            "identical chambers %s started together on the falling branch and parted after "
+            "%.3g e-folds of the growing mode (initial difference %.2g)",
+            list(chs),
+            efolds,
+            delta,
+        )
+        return None
+    return (
+        f"identical chambers {list(chs)} started together on the falling branch of p(lam) "
+        f"(initial_stretch) and stayed there until t = {b:.6g} s: {efolds:.3g} e-folds of the "
+        f"growing mode, more than the {allowed:.3g} that amplify their initial relative "
+        f"difference {delta:.2g} to order one (an exactly symmetric start is an unstable "
+        f"equilibrium; a solver held them on the unstable branch?)"
     )
 
 
