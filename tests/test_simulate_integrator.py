@@ -146,3 +146,37 @@ def test_compiled_and_numpy_kernels_agree():
     np.testing.assert_allclose(a._dense.y, b._dense.y, rtol=1e-7)
     assert a.states() == b.states()
     np.testing.assert_allclose(a.transitions().time, b.transitions().time, rtol=1e-9)
+
+
+def test_environment_variable_turns_the_compiled_kernel_off(monkeypatch):
+    pytest.importorskip("numba")
+    chain = paper_chain(2)
+    proto = of.Protocol.steps([(3e-9, 1e4)])
+    monkeypatch.setenv("OGDENFIT_JIT", "0")
+    off = of.simulate(chain, proto)
+    assert off.solver.method == "rodas4 (numpy)"
+    assert of.simulate(chain, proto, jit=True).solver.method == "rodas4 (numba)"
+    monkeypatch.delenv("OGDENFIT_JIT")
+    on = of.simulate(chain, proto)
+    assert on.solver.method == "rodas4 (numba)"
+    assert on.solver.n_steps == off.solver.n_steps
+    # same steps; round-off of the two kernels differs and the snap amplifies it (see above)
+    np.testing.assert_allclose(on._dense.y, off._dense.y, rtol=1e-7)
+
+
+def test_compiled_kernel_failure_raises_with_time_state_and_message(monkeypatch):
+    pytest.importorskip("numba")
+    from ogdenfit import _ode_jit
+
+    real = _ode_jit.run_piece
+
+    def tiny_budget(*args):  # the 8th argument is the step budget
+        return real(*args[:7], 20, *args[8:])
+
+    monkeypatch.setattr(_ode_jit, "run_piece", tiny_budget)
+    chain = paper_chain(2)
+    with pytest.raises(IntegrationError, match=r"rodas4 failed at t = .* s .*stretches") as info:
+        of.simulate(chain, of.Protocol.inflate_hold_deflate(chain, rate=1e-9), jit=True)
+    err = info.value
+    assert err.solver_message == "step budget exhausted"
+    assert 0 < err.t < 1e5 and err.y.shape == (2,) and np.all(err.y > chain.volume0 * 0.999)
