@@ -282,8 +282,12 @@ def _assemble(
     from ogdenfit import fitting_diagnostics as diag
 
     obs = problem.observations
-    n, p = problem.n_data, problem.n_params
-    dof = n - p
+    # reference points (stretch 1, value 0) have a zero residual for every parameter set:
+    # no measurements, so no degrees of freedom (E[chi2] = (n_informative - p) k**2); the
+    # noise estimate redchi, a scaled covariance, Student's t and AIC/BIC use n_eff
+    n, n_eff, p = problem.n_data, problem.n_informative, problem.n_params
+    n_reference = n - n_eff
+    dof = n_eff - p
     r = problem.residual(theta)
     chi2 = float(r @ r)
     redchi = chi2 / dof
@@ -300,13 +304,15 @@ def _assemble(
     else:
         cov_note += f" (reduced chi-square {redchi:.4g})"
     if scaled:
-        aic = n * math.log(chi2 / n) + 2 * p if chi2 > 0 else -math.inf
-        bic = n * math.log(chi2 / n) + p * math.log(n) if chi2 > 0 else -math.inf
+        aic = n_eff * math.log(chi2 / n_eff) + 2 * p if chi2 > 0 else -math.inf
+        bic = n_eff * math.log(chi2 / n_eff) + p * math.log(n_eff) if chi2 > 0 else -math.inf
         aic_note = "AIC = n ln(chi2/n) + 2p, BIC = n ln(chi2/n) + p ln n (noise level estimated)"
     else:
         aic = chi2 + 2 * p
-        bic = chi2 + p * math.log(n)
+        bic = chi2 + p * math.log(n_eff)
         aic_note = "AIC = chi2 + 2p, BIC = chi2 + p ln n (sigma known)"
+    if n_reference:
+        aic_note += f"; n = {n_eff}: the {n_reference} reference point(s) are not counted"
 
     jac = problem.jacobian(theta)
     info = diag.covariance(jac, scale=scaled, redchi=redchi)
@@ -370,6 +376,7 @@ def _assemble(
         "aic": aic,
         "bic": bic,
         "n_data": n,
+        "n_reference": n_reference,
         "n_params": p,
         "success": success,
         "message": message,
@@ -446,6 +453,7 @@ def _assemble(
             f"least_squares (TRF); analytic Jacobian; {nfev} evaluations in the polish"
         ),
         elapsed=elapsed,
+        n_reference=n_reference,
     )
 
 

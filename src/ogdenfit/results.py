@@ -410,6 +410,7 @@ class FitResult:
         Weighted chi-square, chi2/dof, root-mean-square of ``model - data`` (Pa), coefficient
         of determination of the unweighted values, Akaike and Bayesian information criteria.
     n_data, n_params, dof : int
+        Points, free parameters and degrees of freedom ``n_data - n_reference - n_params``.
     residuals : ndarray
         Weighted residuals ``(model - data)/sigma`` (what was minimised).
     fitted : ndarray
@@ -430,6 +431,9 @@ class FitResult:
         ``{slot: FittedModel}`` (slot ``"*"`` for a shared law, else chamber ids).
     problem : Problem
         The residual that was minimised (for :func:`ogdenfit.sample`).
+    n_reference : int
+        Reference points (stretch 1, value 0: reproduced by every law, so no measurements),
+        counted in ``n_data`` but not in ``dof``, AIC and BIC.
     """
 
     law_name: str
@@ -466,6 +470,7 @@ class FitResult:
     data_summary: str
     method: str
     elapsed: float
+    n_reference: int = 0
 
     def __post_init__(self) -> None:
         for name in ("x", "covariance", "residuals", "fitted"):
@@ -639,6 +644,12 @@ class FitResult:
         lines.append(
             f"  AIC {self.aic:.6g}   BIC {self.bic:.6g}   n {self.n_data}   p {self.n_params}   "
             f"dof {self.dof}"
+            + (
+                f" ({self.n_reference} reference point(s) at stretch 1 with value 0 are no "
+                "measurements: not counted)"
+                if self.n_reference
+                else ""
+            )
         )
         lines.append("")
         lines.append("per block (chamber / kind / branch)")
