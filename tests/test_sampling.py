@@ -3,6 +3,7 @@ HDF5 backend and resume, fitted-model files, bad options, the command line."""
 
 from __future__ import annotations
 
+import json
 import math
 import sys
 import warnings
@@ -199,3 +200,69 @@ def test_cli_samples_a_saved_model(tmp_path, capsys):
     assert main(["sample", str(model), "treloar1944", "--prior", "mu"]) == 2
     assert main(["sample", str(model), "no_such_data"]) == 2
     assert main(["sample", str(model), str(data), "--out", str(model)]) == 2
+
+
+# ----------------------------------------------------------------------------- saved models
+@pytest.fixture(scope="module")
+def balloons():
+    return of.datasets.load("synthetic_balloons")
+
+
+def _reload(model, tmp_path, drop_settings=False):
+    path = model.save(tmp_path / "m.json")
+    if drop_settings:  # as files written before the settings were recorded
+        doc = json.loads(path.read_text())
+        del doc["settings"]
+        path.write_text(json.dumps(doc))
+    return of.load_model(path)
+
+
+def test_saved_model_rebuilds_its_problem(balloons, tmp_path):
+    """A fit of the loading branches with relative weights and a non-default floor: the
+    saved model records them, so model.problem(data) on the whole file is the fit's residual
+    (same points, weights, names, values) -- not a problem of both branches."""
+    res = of.fit(
+        "gent",
+        balloons,
+        branches="loading",
+        weighting="relative",
+        relative_floor=0.05,
+        starts=1,
+        limit_points=False,
+    )
+    model = _reload(res.model, tmp_path)
+    assert model.settings["branches"] == "loading" and model.settings["relative_floor"] == 0.05
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        problem = model.problem(balloons)
+    assert problem.names == res.problem.names == model.names
+    assert problem.observations.sha256 == res.problem.observations.sha256
+    np.testing.assert_array_equal(problem.sigma, res.problem.sigma)
+    np.testing.assert_array_equal(problem.residual(model.values), res.residuals)
+    # the same file without the settings (an older file) still loads; the defaults are then
+    # assumed and the mismatch is named
+    old = _reload(res.model, tmp_path, drop_settings=True)
+    assert dict(old.settings) == {}
+    with pytest.warns(UserWarning, match="does not record the fit's branches"):
+        assert old.problem(balloons).n_data > problem.n_data
+    assert old.problem(balloons, branches="loading", relative_floor=0.05).names == model.names
+
+
+def test_model_of_one_chamber_of_a_per_chamber_fit(balloons, tmp_path):
+    res = of.fit("gent", balloons, per_chamber_law=True, starts=1, limit_points=False)
+    for drop in (False, True):  # the chamber is recorded, or read from the names
+        model = _reload(res.models["C"], tmp_path, drop_settings=drop)
+        assert model.names == ("mu[C]", "jm[C]")
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            problem = model.problem(balloons)
+        assert problem.names == model.names and set(problem.observations.chamber) == {"C"}
+        rows = np.asarray(res.problem.observations.chamber) == "C"
+        np.testing.assert_allclose(
+            problem.residual(model.values), res.residuals[rows], rtol=1e-12, atol=1e-12
+        )
+    post = _short(model, data=balloons, max_steps=100, min_steps=100)
+    assert post.names == ("mu[C]", "jm[C]")  # sigma weighting: the data's sigma are the noise
+    assert post.optimum["mu[C]"][0] == model.values[0]
+    with pytest.raises(ValueError, match="no chamber 'C' of the gent model"):
+        model.problem(of.datasets.load("treloar1944"))

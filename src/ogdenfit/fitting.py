@@ -260,6 +260,7 @@ def fit(
         limit_points=limit_points,
         correlation_threshold=correlation_threshold,
         elapsed=time.perf_counter() - t_start,
+        branches=branches,
     )
     return result
 
@@ -278,6 +279,7 @@ def _assemble(
     limit_points: bool,
     correlation_threshold: float,
     elapsed: float,
+    branches: str = "both",
 ) -> FitResult:
     from ogdenfit import fitting_diagnostics as diag
 
@@ -406,6 +408,14 @@ def _assemble(
             },
             fit=fit_info,
             provenance=provenance,
+            settings={
+                "branches": branches,
+                "relative_floor": problem.relative_floor,
+                "per_chamber_law": problem.per_chamber_law,
+                "slot": slot,
+                "asymmetry": bool(problem.asymmetry_chambers),
+                "fit_scale": problem.fit_scale,
+            },
         )
     kinds = ", ".join(f"{c}/{k} {idx.size}" for c, k, idx in obs.blocks())
     data_summary = f"{obs.name}: {n} points ({kinds}); sha256 {obs.sha256[:16]}"

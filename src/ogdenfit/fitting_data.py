@@ -125,6 +125,38 @@ class Observations:
         h.update(json.dumps(text, sort_keys=True).encode())
         return h.hexdigest()
 
+    def select(self, mask: ArrayLike) -> Observations:
+        """The points where ``mask`` (bool, one per point) is True, as new Observations.
+
+        Geometry is kept for the inflation chambers that still have points.
+
+        Raises
+        ------
+        ValueError
+            ``mask`` has the wrong shape or selects no point.
+        """
+        keep = np.asarray(mask, dtype=bool)
+        if keep.shape != self.stretch.shape:
+            raise ValueError(f"mask must have shape {self.stretch.shape}; got {keep.shape}")
+        if not keep.any():
+            raise ValueError(f"{self.name}: the selection keeps no point")
+        chamber = self.chamber[keep]
+        inflation = set(chamber[self.kind[keep] == "inflation"].tolist())
+        return Observations(
+            chamber=_ro(chamber),
+            kind=_ro(self.kind[keep]),
+            stretch=_ro(self.stretch[keep]),
+            value=_ro(self.value[keep]),
+            sigma=_ro(self.sigma[keep]),
+            branch=_ro(self.branch[keep]),
+            geometry=types.MappingProxyType(
+                {c: g for c, g in self.geometry.items() if c in inflation}
+            ),
+            name=self.name,
+            sources=self.sources,
+            notes=self.notes,
+        )
+
     def describe(self) -> str:
         """One line: name, number of points per block."""
         parts = [f"{c}/{k}: {idx.size}" for c, k, idx in self.blocks()]

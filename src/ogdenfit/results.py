@@ -36,7 +36,9 @@ Array = NDArray[np.float64]
 
 #: identifies fitted-model files
 SCHEMA = "ogdenfit.fitted-model"
-#: version of the fitted-model JSON layout written by this ogdenfit
+#: version of the fitted-model JSON layout written by this ogdenfit. Additions that older
+#: readers may ignore keep the version: ``"settings"`` (how the residual was set up, for
+#: :meth:`FittedModel.problem`) is optional, and files without it load with the defaults.
 SCHEMA_VERSION = 1
 
 
@@ -131,6 +133,12 @@ class FittedModel:
         covariance_scaled).
     provenance : mapping
         ``data_sha256``, ``data_name``, ``sources``, ``ogdenfit_version``, ``created_utc``.
+    settings : mapping
+        How the fit's residual was set up, so that :meth:`problem` rebuilds it faithfully:
+        ``branches``, ``relative_floor``, ``per_chamber_law``, ``slot`` (``"*"`` for a shared
+        law, else the chamber of this model), ``asymmetry`` and ``fit_scale`` (bool). Empty
+        for files written before ogdenfit recorded it (then :meth:`problem` assumes the
+        defaults and says so when the data do not match).
     """
 
     law: HyperelasticLaw
@@ -144,11 +152,12 @@ class FittedModel:
     fixed: Mapping[str, float] = field(default_factory=dict)
     fit: Mapping[str, Any] = field(default_factory=dict)
     provenance: Mapping[str, Any] = field(default_factory=dict)
+    settings: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "values", _ro(self.values))
         object.__setattr__(self, "covariance", _ro(self.covariance))
-        for name in ("asymmetry", "geometry", "fixed", "fit", "provenance"):
+        for name in ("asymmetry", "geometry", "fixed", "fit", "provenance", "settings"):
             object.__setattr__(self, name, types.MappingProxyType(dict(getattr(self, name))))
 
     def __getattr__(self, name: str) -> Any:
@@ -271,6 +280,121 @@ class FittedModel:
         """Every fitted chamber ``{id: Chamber}``."""
         return {c: self.chamber(c) for c in self.geometry}
 
+    # ------------------------------------------------------------------ the fit's residual
+    def _setting(self, key: str) -> Any:
+        """A recorded fit setting, or what the fitted names imply (files without settings)."""
+        if key in self.settings:
+            return self.settings[key]
+        names = tuple(self.names) + tuple(self.fixed)
+        law_names = [n for n in names if not n.startswith("c[") and n != "scale"]
+        suffixed = [n for n in law_names if n.endswith("]") and "[" in n]
+        if key == "per_chamber_law":
+            return bool(suffixed)
+        if key == "slot":
+            return suffixed[0].rsplit("[", 1)[1][:-1] if suffixed else "*"
+        if key == "asymmetry":
+            return any(n.startswith("c[") for n in names)
+        if key == "fit_scale":
+            return "scale" in names
+        return {"branches": "both", "relative_floor": 0.01}[key]
+
+    def problem(self, data: Any, **overrides: Any) -> Any:
+        """The residual this model was fitted on, rebuilt on ``data``: a
+        :class:`~ogdenfit.fitting_problem.Problem` whose :attr:`~Problem.names` are this
+        model's :attr:`names` (so :attr:`values` is its least-squares optimum).
+
+        The model's weighting, branches, relative floor, geometry, reference chamber,
+        asymmetry factors, scale, fixed parameters and law slot are used (:attr:`settings`);
+        for a model of one chamber of a per-chamber fit only that chamber's points are taken.
+
+        Parameters
+        ----------
+        data : calibration data
+            The data it was fitted to (anything :func:`ogdenfit.fit` takes: a file, a
+            CalibrationData, ...).
+        **overrides
+            Keyword arguments of :class:`Problem` replacing the recorded ones (``kind`` for
+            data without a kind column, ``branches``, ``weighting``, ...).
+
+        Raises
+        ------
+        ValueError
+            The data give a fit with other parameters than this model's (another law slot,
+            chambers without data, ...).
+
+        Warns
+        -----
+        UserWarning
+            The data (after the branch selection and with the model's geometry) are not the
+            points the model was fitted to (their SHA-256 differs): the model's values are
+            then not the optimum of this problem.
+        """
+        from ogdenfit.fitting_data import as_observations
+        from ogdenfit.fitting_problem import Problem
+
+        opts = dict(overrides)
+        kind = opts.pop("kind", None)
+        branches = opts.pop("branches", self._setting("branches"))
+        per_chamber = bool(opts.pop("per_chamber_law", self._setting("per_chamber_law")))
+        obs = as_observations(data, kind=kind, branches=branches)
+        missing = [c for c in self.geometry if c not in obs.chambers]
+        if missing:
+            raise ValueError(
+                f"these data have no chamber {', '.join(map(repr, missing))} of the {self.name} "
+                f"model (fitted chambers: {', '.join(map(repr, self.geometry))}; chambers in "
+                f"the data: {', '.join(map(repr, obs.chambers))}): is this the data it was "
+                "fitted to?"
+            )
+        if self.geometry:  # the geometry the fit used
+            obs = as_observations(
+                obs,
+                r0={k: v[0] for k, v in self.geometry.items()},
+                d0={k: v[1] for k, v in self.geometry.items()},
+            )
+        sha = self.provenance.get("data_sha256")
+        if sha and sha != obs.sha256:
+            unknown = (
+                ""
+                if self.settings
+                else " (this model file does not record the fit's branches and relative floor;"
+                " defaults assumed: pass branches=... if the fit used other ones)"
+            )
+            warnings.warn(
+                f"these data differ from the data {self.name} was fitted to (sha256 "
+                f"{obs.sha256[:12]} vs {str(sha)[:12]}): the model's values are not their "
+                f"least-squares optimum (other data, branches or geometry?){unknown}",
+                UserWarning,
+                stacklevel=2,
+            )
+        if per_chamber:
+            slot = str(self._setting("slot"))
+            if slot not in obs.chambers:
+                raise ValueError(
+                    f"this {self.name} model is the law of chamber {slot!r} of a per-chamber "
+                    f"fit, but these data have no chamber {slot!r} (chambers: "
+                    f"{', '.join(map(repr, obs.chambers))})"
+                )
+            obs = obs.select(obs.chamber == slot)
+        asym = bool(self._setting("asymmetry"))
+        kwargs: dict[str, Any] = {
+            "weighting": self.fit.get("weighting", "auto"),
+            "relative_floor": float(self._setting("relative_floor")),
+            "asymmetry": asym,
+            "reference": self.reference if asym else None,
+            "fit_scale": bool(self._setting("fit_scale")),
+            "per_chamber_law": per_chamber,
+            "fixed": dict(self.fixed) or None,
+        }
+        kwargs.update(opts)
+        problem = Problem(self.law, obs, **kwargs)
+        if tuple(problem.names) != tuple(self.names):
+            raise ValueError(
+                f"the model's fitted parameters {list(self.names)} do not match the parameters "
+                f"of a fit of {self.name} to these data {list(problem.names)}: is this the data "
+                "the model was fitted to?"
+            )
+        return problem
+
     # ------------------------------------------------------------------ JSON
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-able data; ``"law"`` and ``"params"`` as in ``law.to_dict()``."""
@@ -292,6 +416,7 @@ class FittedModel:
             "fixed": {k: float(v) for k, v in self.fixed.items()},
             "fit": _jsonable(dict(self.fit)),
             "provenance": _jsonable(dict(self.provenance)),
+            "settings": _jsonable(dict(self.settings)),
         }
 
     @classmethod
@@ -340,6 +465,7 @@ class FittedModel:
                 fixed={k: float(v) for k, v in data.get("fixed", {}).items()},
                 fit=dict(data.get("fit", {})),
                 provenance=dict(data.get("provenance", {})),
+                settings=dict(data.get("settings", {})),
             )
         except (KeyError, TypeError, ValueError) as exc:
             raise ValueError(f"{source}: malformed fitted-model file: {exc}") from None

@@ -72,62 +72,18 @@ def _rng(seed: int | np.random.Generator) -> tuple[np.random.Generator, str]:
 
 
 def problem_from_model(model: Any, data: Any, **kwargs: Any) -> tuple[Problem, Array, Array]:
-    """Rebuild the fit's :class:`Problem` from a saved :class:`~ogdenfit.FittedModel` and data.
+    """The fit's :class:`Problem` of a saved model, with its optimum and covariance.
 
-    Parameters
-    ----------
-    model : FittedModel
-        A fitted model (``of.load_model("m.json")``) with one shared law.
-    data : any accepted calibration data
-        The data it was fitted to (a file path, CalibrationData, ...).
-    **kwargs
-        Passed to :class:`Problem` (e.g. ``branches``) and override what the model records.
+    A thin wrapper of :meth:`ogdenfit.FittedModel.problem` (which rebuilds the residual from
+    what the model records; ``kwargs`` override it).
 
     Returns
     -------
     problem, theta, covariance
         The residual, the fitted free parameters in the problem's order, their covariance.
-
-    Raises
-    ------
-    ValueError
-        The model's parameters do not match the problem rebuilt from the data.
     """
-    names = tuple(model.names)
-    asym = [n[2:-1] for n in names if n.startswith("c[") and n.endswith("]")]
-    geometry = dict(model.geometry)
-    opts: dict[str, Any] = {
-        "weighting": model.fit.get("weighting", "auto"),
-        "asymmetry": bool(asym),
-        "reference": model.reference if asym else None,
-        "fit_scale": "scale" in names,
-        "fixed": dict(model.fixed) or None,
-    }
-    if geometry:
-        opts["r0"] = {k: v[0] for k, v in geometry.items()}
-        opts["d0"] = {k: v[1] for k, v in geometry.items()}
-    opts.update(kwargs)
-    problem = Problem(model, data, **opts)
-    if tuple(problem.names) != names:
-        raise ValueError(
-            f"the model's fitted parameters {list(names)} do not match the parameters of a fit "
-            f"of {model.name} to these data {list(problem.names)}: is this the data the model "
-            "was fitted to?"
-        )
-    sha = dict(model.provenance).get("data_sha256")
-    if sha and sha != problem.observations.sha256:
-        warnings.warn(
-            f"these data differ from the data {model.name} was fitted to (sha256 "
-            f"{problem.observations.sha256[:12]} vs {str(sha)[:12]}): the posterior does not "
-            "start at their least-squares optimum (other data, branches or geometry?)",
-            stacklevel=3,
-        )
-    theta = np.array(model.values, dtype=float)
-    if not problem.in_support(theta):
-        raise ValueError(
-            f"the model's parameters are not valid here: {problem.support_violation(theta)}"
-        )
-    return problem, theta, np.array(model.covariance, dtype=float)
+    problem = model.problem(data, **kwargs)
+    return problem, np.array(model.values, dtype=float), np.array(model.covariance, dtype=float)
 
 
 def _resolve(fit_result: Any, data: Any) -> tuple[Problem, Array, Array, dict[str, Any]]:
