@@ -439,15 +439,7 @@ class Trajectory:
 
     def pumped_volume(self, times: ArrayLike) -> Array:
         """Volume pumped in since t = 0 (m^3) at times (exact integral of the inflow)."""
-        t = np.atleast_1d(np.asarray(times, dtype=float))
-        starts = np.array([p.t0 for p in self.pieces])
-        before = np.concatenate(([0.0], np.cumsum([float(p.volume_in(p.t1)) for p in self.pieces])))
-        idx = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(self.pieces) - 1)
-        out = np.empty(t.size)
-        for k in np.unique(idx):
-            sel = idx == k
-            out[sel] = before[k] + self.pieces[k].volume_in(t[sel])
-        return out
+        return _pumped(self.pieces, np.atleast_1d(np.asarray(times, dtype=float)))
 
     def labels_at(self, times: ArrayLike) -> Array:
         """Binary label of each chamber (shape (M, N), 0/1) at times, from the transitions."""
@@ -812,6 +804,18 @@ def _locate_stop(
     return best_t, best_j
 
 
+def _rodas_failure(ode: ChainODE, piece: Piece, t: float, y: Array, why: str) -> IntegrationError:
+    """The error of a failed rodas4 step: time, protocol segment, stretches, solver message."""
+    lam = ode.stretch(y)
+    return IntegrationError(
+        f"rodas4 failed at t = {t:.9g} s (protocol segment {piece.segment}, "
+        f"stretches {np.array2string(lam, precision=6)}): {why}",
+        t,
+        y,
+        why,
+    )
+
+
 def _run_rodas(
     ode: ChainODE,
     pieces: tuple[Piece, ...],
@@ -861,14 +865,7 @@ def _run_rodas(
                     _ode_jit.STATUS_BUDGET: "step budget exhausted",
                     _ode_jit.STATUS_SINGULAR: "singular iteration matrix",
                 }[int(status)]
-                lam = ode.stretch(y_reached)
-                raise IntegrationError(
-                    f"rodas4 failed at t = {t_reached:.9g} s (protocol segment {piece.segment}, "
-                    f"stretches {np.array2string(lam, precision=6)}): {why}",
-                    float(t_reached),
-                    y_reached,
-                    why,
-                )
+                raise _rodas_failure(ode, piece, float(t_reached), y_reached, why)
             y = y_reached.copy()
             if status == _ode_jit.STATUS_STOPPED:
                 break
@@ -899,14 +896,7 @@ def _run_rodas(
                     stop=stop_fn,
                 )
             except IntegrationError as err:
-                lam = ode.stretch(err.y)
-                raise IntegrationError(
-                    f"rodas4 failed at t = {err.t:.9g} s (protocol segment {piece.segment}, "
-                    f"stretches {np.array2string(lam, precision=6)}): {err.solver_message}",
-                    err.t,
-                    err.y,
-                    err.solver_message,
-                ) from err
+                raise _rodas_failure(ode, piece, err.t, err.y, err.solver_message) from err
             y = res.y_end
             h0 = res.h_next
             if res.stopped:
