@@ -266,3 +266,31 @@ def test_model_of_one_chamber_of_a_per_chamber_fit(balloons, tmp_path):
     assert post.optimum["mu[C]"][0] == model.values[0]
     with pytest.raises(ValueError, match="no chamber 'C' of the gent model"):
         model.problem(of.datasets.load("treloar1944"))
+
+
+def test_cli_samples_a_user_file_read_like_the_fit(tmp_path, capsys):
+    """A CSV with radius_mm and kPa columns, loading then unloading: `ogdenfit fit` with
+    --r0/--d0 and --branches loading, then `ogdenfit sample` on the same file with the same
+    --r0/--d0 (needed to read the radius) samples the loading points the model records."""
+    r0, d0, law = 0.012, 3.2e-4, of.NeoHookean(mu=4e5)
+    lam = np.concatenate([np.linspace(1.0, 3.0, 15), np.linspace(2.9, 1.1, 10)])
+    p = of.Chamber(law, r0=r0, d0=d0).pressure(lam)
+    p = p + 30.0 * np.random.default_rng(8).standard_normal(lam.size)
+    csv = tmp_path / "my_balloon.csv"
+    rows = [f"{1e3 * r0 * x:.5f},{y / 1e3:.6f}" for x, y in zip(lam, p, strict=True)]
+    csv.write_text("radius_mm,pressure_kPa\n" + "\n".join(rows) + "\n")
+    model = tmp_path / "nh.json"
+    geometry = ["--r0", "12 mm", "--d0", "0.32 mm"]
+    fit_argv = ["fit", str(csv), "--law", "neo-hookean", "--starts", "1", "--branches", "loading"]
+    assert main([*fit_argv, *geometry, "--out", str(model)]) == 0
+    capsys.readouterr()
+    argv = ["sample", str(model), str(csv), "--walkers", "8", "--no-progress", "--max-steps", "200"]
+    assert main(argv) == 2
+    assert "needs the stress-free radius r0" in capsys.readouterr().err
+    out = tmp_path / "post.json"
+    assert main([*argv, *geometry, "--out", str(out)]) == 1  # 200 steps: not converged
+    text = capsys.readouterr().out
+    assert "ogdenfit posterior: neo-hookean" in text and "(15 points)" in text
+    post = of.load_posterior(out)
+    np.testing.assert_allclose(post.data.stretch, lam[:15], rtol=1e-6)  # the loading rows
+    np.testing.assert_allclose(post.data.value, np.round(p[:15] / 1e3, 6) * 1e3, rtol=1e-12)

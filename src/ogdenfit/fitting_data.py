@@ -462,6 +462,85 @@ def as_observations(
     )
 
 
+def as_length(value: Any, name: str) -> float | None:
+    """A length in metres from a number (metres), ``"0.012"`` or a quantity ``"12 mm"``.
+
+    ``None`` stays ``None``. Raises ``ValueError`` naming ``name`` for anything else or a
+    length that is not > 0.
+    """
+    if value is None:
+        return None
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        from ogdenfit.data.units import quantity_to_si
+
+        out = quantity_to_si(value, "length", name)
+    if not out > 0 or not np.isfinite(out):
+        raise ValueError(f"{name} must be a length > 0; got {value!r}")
+    return out
+
+
+def load_calibration_or_dataset(
+    source: str | os.PathLike[str],
+    *,
+    kind: str | None = None,
+    r0: Any = None,
+    d0: Any = None,
+    drop_invalid: bool = False,
+    duplicates: str = "drop",
+) -> Any:
+    """Calibration data from a file, or from the name of a bundled calibration dataset.
+
+    What the command line's ``DATA`` argument means (``ogdenfit fit``, ``ogdenfit sample``):
+    an existing file is read by :func:`ogdenfit.load_calibration` (with ``kind``, ``r0``,
+    ``d0`` -- metres or quantities such as ``"12 mm"`` --, ``drop_invalid`` and
+    ``duplicates``); otherwise ``source`` names a bundled dataset
+    (:func:`ogdenfit.datasets.load`, e.g. ``"treloar1944"``).
+
+    Returns
+    -------
+    CalibrationData
+
+    Raises
+    ------
+    FileNotFoundError
+        Neither a file nor a bundled calibration dataset (similar file names and the bundled
+        calibration datasets are listed).
+    ValueError
+        A bundled recorded trajectory (not calibration data), or bad data (the loader's
+        :class:`~ogdenfit.data.DataError`).
+    """
+    from pathlib import Path
+
+    from ogdenfit import datasets
+    from ogdenfit.data import load_calibration
+    from ogdenfit.data.table import missing_file_error
+
+    text = os.fspath(source)
+    if os.path.exists(text):
+        return load_calibration(
+            text,
+            kind=kind,
+            r0=as_length(r0, "r0"),
+            d0=as_length(d0, "d0"),
+            drop_invalid=drop_invalid,
+            duplicates=duplicates,  # type: ignore[arg-type]
+        )
+    known = [n for n in datasets.names() if datasets.info(n).kind == "calibration"]
+    if text in known:
+        return datasets.load(text)
+    if text in datasets.names():
+        raise ValueError(
+            f"bundled dataset {text!r} is a recorded trajectory, not calibration data; "
+            f"calibration datasets: {', '.join(known)}"
+        )
+    raise FileNotFoundError(
+        f"{missing_file_error(Path(text))}; nor is {text!r} a bundled calibration dataset "
+        f"({', '.join(known)})"
+    )
+
+
 def combine(items: Sequence[Observations], name: str | None = None) -> Observations:
     """Join several :class:`Observations` (e.g. balloon inflation and Treloar stresses).
 

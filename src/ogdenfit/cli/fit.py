@@ -12,6 +12,7 @@ import os
 import sys
 import warnings
 from pathlib import Path
+from typing import Any
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -41,27 +42,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--max-nfev", type=int, help="evaluation budget of each local fit (default: scipy's)"
     )
-    p.add_argument(
-        "--r0",
-        help="stress-free radius of every chamber: metres or a quantity such as '12 mm' "
-        "(needed to turn a radius/diameter/volume column into a stretch)",
-    )
-    p.add_argument(
-        "--d0", help="stress-free wall thickness of every chamber: metres or e.g. '0.3 mm'"
-    )
-    p.add_argument("--kind", help="test kind when the file has no kind column")
-    p.add_argument(
-        "--drop-invalid",
-        action="store_true",
-        help="drop rows with empty/NaN/infinite cells or non-positive stretch (with a warning "
-        "naming them) instead of stopping",
-    )
-    p.add_argument(
-        "--duplicates",
-        default="drop",
-        choices=("drop", "keep", "raise"),
-        help="rows identical to an earlier one: drop with a warning (default), keep, or stop",
-    )
+    add_data_options(p)
     p.add_argument("--reference", help="reference chamber (c = 0)")
     p.add_argument("--no-asymmetry", action="store_true", help="no per-chamber asymmetry factors")
     p.add_argument("--per-chamber-law", action="store_true", help="one law per chamber")
@@ -91,66 +72,50 @@ def _fixed(items: list[str]) -> dict[str, float]:
     return out
 
 
-def _length(text: str | None, option: str) -> float | None:
-    """``--r0``/``--d0``: a number in metres or a quantity string such as ``"12 mm"``."""
-    if text is None:
-        return None
-    from ogdenfit.data.units import quantity_to_si
-
-    try:
-        value = float(text)
-    except ValueError:
-        value = quantity_to_si(text, "length", option)
-    if not value > 0:
-        raise ValueError(f"{option} must be > 0; got {text!r}")
-    return value
-
-
-def _load(
-    data: str,
-    kind: str | None,
-    *,
-    r0: float | None = None,
-    d0: float | None = None,
-    drop_invalid: bool = False,
-    duplicates: str = "drop",
-) -> object:
-    """A calibration file (read with the chamber geometry, if given) or a bundled dataset."""
-    from ogdenfit import datasets
-    from ogdenfit.data import load_calibration
-    from ogdenfit.data.table import missing_file_error
-
-    if os.path.exists(data):
-        return load_calibration(
-            data, kind=kind, r0=r0, d0=d0, drop_invalid=drop_invalid, duplicates=duplicates
-        )
-    known = [n for n in datasets.names() if datasets.info(n).kind == "calibration"]
-    if data in known:
-        return datasets.load(data)
-    if data in datasets.names():
-        raise ValueError(
-            f"bundled dataset {data!r} is a recorded trajectory, not calibration data; "
-            f"calibration datasets: {', '.join(known)}"
-        )
-    raise FileNotFoundError(
-        f"{missing_file_error(Path(data))}; nor is {data!r} a bundled calibration dataset "
-        f"({', '.join(known)})"
+def add_data_options(p: argparse.ArgumentParser) -> None:
+    """The options that say how ``DATA`` is read (``ogdenfit fit`` and ``ogdenfit sample``)."""
+    p.add_argument(
+        "--r0",
+        help="stress-free radius of every chamber: metres or a quantity such as '12 mm' "
+        "(needed to turn a radius/diameter/volume column into a stretch)",
+    )
+    p.add_argument(
+        "--d0", help="stress-free wall thickness of every chamber: metres or e.g. '0.3 mm'"
+    )
+    p.add_argument("--kind", help="test kind when the file has no kind column")
+    p.add_argument(
+        "--drop-invalid",
+        action="store_true",
+        help="drop rows with empty/NaN/infinite cells or non-positive stretch (with a warning "
+        "naming them) instead of stopping",
+    )
+    p.add_argument(
+        "--duplicates",
+        default="drop",
+        choices=("drop", "keep", "raise"),
+        help="rows identical to an earlier one: drop with a warning (default), keep, or stop",
     )
 
 
-def run(args: argparse.Namespace) -> int:
-    """Fit, print the report, optionally save the model; 0 converged, 1 not converged."""
-    from ogdenfit.data import DataError, DataWarning
-    from ogdenfit.fitting import fit
+def load_data(args: argparse.Namespace, command: str) -> tuple[Any, float | None, float | None]:
+    """``DATA`` of a command (a file or a bundled dataset name), with ``--r0``/``--d0`` (m).
 
-    r0 = _length(args.r0, "--r0")
-    d0 = _length(args.d0, "--d0")
+    Uses ``args.data``, ``args.kind``, ``args.r0``, ``args.d0``, ``args.drop_invalid`` and
+    ``args.duplicates``. The loader's advice is given in the command's own options
+    (``--drop-invalid``, ``--duplicates keep``) and its warnings are printed as
+    ``ogdenfit COMMAND: warning: ...`` on stderr.
+    """
+    from ogdenfit.data import DataError, DataWarning
+    from ogdenfit.fitting_data import as_length, load_calibration_or_dataset
+
+    r0 = as_length(args.r0, "--r0")
+    d0 = as_length(args.d0, "--d0")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", DataWarning)
         try:
-            data = _load(
+            data = load_calibration_or_dataset(
                 args.data,
-                args.kind,
+                kind=args.kind,
                 r0=r0,
                 d0=d0,
                 drop_invalid=args.drop_invalid,
@@ -158,9 +123,20 @@ def run(args: argparse.Namespace) -> int:
             )
         except DataError as exc:  # the loader's advice, in the command's options
             raise DataError(str(exc).replace("drop_invalid=True", "--drop-invalid")) from None
-    for w in caught:  # what the loader dropped, said in the command's own words
+    for w in caught:
+        if not issubclass(w.category, DataWarning):  # not the loader's: passed on as it was
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+            continue
         text = str(w.message).replace("pass duplicates='keep'", "pass --duplicates keep")
-        print(f"ogdenfit fit: warning: {text}", file=sys.stderr)
+        print(f"ogdenfit {command}: warning: {text}", file=sys.stderr)
+    return data, r0, d0
+
+
+def run(args: argparse.Namespace) -> int:
+    """Fit, print the report, optionally save the model; 0 converged, 1 not converged."""
+    from ogdenfit.fitting import fit
+
+    data, r0, d0 = load_data(args, "fit")
     if (
         args.out
         and os.path.exists(args.data)

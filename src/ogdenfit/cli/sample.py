@@ -2,7 +2,9 @@
 
 ``MODEL.json`` is a fitted model written by ``ogdenfit fit --out`` (or
 ``FitResult.model.save``); ``DATA`` the calibration file it was fitted to, or the name of a
-bundled dataset. The posterior starts around the model's least-squares optimum, runs until
+bundled dataset, read with the same options (``--r0``, ``--d0``, ``--kind``,
+``--drop-invalid``, ``--duplicates``) as for the fit; branches, weights and geometry come
+from the model. The posterior starts around the model's least-squares optimum, runs until
 converged (chain longer than 50 autocorrelation times, tau stable) or the step budget, and
 its report is printed. Exit status: 0 converged, 1 not converged (the report says so),
 2 for bad input.
@@ -11,6 +13,7 @@ its report is printed. Exit status: 0 converged, 1 not converged (the report say
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import sys
 import warnings
@@ -57,11 +60,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--resume", action="store_true", help="continue the chain in --backend")
     p.add_argument(
         "--branches",
-        default="both",
         choices=("both", "loading", "unloading"),
-        help="branches the model was fitted to (default both)",
+        help="branches the model was fitted to (default: as the model file records; give it "
+        "for files written before ogdenfit recorded it)",
     )
-    p.add_argument("--kind", help="test kind when the data file has no kind column")
+    from ogdenfit.cli.fit import add_data_options
+
+    add_data_options(p)  # --r0, --d0, --kind, --drop-invalid, --duplicates: as for the fit
     p.add_argument("--corner", help="write a corner plot (PNG/PDF/SVG) here")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
@@ -97,8 +102,7 @@ def _check_out(path: str | None, inputs: list[str]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Sample, print the report, optionally save; 0 converged, 1 not converged, 2 bad input."""
-    from ogdenfit.cli.fit import _load
-    from ogdenfit.fitting_data import as_observations
+    from ogdenfit.cli.fit import load_data
     from ogdenfit.results import load_model
     from ogdenfit.sampling import ConvergenceWarning, sample
 
@@ -107,7 +111,9 @@ def run(args: argparse.Namespace) -> int:
     if args.out and Path(args.out).suffix.lower() not in (".npz", ".json"):
         raise ValueError(f"--out must end in .npz or .json; got {args.out!r}")
     model = load_model(args.model)
-    data = as_observations(_load(args.data, args.kind), branches=args.branches)
+    data, _, _ = load_data(args, "sample")
+    if args.branches is not None:  # else the branches the model records
+        model = dataclasses.replace(model, settings={**model.settings, "branches": args.branches})
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", ConvergenceWarning)
         try:
@@ -144,6 +150,7 @@ def run(args: argparse.Namespace) -> int:
             figsize=(2.0 * len(post.parameter_names) + 1, 2.0 * len(post.parameter_names) + 1)
         )
         post.plot_corner(fig)
+        fig.subplots_adjust(left=0.1, bottom=0.1, right=0.98, top=0.98, wspace=0.07, hspace=0.07)
         Path(args.corner).parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(args.corner, dpi=110)
         print(f"corner plot written to {args.corner}")
