@@ -231,3 +231,22 @@ def test_plots(post):
     assert len(ax.collections) >= 2  # the 68% and 95% bands
     with pytest.raises(ValueError, match="truths"):
         post.plot_corner(Figure(), truths=3.0)
+
+
+def test_save_is_atomic(post, tmp_path, monkeypatch):
+    """A write that fails at the last moment leaves the previous file and no temporary one."""
+    import os
+
+    for suffix in (".npz", ".json"):
+        path = post.save(tmp_path / f"post{suffix}")
+        before = path.read_bytes()
+
+        def fail(src, dst):
+            raise OSError("disk full")
+
+        with monkeypatch.context() as m:
+            m.setattr(os, "replace", fail)
+            with pytest.raises(OSError, match="disk full"):
+                post.save(path)
+        assert path.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["post.json", "post.npz"]

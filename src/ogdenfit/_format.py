@@ -4,10 +4,11 @@ arrays, atomic text files.
 * :func:`fmt` -- a number for a text or HTML table (``None`` -> ``"-"``);
 * :func:`json_number`, :func:`jsonable` -- JSON-safe data (NaN and infinities -> ``None``);
 * :func:`readonly` -- a read-only copy of an array (for immutable results);
-* :func:`write_text_atomic` -- write a file through a temporary file and ``os.replace``, so
-  that a reader never sees half a file and a failed write leaves the old one in place.
+* :func:`write_text_atomic`, :func:`write_bytes_atomic` -- write a file through a temporary
+  file and ``os.replace``, so that a reader never sees half a file and a failed write leaves
+  the old one in place.
 
-Used by :mod:`ogdenfit.results` and the data writers; other result modules may adopt them.
+Used by :mod:`ogdenfit.results`, :mod:`ogdenfit.posterior` and the data writers.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["fmt", "json_number", "jsonable", "readonly", "write_text_atomic"]
+__all__ = ["fmt", "json_number", "jsonable", "readonly", "write_bytes_atomic", "write_text_atomic"]
 
 
 def fmt(x: float | None, spec: str = ".6g", *, nonfinite: str | None = None) -> str:
@@ -70,6 +71,30 @@ def readonly(arr: ArrayLike, dtype: Any = None) -> NDArray[Any]:
     return out
 
 
+def _write_atomic(
+    path: str | os.PathLike[str], mode: str, content: Any, mkdir: bool, **kw: Any
+) -> Path:
+    target = Path(path)
+    directory = target.parent if str(target.parent) else Path(".")
+    if mkdir:
+        directory.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
+    try:
+        with os.fdopen(fd, mode, **kw) as fh:
+            fh.write(content)
+        os.replace(tmp, target)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return target
+
+
+def write_bytes_atomic(path: str | os.PathLike[str], data: bytes, *, mkdir: bool = False) -> Path:
+    """Write ``data`` to ``path`` like :func:`write_text_atomic` (binary files, e.g. ``.npz``)."""
+    return _write_atomic(path, "wb", data, mkdir)
+
+
 def write_text_atomic(
     path: str | os.PathLike[str], text: str, *, newline: str | None = None, mkdir: bool = False
 ) -> Path:
@@ -91,17 +116,4 @@ def write_text_atomic(
     pathlib.Path
         The written path.
     """
-    target = Path(path)
-    directory = target.parent if str(target.parent) else Path(".")
-    if mkdir:
-        directory.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline=newline) as fh:
-            fh.write(text)
-        os.replace(tmp, target)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return target
+    return _write_atomic(path, "w", text, mkdir, encoding="utf-8", newline=newline)

@@ -15,10 +15,10 @@ It saves as ``.npz`` (arrays plus a JSON header; loaded with ``allow_pickle=Fals
 from __future__ import annotations
 
 import html
+import io
 import json
 import math
 import os
-import tempfile
 import types
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -28,6 +28,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ogdenfit._format import (
+    fmt,
+    json_number,
+    jsonable,
+    readonly,
+    write_bytes_atomic,
+    write_text_atomic,
+)
 from ogdenfit.posterior_model import DERIVED_UNITS, Layout, build_layout, curves
 from ogdenfit.posterior_model import derived as _derived
 
@@ -41,19 +49,6 @@ SCHEMA = "ogdenfit.posterior"
 SCHEMA_VERSION = 1
 #: default number of draws used for derived quantities (evenly spread over the draws)
 DERIVED_DRAWS = 2000
-
-
-def _ro(arr: ArrayLike, dtype: Any = float) -> NDArray[Any]:
-    out = np.array(arr, dtype=dtype, copy=True)
-    out.flags.writeable = False
-    return out
-
-
-def _num(x: Any) -> float | None:
-    if x is None:
-        return None
-    x = float(x)
-    return x if math.isfinite(x) else None
 
 
 def _enc(x: Any) -> float | str | None:
@@ -71,9 +66,8 @@ def _dec(x: Any) -> float:
 
 
 def _fmt(x: float | None, spec: str = ".5g") -> str:
-    if x is None or (isinstance(x, float) and not math.isfinite(x)):
-        return "-"
-    return format(x, spec)
+    """A table cell: ``None`` and non-finite values as ``"-"``."""
+    return fmt(x, spec, nonfinite="-")
 
 
 # =========================================================================== pieces
@@ -230,11 +224,11 @@ class DataTable:
     noise_names: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "chamber", _ro(self.chamber, str))
-        object.__setattr__(self, "kind", _ro(self.kind, str))
+        object.__setattr__(self, "chamber", readonly(self.chamber, str))
+        object.__setattr__(self, "kind", readonly(self.kind, str))
         for k in ("stretch", "value", "sigma"):
-            object.__setattr__(self, k, _ro(getattr(self, k)))
-        object.__setattr__(self, "group", _ro(self.group, int))
+            object.__setattr__(self, k, readonly(getattr(self, k), float))
+        object.__setattr__(self, "group", readonly(self.group, int))
 
     def blocks(self) -> list[tuple[str, str, NDArray[np.intp]]]:
         keys = dict.fromkeys(zip(self.chamber.tolist(), self.kind.tolist(), strict=True))
@@ -308,8 +302,8 @@ class Posterior:
             raise ValueError(f"log_prob must have shape {chain.shape[:2]}; got {lp.shape}")
         if len(self.units) != len(self.names):
             raise ValueError("units must have one entry per parameter")
-        object.__setattr__(self, "chain", _ro(chain))
-        object.__setattr__(self, "log_prob", _ro(lp))
+        object.__setattr__(self, "chain", readonly(chain, float))
+        object.__setattr__(self, "log_prob", readonly(lp, float))
         for k in ("priors", "optimum", "settings", "provenance"):
             object.__setattr__(self, k, types.MappingProxyType(dict(getattr(self, k))))
         object.__setattr__(self, "names", tuple(self.names))
@@ -813,17 +807,17 @@ class Posterior:
                 "noise_names": list(self.data.noise_names),
             },
             "priors": dict(self.priors),
-            "optimum": {k: [_num(v[0]), _num(v[1])] for k, v in self.optimum.items()},
+            "optimum": {k: [json_number(v[0]), json_number(v[1])] for k, v in self.optimum.items()},
             "warnings": list(self.warnings),
-            "settings": _jsonable(dict(self.settings)),
-            "provenance": _jsonable(dict(self.provenance)),
+            "settings": jsonable(dict(self.settings)),
+            "provenance": jsonable(dict(self.provenance)),
         }
 
     def to_dict(self) -> dict[str, Any]:
         """Everything as plain JSON-able data (draws as nested lists)."""
         d = self._meta()
         d["chain"] = self.chain.tolist()
-        d["log_prob"] = [[_num(x) for x in row] for row in self.log_prob.tolist()]
+        d["log_prob"] = [[json_number(x) for x in row] for row in self.log_prob.tolist()]
         d["data"].update(
             chamber=self.data.chamber.tolist(),
             kind=self.data.kind.tolist(),
@@ -857,31 +851,23 @@ class Posterior:
         suffix = target.suffix.lower()
         if suffix not in (".npz", ".json"):
             raise ValueError(f"posterior files are .npz or .json; got {str(target)!r}")
-        target.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=suffix, dir=target.parent)
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                if suffix == ".json":
-                    fh.write(json.dumps(self.to_dict(), allow_nan=False).encode("utf-8"))
-                else:
-                    np.savez_compressed(
-                        fh,
-                        meta=np.array(json.dumps(self._meta(), allow_nan=False)),
-                        chain=np.asarray(self.chain),
-                        log_prob=np.asarray(self.log_prob),
-                        data_chamber=np.asarray(self.data.chamber, dtype=str),
-                        data_kind=np.asarray(self.data.kind, dtype=str),
-                        data_stretch=np.asarray(self.data.stretch),
-                        data_value=np.asarray(self.data.value),
-                        data_sigma=np.asarray(self.data.sigma),
-                        data_group=np.asarray(self.data.group),
-                    )
-            os.replace(tmp, target)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
-        return target
+        if suffix == ".json":
+            text = json.dumps(self.to_dict(), allow_nan=False)
+            return write_text_atomic(target, text, mkdir=True)
+        buffer = io.BytesIO()
+        np.savez_compressed(
+            buffer,
+            meta=np.array(json.dumps(self._meta(), allow_nan=False)),
+            chain=np.asarray(self.chain),
+            log_prob=np.asarray(self.log_prob),
+            data_chamber=np.asarray(self.data.chamber, dtype=str),
+            data_kind=np.asarray(self.data.kind, dtype=str),
+            data_stretch=np.asarray(self.data.stretch),
+            data_value=np.asarray(self.data.value),
+            data_sigma=np.asarray(self.data.sigma),
+            data_group=np.asarray(self.data.group),
+        )
+        return write_bytes_atomic(target, buffer.getvalue(), mkdir=True)
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Posterior:
@@ -929,20 +915,6 @@ def _html_table(head: list[str], rows: list[list[str]]) -> str:
         out.append("<tr>" + "".join(f"<td>{esc(c)}</td>" for c in r) + "</tr>")
     out.append("</table>")
     return "".join(out)
-
-
-def _jsonable(obj: Any) -> Any:
-    if isinstance(obj, Mapping):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, (bool, str)) or obj is None:
-        return obj
-    if isinstance(obj, (int, np.integer)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        return _num(obj)
-    return str(obj)
 
 
 def _check_schema(d: Any, source: str) -> None:
