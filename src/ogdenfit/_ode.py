@@ -172,12 +172,42 @@ def _norm(x: Array) -> float:
 
 
 def initial_step(f0: Array, y0: Array, atol: Array, rtol: float, span: float) -> float:
-    """Hairer's simple starting-step guess, ``0.01 ||y0|| / ||f0||``, capped by ``span``."""
+    """Hairer's simple starting-step guess, ``0.01 ||y0|| / ||f0||``, capped by ``span``.
+
+    Plain numpy on 1-D arrays, so that :mod:`ogdenfit._ode_jit` compiles this same function.
+    """
     sc = atol + rtol * np.abs(y0)
-    d0 = _norm(y0 / sc)
-    d1 = _norm(f0 / sc)
+    d0 = math.sqrt(np.sum((y0 / sc) ** 2) / y0.size)
+    d1 = math.sqrt(np.sum((f0 / sc) ** 2) / y0.size)
     h = 1e-6 * span if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
     return min(h, span)
+
+
+def reject_factor(err: float, prev_reject: bool) -> float:
+    """Step-size factor after a step rejected with scaled error ``err > 1``.
+
+    Scalar arithmetic only: :mod:`ogdenfit._ode_jit` compiles this same function.
+    """
+    fac = max(_FAC_MIN, _SAFETY * err**-_ORDER_EXPONENT)
+    return min(fac, 0.5) if prev_reject else fac
+
+
+def accept_factor(err: float, h: float, h_acc: float, err_acc: float, prev_reject: bool) -> float:
+    """Step-size factor after an accepted step ``h`` with scaled error ``err``.
+
+    Gustafsson's predictive control (as in Hairer's RODAS): with the previous accepted step
+    ``h_acc`` and its error ``err_acc``, a shrinking error history shrinks the next step
+    before it is rejected. No growth right after a rejection. Scalar arithmetic only:
+    :mod:`ogdenfit._ode_jit` compiles this same function.
+    """
+    err_c = max(err, 1e-10)
+    fac = _SAFETY * err_c**-_ORDER_EXPONENT
+    if h_acc > 0.0:
+        fac = min(fac, _SAFETY * (h / h_acc) * (err_c * err_c / err_acc) ** -_ORDER_EXPONENT)
+    fac = min(_FAC_MAX, max(_FAC_MIN, fac))
+    if prev_reject:
+        fac = min(fac, 1.0)
+    return fac
 
 
 def rodas4(
@@ -333,8 +363,7 @@ def rodas4(
         err = _norm(k6 / sc)
         if err > 1.0:
             log.n_rejected += 1
-            fac = max(_FAC_MIN, _SAFETY * err**-_ORDER_EXPONENT)
-            h *= min(fac, 0.5) if fac_prev_reject else fac
+            h *= reject_factor(err, fac_prev_reject)
             fac_prev_reject = True
             continue
         # accept: validate the new state with the problem (domain) before committing
@@ -358,19 +387,10 @@ def rodas4(
         log.h1.append(h1)
         log.h2.append(h2)
         f0, lo, di, up, hcap = f_new, lo_n, di_n, up_n, hcap_n
-        err_c = max(err, 1e-10)
-        fac = _SAFETY * err_c**-_ORDER_EXPONENT
-        if h_acc > 0.0:
-            # Gustafsson's predictive control (as in Hairer's RODAS): a shrinking error
-            # history shrinks the next step before it is rejected
-            fac = min(fac, _SAFETY * (h / h_acc) * (err_c * err_c / err_acc) ** -_ORDER_EXPONENT)
-        fac = min(_FAC_MAX, max(_FAC_MIN, fac))
-        if fac_prev_reject:
-            fac = min(fac, 1.0)
+        h_next = h * accept_factor(err, h, h_acc, err_acc, fac_prev_reject)
         fac_prev_reject = False
         h_acc = h
         err_acc = max(1e-2, err)
-        h_next = h * fac
         if stop is not None and stop(y):
             return SegmentResult(t, y, h_next, True)
         h = h_next

@@ -1,8 +1,9 @@
 """Compiled RODAS4 for chains whose laws are power sums of the stretch (numba, optional).
 
-The same method, coefficients, error control (Gustafsson's predictive step control), domain
-guard, unstable-mode step cap and floor test as the numpy implementation in
-:mod:`ogdenfit._ode` + :class:`ogdenfit.simulate._PieceProblem`, written as one loop that
+The same method as the numpy implementation in :mod:`ogdenfit._ode` +
+:class:`ogdenfit.simulate._PieceProblem`: its coefficients, starting step and step-size
+control (Gustafsson's predictive control) are that module's own, compiled here; the stages,
+the domain guard, the unstable-mode step cap and the floor test are written as one loop that
 numba compiles; the right-hand side ``p_i = sum_k C[k, i] lam_i**E[k, i]`` is the
 :class:`ogdenfit._chain_ode.TensionKernel` power sum. It removes the per-step Python overhead,
 which dominates on the short chains of the paper (a step costs microseconds instead of
@@ -32,7 +33,17 @@ except ImportError:  # pragma: no cover
         return wrap if not args or not callable(args[0]) else args[0]
 
 
-from ogdenfit._ode import _A, _C, _CT, _D, _FAC_MAX, _FAC_MIN, _GAMMA, _H1, _H2, _SAFETY
+from ogdenfit import _ode
+from ogdenfit._ode import _A, _C, _CT, _D, _GAMMA, _H1, _H2
+
+# the step-size control and the starting step are the numpy integrator's own functions,
+# compiled here (one definition for both kernels). numba's on-disk cache does not notice
+# edits in another file: after changing them in _ode.py, touch this file (or delete
+# __pycache__/*.nbi); tests/test_simulate_integrator.py compares the step counts of both
+# kernels and fails on a stale cache.
+_initial_step = njit(cache=True)(_ode.initial_step)
+_reject_factor = njit(cache=True)(_ode.reject_factor)
+_accept_factor = njit(cache=True)(_ode.accept_factor)
 
 _AM = np.zeros((6, 6))
 _CM = np.zeros((6, 6))
@@ -68,9 +79,9 @@ def _pressure(y, C, E, inv_v0, p):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def _rhs(y, q, C, E, inv_v0, G, p, out):  # pragma: no cover - compiled
-    ok = _pressure(y, C, E, inv_v0, p)
-    n = y.size
+def _balance(p, G, q, out):  # pragma: no cover - compiled
+    """``dV/dt`` from the pressures: tube ``i`` carries ``G_i (p_i - p_(i+1))``, pump ``q``."""
+    n = p.size
     for i in range(n):
         out[i] = 0.0
     for i in range(n - 1):
@@ -78,6 +89,12 @@ def _rhs(y, q, C, E, inv_v0, G, p, out):  # pragma: no cover - compiled
         out[i] -= qi
         out[i + 1] += qi
     out[0] += q
+
+
+@njit(cache=True)
+def _rhs(y, q, C, E, inv_v0, G, p, out):  # pragma: no cover - compiled
+    ok = _pressure(y, C, E, inv_v0, p)
+    _balance(p, G, q, out)
     return ok
 
 
@@ -97,16 +114,12 @@ def _rhs_jac(y, q, C, E, inv_v0, G, gsum, p, out, lo, di, up, kk):  # pragma: no
         kk[i] = ds / (3.0 * y[i])  # dp/dlam * lam / (3 V), with ds = lam dp/dlam
         if not (math.isfinite(s) and math.isfinite(ds)):
             ok = False
+    _balance(p, G, q, out)
     for i in range(n):
-        out[i] = 0.0
         di[i] = -kk[i] * gsum[i]
     for i in range(n - 1):
-        qi = (p[i] - p[i + 1]) * G[i]
-        out[i] -= qi
-        out[i + 1] += qi
         lo[i] = G[i] * kk[i]
         up[i] = G[i] * kk[i + 1]
-    out[0] += q
     return ok
 
 
@@ -205,9 +218,6 @@ def rodas4_piece(
     H1,
     H2,
     gamma,
-    safety,
-    fac_min,
-    fac_max,
 ):  # pragma: no cover - compiled
     """One protocol piece; returns (ts, ys, h1s, h2s, count, status, h_next, counters)."""
     n = y0.size
@@ -252,21 +262,7 @@ def rodas4_piece(
     n_rhs += 1
     n_jac += 1
     hcap = _step_cap(kk, gsum, unstable_step)
-    if h0 > 0:
-        h = h0
-    else:
-        d0n = 0.0
-        d1n = 0.0
-        for i in range(n):
-            sc = atol[i] + rtol * abs(y[i])
-            d0n += (y[i] / sc) ** 2
-            d1n += (f0[i] / sc) ** 2
-        d0n = math.sqrt(d0n / n)
-        d1n = math.sqrt(d1n / n)
-        if d0n < 1e-5 or d1n < 1e-5:
-            h = 1e-6 * span
-        else:
-            h = 0.01 * d0n / d1n
+    h = h0 if h0 > 0 else _initial_step(f0, y, atol, rtol, span)
     h = min(h, max_step, span)
     prev_reject = False
     h_acc = 0.0
@@ -369,10 +365,7 @@ def rodas4_piece(
             continue
         if err > 1.0:
             n_rej += 1
-            fac = max(fac_min, safety * err**-0.25)
-            if prev_reject:
-                fac = min(fac, 0.5)
-            h *= fac
+            h *= _reject_factor(err, prev_reject)
             prev_reject = True
             continue
         t_new = t1 if last else t + h
@@ -419,14 +412,7 @@ def rodas4_piece(
             lo[i] = lo_n[i]
             up[i] = up_n[i]
         hcap = _step_cap(kk, gsum, unstable_step)
-        err_c = max(err, 1e-10)
-        fac = safety * err_c**-0.25
-        if h_acc > 0.0:
-            fg = safety * (h / h_acc) * (err_c * err_c / err_acc) ** -0.25
-            fac = min(fac, fg)
-        fac = min(fac_max, max(fac_min, fac))
-        if prev_reject:
-            fac = min(fac, 1.0)
+        fac = _accept_factor(err, h, h_acc, err_acc, prev_reject)
         prev_reject = False
         h_acc = h
         err_acc = max(1e-2, err)
@@ -482,7 +468,4 @@ def run_piece(
         _H1V,
         _H2V,
         _GAMMA,
-        _SAFETY,
-        _FAC_MIN,
-        _FAC_MAX,
     )
