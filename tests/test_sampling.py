@@ -294,3 +294,20 @@ def test_cli_samples_a_user_file_read_like_the_fit(tmp_path, capsys):
     post = of.load_posterior(out)
     np.testing.assert_allclose(post.data.stretch, lam[:15], rtol=1e-6)  # the loading rows
     np.testing.assert_allclose(post.data.value, np.round(p[:15] / 1e3, 6) * 1e3, rtol=1e-12)
+
+
+def test_scene_sample_table_takes_every_prior_form():
+    from ogdenfit.scene import SceneError, scene_from_dict
+
+    def scene(priors):
+        tables = {"data": {"dataset": "treloar1944"}, "calibrate": {"laws": ["gent"]}}
+        tables["sample"] = {"priors": priors, "noise_groups": "chamber"}
+        return scene_from_dict(tables, name="x")
+
+    cfg = scene({"mu": "loguniform(1e4, 1e7)", "jm": "lognormal(80, 0.5)"}).configs["sample"]
+    opts = dict(cfg.options)
+    assert dict(opts["priors"]) == {"mu": "loguniform(1e4, 1e7)", "jm": "lognormal(80, 0.5)"}
+    assert opts["noise_groups"] == "chamber"
+    for bad, why in (("beta(1, 2)", "unknown prior kind 'beta'"), ("normal(1, 0)", "sd > 0")):
+        with pytest.raises(SceneError, match=rf"\[sample\.priors\] mu = .*{why}"):
+            scene({"mu": bad})

@@ -9,8 +9,9 @@ Scene table::
     min_steps = 1000            # never stop before
     check_every = 250           # steps between convergence checks
     noise = "auto"              # "auto" | "fit" | "fixed" | a number (the noise level)
-    noise_groups = "block"      # "block" | "kind" | "chamber" | "all"
-    priors = { mu_1 = "normal(4e5, 1e5)", alpha_1 = "uniform(0.5, 3)" }   # SI units
+    noise_groups = "chamber"    # per chamber/specimen (default) | "block" | "kind" | "all"
+    priors = { mu_1 = "normal(4e5, 1e5)", alpha_1 = "uniform(0.5, 3)" }   # SI units; also
+                                # lognormal(median, sigma_log), loguniform(lower, upper)
     burn = 500                  # optional overrides of the burn-in and thinning (steps)
     thin = 5
     derived_draws = 2000        # draws used for the limit points' intervals
@@ -31,8 +32,7 @@ from ogdenfit.stages.base import Section, Stage, StageContext, Table, fmt
 __all__ = ["STAGE", "SampleConfig", "SampleValue"]
 
 NOISE = ("auto", "fit", "fixed")
-NOISE_GROUPS = ("block", "kind", "chamber", "all")
-PRIOR_FORMS = ("normal(", "lognormal(", "uniform(")
+NOISE_GROUPS = ("chamber", "block", "kind", "all")
 
 
 @dataclass(frozen=True)
@@ -69,7 +69,7 @@ class SampleStage(Stage):
         if walkers is not None:
             if walkers % 2:
                 raise reader.where.at("walkers").error(
-                    "must be even (emcee's stretch move)", walkers
+                    "must be even (emcee moves the walkers in two halves)", walkers
                 )
             opts.append(("n_walkers", walkers))
         max_steps = reader.integer("max_steps", default=None, minimum=10, maximum=10**8)
@@ -97,14 +97,14 @@ class SampleStage(Stage):
         if reader.has("priors"):
             table = reader.table("priors")
             priors = {}
+            from ogdenfit.priors import parse_prior  # light: numpy only
+
             for key in table._table:  # every key is a parameter name (checked when run)
                 text = table.string(key)
-                if not text.replace(" ", "").startswith(PRIOR_FORMS):
-                    raise table.where.at(key).error(
-                        "expected 'normal(mean, sd)', 'lognormal(median, sigma)' or "
-                        "'uniform(low, high)' (SI units)",
-                        text,
-                    )
+                try:
+                    parse_prior(text)
+                except ValueError as exc:
+                    raise table.where.at(key).error(f"{exc} (SI units)", text) from None
                 priors[key] = text
             table.finish()
             opts.append(("priors", tuple(priors.items())))
