@@ -34,8 +34,8 @@ Usage::
     python scripts/make_synthetic_recordings.py --check    # exit 1 if the committed files differ
     python scripts/make_synthetic_recordings.py --out DIR  # write into DIR instead
 
-Only numpy and scipy are used (not ogdenfit), so the data do not depend on the simulator they
-are meant to test.
+The data are computed with numpy and scipy only (ogdenfit merely writes the files,
+atomically), so they do not depend on the simulator they are meant to test.
 """
 
 from __future__ import annotations
@@ -44,14 +44,14 @@ import argparse
 import json
 import logging
 import math
-import os
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
+
+from ogdenfit._format import write_text_atomic
 
 logger = logging.getLogger("make_synthetic_recordings")
 
@@ -308,19 +308,6 @@ def generate(name: str, c: tuple[float, ...], frames: int, rng: np.random.Genera
     return csv_text, truth_text
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     root = Path(__file__).resolve().parents[1]
@@ -342,7 +329,7 @@ def main(argv: list[str] | None = None) -> int:
         return 1 if stale else 0
     args.out.mkdir(parents=True, exist_ok=True)
     for p, t in files.items():
-        _write_atomic(p, t)
+        write_text_atomic(p, t, newline="").chmod(0o644)  # mkstemp makes it 0600
         logger.info("wrote %s", p)
     return 0
 
