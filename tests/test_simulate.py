@@ -201,27 +201,34 @@ def test_default_tolerance_is_derived_from_the_lag():
     assert user.tolerance.rtol == 1e-7 and "user" in user.tolerance.reason
 
 
-def test_deflation_below_the_floor_stops_or_raises():
+@pytest.mark.parametrize("method", ["rodas4", "LSODA", "Radau"])
+def test_deflation_below_the_floor_stops_or_raises(method):
     proto = of.Protocol.steps([(3e-9, 3e3), (-3e-9, 6e3)])
     with pytest.warns(RuntimeWarning, match="chamber 1 reached min_stretch"):
-        tr = of.simulate(chain(2), proto)
+        tr = of.simulate(chain(2), proto, method=method)
     assert tr.stopped.chamber == 1
     lam1 = tr.at([tr.t_end]).stretch_1.iloc[0]
     assert lam1 == pytest.approx(1.0, abs=1e-9)
     assert tr.frame.stretch_1.min() >= 1.0 - 1e-9
     with pytest.raises(ChamberEmptied) as info:
-        of.simulate(chain(2), proto, on_empty="raise")
+        of.simulate(chain(2), proto, on_empty="raise", method=method)
     assert info.value.t == pytest.approx(tr.t_end) and info.value.y.shape == (2,)
 
 
-def test_gent_lock_up_fails_loudly_with_time_and_state():
+@pytest.mark.filterwarnings("ignore:lsoda:UserWarning")  # scipy's own note of the failure
+@pytest.mark.parametrize("method", ["rodas4", "Radau", "LSODA"])
+def test_gent_lock_up_fails_loudly_with_time_and_state(method):
     gent = of.Chamber(of.Gent(mu=4e5, jm=20.0), r0=0.01, d0=3e-4)
     lock = gent.law.max_stretch("equibiaxial")
     # pumping twice the lock-up volume cannot be absorbed: the solver must fail, not go on
-    proto = of.Protocol.steps([(1e-8, 2 * float(gent.volume(lock)) / 1e-8)])
-    with pytest.raises(IntegrationError, match=r"t = .* s") as info:
-        of.simulate(of.Chain([gent]), proto)
-    assert np.all(np.isfinite(info.value.y)) and info.value.y[0] < gent.volume(lock)
+    v_lock = float(gent.volume(lock))
+    proto = of.Protocol.steps([(1e-8, 2 * v_lock / 1e-8)])
+    with pytest.raises(IntegrationError, match=r"t = .* s .*stretches") as info:
+        of.simulate(of.Chain([gent]), proto, method=method)
+    err = info.value
+    assert np.all(np.isfinite(err.y)) and err.y[0] < v_lock and err.solver_message
+    # the reported state is the one reached at the reported time: V = V0 + q t (one chamber)
+    assert err.y[0] == pytest.approx(gent.volume0 + 1e-8 * err.t, rel=1e-6)
 
 
 @pytest.mark.parametrize(
@@ -281,8 +288,11 @@ def test_plausibility_check_flags_chambers_held_on_the_falling_branch():
 
 def test_summary_is_plain_data():
     tr = quiet(chain(2), of.Protocol.steps([(3e-9, 1e4)]))
-    json.dumps(tr.summary())
-    assert tr.summary()["states"] == tr.states()
+    summary = json.loads(json.dumps(tr.summary()))
+    assert summary["states"] == tr.states()
+    # the tolerance and the lag it was derived from travel with the trajectory
+    assert summary["tolerance"]["lag_Pa"] == pytest.approx(3e-9 * TUBE.resistance(GLY) / 2)
+    assert summary["tolerance"]["rtol"] == tr.tolerance.rtol and "lag" in tr.tolerance.reason
 
 
 def test_fitted_models_from_fit_drive_the_chain_like_their_laws():

@@ -556,6 +556,8 @@ class Trajectory:
                 "rtol": self.tolerance.rtol,
                 "atol": list(self.tolerance.atol),
                 "reason": self.tolerance.reason,
+                "lag_Pa": self.tolerance.lag,
+                "peak_pressure_Pa": self.tolerance.peak_pressure,
             },
             "volume_error": self.volume_error,
             "warnings": list(self.warnings),
@@ -936,9 +938,17 @@ def _run_scipy(
     for piece in pieces:
         q0, sl, tp = piece.q0, piece.slope, piece.t0
 
-        def fun(t: float, v: Array, q0: float = q0, sl: float = sl, tp: float = tp) -> Array:
+        # the last state the right-hand side accepted (where a failure is reported)
+        last: list[Any] = [piece.t0, y]
+
+        def fun(
+            t: float, v: Array, q0: float = q0, sl: float = sl, tp: float = tp, last=last
+        ) -> Array:
             with np.errstate(invalid="ignore"):
-                return ode.rhs(t, v, q0 + sl * (t - tp))
+                out = ode.rhs(t, v, q0 + sl * (t - tp))
+            if np.all(np.isfinite(out)):
+                last[0], last[1] = t, v
+            return out
 
         try:
             if method == "odeint":
@@ -1001,9 +1011,10 @@ def _run_scipy(
                 n_jac += int(sol.njev)
                 n_steps += len(sol.t) - 1
                 if sol.status < 0:
+                    lam = np.array2string(ode.stretch(sol.y[:, -1]), precision=6)
                     raise IntegrationError(
                         f"{method} failed at t = {sol.t[-1]:.9g} s (protocol segment "
-                        f"{piece.segment}): {sol.message}",
+                        f"{piece.segment}, stretches {lam}): {sol.message}",
                         float(sol.t[-1]),
                         sol.y[:, -1],
                         str(sol.message),
@@ -1011,11 +1022,14 @@ def _run_scipy(
                 ts, ys = sol.t, sol.y.T
                 interp = sol.sol
                 status = sol.status
-        except ValueError as err:  # a law refused a stretch inside the solver
+        except ValueError as err:  # a law (or the solver) refused a state inside the solver
+            t_ok, v_ok = float(last[0]), np.array(last[1], dtype=float)
             raise IntegrationError(
-                f"{method} left the physical domain in protocol segment {piece.segment}: {err}",
-                piece.t0,
-                y,
+                f"{method} left the physical domain in protocol segment {piece.segment} after "
+                f"t = {t_ok:.9g} s (stretches "
+                f"{np.array2string(ode.stretch(v_ok), precision=6)}): {err}",
+                t_ok,
+                v_ok,
                 str(err),
             ) from err
         bad = ~np.isfinite(ys) | (ys <= 0)
