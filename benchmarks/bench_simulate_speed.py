@@ -7,13 +7,21 @@ work-precision harness).
    Radau at rtol 1e-12, for rodas4 (numba and numpy), LSODA with the banded Jacobian and
    RK45 without a Jacobian (the naive baseline).
 2. Cost against N (2 ... 200) on the slow paper protocol family and per step.
+3. The compiled kernel's first call: in a fresh process with an empty numba cache (it
+   compiles), then in a second fresh process (``cache=True``: it loads the cached code).
 
-Run: ``python benchmarks/bench_simulate_speed.py`` (about a minute on 2 cores).
+Run: ``python benchmarks/bench_simulate_speed.py`` (about a minute on 2 cores; ``--part 3``
+runs only the first-call measurement).
 """
 
 from __future__ import annotations
 
+import argparse
+import os
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 import warnings
 
@@ -101,7 +109,44 @@ def part2() -> None:
         )
 
 
+FIRST_CALL = """
+import time
+t0 = time.perf_counter()
+import ogdenfit as of
+from ogdenfit import _ode_jit
+t1 = time.perf_counter()
+ch = of.Chamber(of.laws.get("ogden3"), r0=0.01, d0=3e-4)
+chain = of.Chain([ch, ch], tubes=of.Tube(0.4, 1.5e-3), fluid=of.Fluid(1.2, 1260.0))
+proto = of.Protocol.inflate_hold_deflate(chain, rate=3e-9)
+t2 = time.perf_counter()
+tr = of.simulate(chain, proto)
+t3 = time.perf_counter()
+of.simulate(chain, proto)
+t4 = time.perf_counter()
+print(f"{t1 - t0:.3f} {t3 - t2:.3f} {t4 - t3:.4f} {tr.solver.method}")
+"""
+
+
+def part3() -> None:
+    print("\nfirst call of the compiled kernel (fresh processes, N = 2 paper protocol family)")
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        for label in ("empty cache (compiles)", "second process (cached)", "third process"):
+            out = subprocess.run(
+                [sys.executable, "-c", FIRST_CALL], env=env, capture_output=True, text=True
+            )
+            imp, first, second, method = out.stdout.split(maxsplit=3)
+            print(
+                f"  {label:26s} import {float(imp):6.2f} s, first simulate {float(first):6.2f} s,"
+                f" next {float(second) * 1e3:6.2f} ms ({method.strip()})"
+            )
+
+
 if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--part", type=int, choices=(1, 2, 3), help="run only this part")
+    args = parser.parse_args()
     warnings.simplefilter("ignore", RuntimeWarning)
-    part1()
-    part2()
+    for k, fn in ((1, part1), (2, part2), (3, part3)):
+        if args.part in (None, k):
+            fn()
