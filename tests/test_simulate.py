@@ -170,6 +170,12 @@ def test_frame_columns_and_labels_follow_the_transitions():
     np.testing.assert_allclose(
         f.flow_1, (f.pressure_1 - f.pressure_2) / TUBE.resistance(GLY), rtol=1e-12
     )
+    # mass flows: rho times the volume flows, i.e. the pressure drop over the paper's R / rho
+    m = tr.mass_flows()
+    np.testing.assert_allclose(
+        m.flow_1, (f.pressure_1 - f.pressure_2) / TUBE.mass_resistance(GLY), rtol=1e-12
+    )
+    np.testing.assert_allclose(m.inflow, GLY.density * f.inflow, rtol=1e-15)
 
 
 def test_lsoda_with_banded_jacobian_agrees_with_rodas4():
