@@ -71,6 +71,13 @@ def readonly(arr: ArrayLike, dtype: Any = None) -> NDArray[Any]:
     return out
 
 
+def current_umask() -> int:
+    """The process's file-creation mask (read without changing it for good)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 def _write_atomic(
     path: str | os.PathLike[str], mode: str, content: Any, mkdir: bool, **kw: Any
 ) -> Path:
@@ -82,6 +89,10 @@ def _write_atomic(
     try:
         with os.fdopen(fd, mode, **kw) as fh:
             fh.write(content)
+            fh.flush()
+            os.fsync(fh.fileno())
+        # mkstemp makes the file private (0600); give it the mode a plain open() would
+        os.chmod(tmp, 0o666 & ~current_umask())
         os.replace(tmp, target)
     except BaseException:
         if os.path.exists(tmp):

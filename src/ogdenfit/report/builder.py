@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import html.parser
 import logging
-import os
 import re
-import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
+from ogdenfit._format import write_text_atomic
 from ogdenfit.stages.runner import RunResult
 
 __all__ = [
@@ -148,12 +147,6 @@ def external_references(document: str) -> list[str]:
     return parser.found
 
 
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
 def check_output(path: str | Path, protect: Iterable[Path] = ()) -> Path:
     """The resolved report path, checked before any work is done.
 
@@ -189,19 +182,8 @@ def write_report(html: str, path: str | Path, protect: Iterable[Path] = ()) -> P
     """
     resolved = check_output(path, protect)
     try:
-        resolved.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{resolved.name}.", suffix=".tmp", dir=resolved.parent)
+        write_text_atomic(resolved, html, newline="\n", mkdir=True)
     except OSError as exc:  # a file where a folder should be, no permission, ...
         raise OutputError(f"--out {path}: cannot write there: {exc.strerror or exc}") from None
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(html)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, resolved)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     logger.info("report written to %s (%d kB)", resolved, len(html.encode()) // 1024)
     return resolved
