@@ -9,6 +9,7 @@ import warnings
 
 import numpy as np
 import pytest
+from scipy import stats
 
 import ogdenfit as of
 from ogdenfit.sampling import ConvergenceWarning, sample
@@ -120,3 +121,40 @@ def test_asymmetry_factors_and_limit_points_of_synthetic_balloons():
         assert lo <= info["p_a_Pa"] <= hi, (ch, lo, hi, info["p_a_Pa"])
         # p_A of a chamber is (1 + c) (d0/r0) T_A: the same lam_A for every chamber
         np.testing.assert_allclose(d[f"lam_A[{ch}]"], d["lam_A[A]"])
+
+
+def test_posterior_is_the_exact_student_t_of_a_linear_model():
+    """Neo-Hookean uniaxial stress is linear in mu: with a flat prior on mu and the Jeffreys
+    prior on the noise level k, the marginal posterior of mu is exactly Student's t with
+    n - 1 degrees of freedom around the least-squares value, scaled by its (scaled) standard
+    error, and chi2_min / k**2 is chi-square with n - 1 degrees of freedom. The draws' CDF at
+    the 2.5/16/50/84/97.5 % quantiles of those laws is checked to 4 Monte Carlo standard
+    deviations (from the run's effective sample size).
+
+    This caught emcee 3.1.6's DESnookerMove (20 % of the default moves until then): with it
+    the CDF at the 16 % quantile is about 8 standard deviations off (30 with that move
+    alone), central intervals about 6 % too narrow. The check also rejects the same draws
+    against a normal law (a t with 7 degrees of freedom is not one)."""
+    lam = np.linspace(1.2, 4.0, 8)
+    y = of.NeoHookean(mu=4e5).nominal_stress(lam, "uniaxial")
+    noisy = y + 0.01 * y.max() * np.random.default_rng(3).standard_normal(lam.size)
+    res = of.fit("neo-hookean", (lam, noisy), kind="uniaxial", starts=1, limit_points=False)
+    assert res.dof == 7 and res.covariance_scaled
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)  # a fixed length: 2000 steps
+        post = sample(res, n_walkers=128, max_steps=2000, min_steps=2000, progress=False)
+    qs = np.array([0.025, 0.16, 0.5, 0.84, 0.975])
+    z = (post.draws(["mu"])[:, 0] - res.params["mu"]) / res.stderr["mu"]
+    k = post.draws(["noise"])[:, 0] / math.sqrt(res.redchi)
+    laws = {
+        "mu": (z, stats.t.ppf(qs, 7)),
+        "noise": (k, np.sqrt(7 / stats.chi2.ppf(1 - qs, 7))),
+    }
+    ess = dict(zip(post.names, post.convergence.ess, strict=True))
+    for name, (x, quantiles) in laws.items():
+        assert ess[name] > 10_000, ess
+        frac = np.array([np.mean(x < q) for q in quantiles])
+        tol = 4 * np.sqrt(qs * (1 - qs) / ess[name])
+        assert np.all(np.abs(frac - qs) <= tol), (name, frac, qs, tol)
+    frac_normal = np.array([np.mean(z < q) for q in stats.norm.ppf(qs)])
+    assert np.any(np.abs(frac_normal - qs) > 4 * np.sqrt(qs * (1 - qs) / ess["mu"]))

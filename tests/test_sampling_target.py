@@ -274,3 +274,38 @@ def test_thinned_check_matches_full_estimate():
     assert not full.stable and full.max_change == math.inf
     short = check(y[:1000], None, factor=50, rtol=0.01)
     assert not short.long_enough
+
+
+# ----------------------------------------------------------------------------- moves
+def test_snooker_move_samples_a_correlated_gaussian():
+    """The corrected snooker move alone, on a 4-D Gaussian with correlations up to 0.95 and
+    scales 1e-2..1e2: the sample mean, standard deviations and correlations match the target
+    within a few Monte Carlo errors (emcee 3.1.6's DESnookerMove narrows it)."""
+    from ogdenfit.sampling_moves import SnookerMove
+
+    scales = np.array([1e-2, 1.0, 10.0, 100.0])
+    corr = np.array(
+        [[1, 0.95, 0.5, 0], [0.95, 1, 0.3, 0], [0.5, 0.3, 1, -0.6], [0, 0, -0.6, 1]], dtype=float
+    )
+    cov = corr * np.outer(scales, scales)
+    prec = np.linalg.inv(cov)
+
+    def logp(x):
+        return -0.5 * np.einsum("ij,jk,ik->i", x, prec, x)
+
+    rng = np.random.default_rng(4)
+    walkers = 64
+    x0 = rng.multivariate_normal(np.zeros(4), cov, size=walkers)  # start in the target
+    sampler = emcee.EnsembleSampler(walkers, 4, logp, vectorize=True, moves=SnookerMove())
+    sampler.random_state = np.random.RandomState(5).get_state()
+    sampler.run_mcmc(x0, 2000, progress=False)
+    chain = sampler.get_chain()
+    tau = integrated_time(chain)
+    flat = chain.reshape(-1, 4)
+    ess = walkers * chain.shape[0] / tau
+    se_mean = np.sqrt(np.diag(cov) / ess)
+    np.testing.assert_array_less(np.abs(flat.mean(axis=0)), 4 * se_mean)
+    sd = flat.std(axis=0)
+    np.testing.assert_allclose(sd / scales, 1.0, atol=4 * np.sqrt(0.5 / ess.min()) + 0.01)
+    np.testing.assert_allclose(np.corrcoef(flat.T), corr, atol=0.03)
+    assert 0.1 < np.mean(sampler.acceptance_fraction) < 0.9

@@ -344,10 +344,12 @@ def sample(
     ball : float
         Radius of the start ball in least-squares standard errors.
     moves : {"de", "stretch"} or emcee move(s)
-        ``"de"`` (default): differential-evolution moves, 80% ``DEMove`` and 20%
-        ``DESnookerMove`` -- on Treloar's Ogden-3 posterior their autocorrelation time is about
-        a third of the stretch move's (see benchmarks/README.md); ``"stretch"``: emcee's
-        default affine-invariant stretch move; or any moves ``emcee.EnsembleSampler`` takes.
+        ``"de"`` (default): differential-evolution moves, 80% emcee's ``DEMove`` and 20%
+        :class:`ogdenfit.sampling_moves.SnookerMove` (the snooker update of Ter Braak & Vrugt;
+        emcee 3.1.6's own ``DESnookerMove`` samples a too narrow posterior, and passing it
+        warns) -- on Treloar's Ogden-3 posterior a fraction of the stretch move's
+        autocorrelation time (see benchmarks/README.md); ``"stretch"``: emcee's default
+        affine-invariant stretch move; or any moves ``emcee.EnsembleSampler`` takes.
     seed : int or numpy.random.Generator
         Source of all randomness (start ball and emcee's internal ``RandomState``).
     progress : bool or "auto"
@@ -745,18 +747,43 @@ def _moves(moves: Any) -> Any:
 
     if isinstance(moves, str):
         if moves == "de":
-            return [(emcee.moves.DEMove(), 0.8), (emcee.moves.DESnookerMove(), 0.2)]
+            from ogdenfit.sampling_moves import SnookerMove
+
+            return [(emcee.moves.DEMove(), 0.8), (SnookerMove(), 0.2)]
         if moves == "stretch":
             return emcee.moves.StretchMove()
         raise ValueError(f"moves must be 'de', 'stretch' or emcee moves; got {moves!r}")
+    given = [
+        m[0] if isinstance(m, tuple) else m for m in (moves if isinstance(moves, list) else [moves])
+    ]
+    if any(type(m) is emcee.moves.DESnookerMove for m in given) and _emcee_snooker_broken():
+        warnings.warn(
+            f"emcee {emcee.__version__}'s DESnookerMove does not sample the posterior correctly "
+            "(its snooker direction is not a unit vector: central intervals come out too "
+            "narrow); use ogdenfit.sampling_moves.SnookerMove, the corrected move",
+            UserWarning,
+            stacklevel=4,
+        )
     return moves
+
+
+def _emcee_snooker_broken() -> bool:
+    """emcee releases up to 3.1.6 have the faulty DESnookerMove (fixed after 3.1.6)."""
+    import emcee
+
+    try:
+        version = tuple(int(x) for x in emcee.__version__.split(".")[:3])
+    except ValueError:  # a development version: assume the fix
+        return False
+    return version <= (3, 1, 6)
 
 
 def _describe_moves(moves: Any) -> str:
     if isinstance(moves, str):
-        return {"de": "DEMove (0.8) + DESnookerMove (0.2)", "stretch": "StretchMove"}.get(
-            moves, moves
-        )
+        return {
+            "de": "DEMove (0.8) + SnookerMove (0.2; Ter Braak & Vrugt)",
+            "stretch": "StretchMove",
+        }.get(moves, moves)
     if moves is None:
         return "StretchMove (emcee default)"
     if isinstance(moves, (list, tuple)):
