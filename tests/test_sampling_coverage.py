@@ -17,30 +17,45 @@ from ogdenfit.sampling import ConvergenceWarning, sample
 TRUTH = of.Gent(mu=4e5, jm=40.0)
 
 
+#: coverage checks reject at two-sided binomial probability below this (3 normal standard
+#: deviations); with the fixed seeds each check either passes or fails deterministically
+ALPHA = 0.0027
+
+
 def _binomial_ok(hits: int, n: int, p: float) -> tuple[bool, str]:
-    sd = math.sqrt(p * (1 - p) / n)
-    frac = hits / n
-    return abs(frac - p) <= 3 * sd, f"{hits}/{n} = {frac:.3f}, expected {p} +/- {3 * sd:.3f}"
+    """Exact two-sided binomial test of ``hits`` of ``n`` against rate ``p``."""
+    pval = stats.binomtest(hits, n, p).pvalue
+    return pval >= ALPHA, f"{hits}/{n} = {hits / n:.3f}, expected {p} (binomial p = {pval:.2g})"
 
 
 def test_credible_intervals_cover_the_truth_over_seeds():
-    """100 small Gent data sets (30 uniaxial points, Gaussian noise of 1% of the largest
-    stress, its level unknown and sampled): the 68% and 95% intervals of mu and jm contain the
-    truth about 68% / 95% of the time (within 3 binomial standard deviations).
+    """150 small Gent data sets (30 uniaxial points plus the stress-free reference point,
+    Gaussian noise of 1 % of the largest stress, its level unknown and sampled), each from its
+    own truth (mu log-uniform in 2e5-6e5 Pa, jm in 25-80) that neither the fit (it starts
+    from an unrelated law) nor the sampler sees: the 68 % and 95 % intervals of mu, jm and
+    the noise level contain the truth at the nominal rate (exact binomial test, two-sided,
+    p >= 0.0027 each), and the truth's posterior quantile (its rank among the draws) is
+    uniform (Kolmogorov-Smirnov p >= 0.001).
 
-    Short chains, but many walkers (the cost of a step hardly depends on them): about 400
-    effective draws per data set, so the Monte Carlo error of the interval ends is small."""
-    n_sets = 100
-    lam = np.linspace(1.2, 4.0, 30)
-    y = TRUTH.nominal_stress(lam, "uniaxial")
-    sd = 0.01 * y.max()
+    The checks can fail: 50 % intervals of the same draws are rejected as 68 % ones (the test
+    resolves an error of 18 points of coverage at 68 %). Short chains but many walkers (the
+    cost of a step hardly depends on them): ~500 effective draws per data set."""
+    n_sets = 150
+    lam = np.concatenate([[1.0], np.linspace(1.2, 4.0, 30)])
     rng = np.random.default_rng(20240917)
-    hits = {(name, lev): 0 for name in ("mu", "jm") for lev in (0.68, 0.95)}
-    truth = {"mu": TRUTH.mu, "jm": TRUTH.jm}
+    start = of.Gent(mu=1e5, jm=300.0)
+    names = ("mu", "jm", "noise")
+    levels = (0.68, 0.95)
+    hits = {(name, lev): 0 for name in names for lev in (0.5, *levels)}
+    ranks = {name: [] for name in names}
     for i in range(n_sets):
-        data = (lam, y + sd * rng.standard_normal(lam.size))
-        res = of.fit("gent", data, kind="uniaxial", starts=1, limit_points=False)
-        assert res.success
+        truth = {"mu": math.exp(rng.uniform(math.log(2e5), math.log(6e5))), "jm": 0.0}
+        truth["jm"] = math.exp(rng.uniform(math.log(25.0), math.log(80.0)))
+        y = of.Gent(mu=truth["mu"], jm=truth["jm"]).nominal_stress(lam, "uniaxial")
+        truth["noise"] = 0.01 * y.max()  # absolute weighting: the noise level in Pa
+        data = (lam, np.where(lam == 1.0, 0.0, y + truth["noise"] * rng.standard_normal(lam.size)))
+        res = of.fit(start, data, kind="uniaxial", starts=1, limit_points=False)
+        assert res.success and res.n_reference == 1
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)  # deliberately short chains
             post = sample(
@@ -52,14 +67,22 @@ def test_credible_intervals_cover_the_truth_over_seeds():
                 progress=False,
                 seed=i,
             )
-        assert post.names == ("mu", "jm", "noise")
-        for name in ("mu", "jm"):
-            for lev in (0.68, 0.95):
-                lo, hi = post.interval(name, lev)
-                hits[(name, lev)] += int(lo <= truth[name] <= hi)
-    for (name, lev), h in hits.items():
-        ok, text = _binomial_ok(h, n_sets, lev)
-        assert ok, f"{name} {lev:.0%} interval coverage {text}"
+        assert post.names == names
+        x = post.draws()
+        for j, name in enumerate(names):
+            for lev in hits:
+                if lev[0] == name:
+                    lo, hi = np.quantile(x[:, j], [0.5 - lev[1] / 2, 0.5 + lev[1] / 2])
+                    hits[lev] += int(lo <= truth[name] <= hi)
+            ranks[name].append(float(np.mean(x[:, j] < truth[name])))
+    for name in names:
+        for lev in levels:
+            ok, text = _binomial_ok(hits[(name, lev)], n_sets, lev)
+            assert ok, f"{name} {lev:.0%} interval coverage {text}"
+        ks = stats.kstest(ranks[name], "uniform")
+        assert ks.pvalue >= 1e-3, f"{name}: posterior quantile of the truth not uniform ({ks})"
+        ok, text = _binomial_ok(hits[(name, 0.5)], n_sets, 0.68)
+        assert not ok, f"{name}: 50 % intervals pass as 68 % ones ({text}): the test is too weak"
 
 
 def test_posterior_agrees_with_least_squares_on_a_well_determined_problem():
@@ -81,7 +104,7 @@ def test_posterior_agrees_with_least_squares_on_a_well_determined_problem():
                 chamber=mode,
             )
         )
-    res = of.fit("gent", combine(parts), starts=1)
+    res = of.fit(of.Gent(mu=1e5, jm=300.0), combine(parts), starts=1)  # not from the truth
     assert res.weighting == "sigma" and not res.covariance_scaled
     with warnings.catch_warnings():
         warnings.simplefilter("error", ConvergenceWarning)  # must converge by itself
@@ -106,7 +129,11 @@ def test_asymmetry_factors_and_limit_points_of_synthetic_balloons():
     intervals (99.7%) contain the true c of every chamber and its true limit pressures."""
     data = of.datasets.load("synthetic_balloons")
     truth = of.datasets.truth("synthetic_balloons")
-    res = of.fit("ogden2", data, starts=4)
+    # the registry's ogden2 has the true exponents: start from an unrelated law
+    res = of.fit(of.Ogden(mu=[1e5, 1e3], alpha=[2.5, 8.0]), data, starts=4)
+    true_theta = [truth["law"]["params"][n] for n in ("mu_1", "mu_2", "alpha_1", "alpha_2")]
+    true_theta += [truth["chambers"][c]["c"] for c in ("B", "C", "D")]
+    assert res.chi2 <= res.problem.chi2(np.array(true_theta))  # the optimum, not the start
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
         post = sample(res, max_steps=1500, min_steps=1500, check_every=500, progress=False)
