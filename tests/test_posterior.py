@@ -208,7 +208,8 @@ def test_report_and_html(post):
 
 
 def test_to_arviz(post):
-    az = pytest.importorskip("arviz")
+    import arviz as az  # in the test extra: this test must run
+
     idata = post.to_arviz()
     assert isinstance(idata, az.InferenceData)
     ds = idata.posterior

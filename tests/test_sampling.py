@@ -13,6 +13,7 @@ import pytest
 
 import ogdenfit as of
 from ogdenfit.cli import main
+from ogdenfit.convergence import integrated_time
 from ogdenfit.fitting_data import as_observations
 from ogdenfit.sampling import ConvergenceWarning, sample, start_ball
 from ogdenfit.sampling_target import Target, noise_model
@@ -47,10 +48,13 @@ def test_same_seed_same_chain(gent_fit):
     a = _short(gent_fit, seed=np.random.default_rng(5))
     b = _short(gent_fit, seed=np.random.default_rng(5))
     c = _short(gent_fit, seed=6)
+    d = _short(gent_fit, seed=6)
     np.testing.assert_array_equal(a.chain, b.chain)
     np.testing.assert_array_equal(a.log_prob, b.log_prob)
+    np.testing.assert_array_equal(c.chain, d.chain)
     assert not np.array_equal(a.chain, c.chain)
     assert a.provenance["seed"] == "Generator" and c.provenance["seed"] == "6"
+    assert c.provenance["emcee_seed"] == d.provenance["emcee_seed"]
 
 
 def test_start_ball_is_valid_where_the_optimum_sits_on_a_stability_bound():
@@ -78,7 +82,26 @@ def test_adaptive_run_stops_when_converged(gent_fit):
     c = post.convergence
     assert c.converged and post.converged
     assert c.n_steps > c.tau_factor * c.max_tau and c.n_steps >= 1000
+    assert c.tau_factor == 50.0  # the default criterion: longer than 50 tau
     assert c.history[-1][2] < 0.02  # tau stable between the last two checks
+    # and it stopped at the first check that met the criterion: at every earlier one (at or
+    # after min_steps) the chain was too short for 50 tau or tau still changed by >= 2 %
+    steps = [h[0] for h in c.history]
+    assert steps == list(range(250, c.n_steps + 1, 250))
+    for done, tmax, change in c.history[:-1]:
+        if done >= 1000:
+            assert done <= 50 * tmax or change >= 0.02, (done, tmax, change)
+    # the same run keeping every step: the reported tau is the whole chain's, and the draws
+    # are its steps from burn = ceil(2 max tau) on, every thin = int(min tau / 2)-th
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ConvergenceWarning)
+        whole = sample(
+            gent_fit, n_walkers=16, progress=False, tau_rtol=0.02, seed=1, burn=0, thin=1
+        )
+    assert whole.convergence.n_steps == c.n_steps
+    np.testing.assert_allclose(integrated_time(whole.chain), c.tau, rtol=1e-12)
+    assert c.thin == max(1, int(min(c.tau) / 2))
+    np.testing.assert_array_equal(whole.chain[c.burn :: c.thin], post.chain)
     assert 0.1 < c.mean_acceptance < 0.9
     np.testing.assert_allclose(c.ess, 16 * (c.n_steps - c.burn) / np.array(c.tau))
     assert c.burn == math.ceil(2 * c.max_tau)
@@ -97,7 +120,6 @@ def test_step_budget_warns_and_says_so(gent_fit, capsys):
 
 
 def test_hdf5_resume_continues_the_same_chain(gent_fit, tmp_path):
-    pytest.importorskip("h5py")
     whole = _short(gent_fit, max_steps=300, min_steps=300, seed=3)
     path = tmp_path / "chain.h5"
     first = _short(gent_fit, max_steps=150, min_steps=150, seed=3, backend=path)
@@ -113,6 +135,45 @@ def test_hdf5_resume_continues_the_same_chain(gent_fit, tmp_path):
     other = of.fit("gent", _data(seed=1), kind="uniaxial", starts=1, limit_points=False)
     with pytest.raises(ValueError, match="another problem"):
         _short(other, max_steps=300, min_steps=300, backend=path, resume=True)
+
+
+def test_an_interrupted_run_is_kept_and_resumes_exactly(gent_fit, tmp_path, monkeypatch):
+    """Ctrl-C in the middle of a step (a KeyboardInterrupt from the log-probability): the
+    steps done are on disk, and resume=True continues them into exactly the chain of an
+    uninterrupted run with the same seed."""
+    whole = _short(gent_fit, max_steps=300, min_steps=300, seed=4)
+    path = tmp_path / "run.h5"
+    real = Target.__call__
+    calls = {"n": 0}
+
+    def interrupted(self, x):
+        calls["n"] += 1
+        if calls["n"] == 300:  # within step ~120 (2 or 4 calls a step, by move)
+            raise KeyboardInterrupt
+        return real(self, x)
+
+    with monkeypatch.context() as m:
+        m.setattr(Target, "__call__", interrupted)
+        with pytest.raises(KeyboardInterrupt):
+            _short(gent_fit, max_steps=300, min_steps=300, seed=4, backend=path)
+    import emcee
+
+    stored = emcee.backends.HDFBackend(str(path), name="ogdenfit", read_only=True)
+    done = int(stored.iteration)
+    assert 100 < done < 150  # every finished step is on disk
+    with pytest.raises(ValueError, match=f"already holds a chain of {done} steps"):
+        _short(gent_fit, max_steps=300, min_steps=300, seed=4, backend=path)
+    resumed = _short(gent_fit, max_steps=300, min_steps=300, seed=4, backend=path, resume=True)
+    assert resumed.convergence.resumed_from == done and resumed.convergence.n_steps == 300
+    np.testing.assert_array_equal(resumed.chain, whole.chain)
+    np.testing.assert_array_equal(resumed.log_prob, whole.log_prob)
+    # another noise model is another problem: not resumed
+    with pytest.raises(ValueError, match="another problem"):
+        _short(gent_fit, max_steps=400, min_steps=400, backend=path, resume=True, noise=2e3)
+    fixed = tmp_path / "fixed.h5"
+    _short(gent_fit, max_steps=20, min_steps=20, backend=fixed, noise=2e3)
+    with pytest.raises(ValueError, match="another problem .noise differ"):
+        _short(gent_fit, max_steps=40, min_steps=40, backend=fixed, resume=True, noise=3e3)
 
 
 def test_backend_without_h5py_is_a_clear_error(gent_fit, tmp_path, monkeypatch):

@@ -309,3 +309,15 @@ def test_snooker_move_samples_a_correlated_gaussian():
     np.testing.assert_allclose(sd / scales, 1.0, atol=4 * np.sqrt(0.5 / ess.min()) + 0.01)
     np.testing.assert_allclose(np.corrcoef(flat.T), corr, atol=0.03)
     assert 0.1 < np.mean(sampler.acceptance_fraction) < 0.9
+
+
+def test_stopping_rule_needs_both_length_and_stable_tau():
+    y = _ar1(0.9, 4_000, 8, 2, seed=6)  # tau ~ 19: 4000 steps > 50 tau
+    tau = integrated_time(y)
+    long = check(y, tau * 1.005, factor=50, rtol=0.01)
+    assert long.long_enough and long.stable and long.converged
+    moving = check(y, tau * 1.03, factor=50, rtol=0.01)  # tau still changing by 3 %
+    assert moving.long_enough and not moving.stable and not moving.converged
+    assert moving.max_change == pytest.approx(0.03, rel=1e-9)
+    short = check(y[:500], integrated_time(y[:500]), factor=50, rtol=0.01)  # < 50 tau
+    assert short.stable and not short.long_enough and not short.converged

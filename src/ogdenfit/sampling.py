@@ -259,8 +259,9 @@ def _open_backend(path: str | os.PathLike[str], resume: bool, fingerprint: dict[
 
         with h5py.File(p, "r") as f:
             attrs = dict(f[HDF_GROUP].attrs)
-        stored = {k: str(attrs.get(f"ogdenfit_{k}", "")) for k in fingerprint}
-        diff = [k for k in fingerprint if stored[k] != fingerprint[k]]
+        # what the file records (files of older versions may lack a newer key)
+        stored = {k: str(attrs[f"ogdenfit_{k}"]) for k in fingerprint if f"ogdenfit_{k}" in attrs}
+        diff = [k for k in stored if stored[k] != fingerprint[k]]
         if diff:
             raise ValueError(
                 f"{p} holds a chain of another problem ({', '.join(diff)} differ: "
@@ -486,6 +487,7 @@ def sample_problem(
         "law": problem.law_name,
         "weighting": problem.weighting,
         "priors": repr(sorted((k, str(v)) for k, v in (priors or {}).items())),
+        "noise": "fit" if nm.sampled else repr([float(k) for k in nm.fixed]),
     }
 
     # ---- backend and start
