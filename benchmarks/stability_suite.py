@@ -730,8 +730,9 @@ def run_case(case: Case) -> dict[str, Any]:
         physical = y is None or bool(np.all(np.isfinite(y)) and np.all(np.asarray(y) > 0))
         row["outcome"] = f"raised {name}"
         row["passed"] = bool(want and physical)
+        expected = case.expect[6:] if case.expect.startswith("raise:") else "a normal run"
         row["checks"] = (
-            f"expected {case.expect[6:]}: {'yes' if want else 'NO'}; "
+            f"expected {expected}: {'yes' if want else 'NO'}; "
             f"state at failure finite and > 0: {physical}; "
             f"message: {str(err)[:160]}"
         )

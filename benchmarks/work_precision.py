@@ -48,7 +48,15 @@ sys.path.insert(0, str(HERE))
 
 from _cases import Case, make_case, sequence  # noqa: E402
 from _report import html, write_atomic  # noqa: E402
-from _solvers import BY_KEY, METHODS, Context, Method, Raw, make_context  # noqa: E402
+from _solvers import (  # noqa: E402
+    BY_KEY,
+    METHODS,
+    Context,
+    Method,
+    Raw,
+    make_context,
+    run_ogdenfit,
+)
 
 logger = logging.getLogger("work_precision")
 
@@ -446,10 +454,26 @@ SCALING_MEMORY = 8 * 1024**3  # bytes of address space
 def scaling_point(
     n: int, regime: str, key: str, rtol: float | None, repeats: int, budget: float
 ) -> dict[str, Any]:
-    """One point of the scaling study (run inside a child process)."""
+    """One point of the scaling study (run inside a child process).
+
+    The default runs with ``min_stretch=0.5`` here: from N ~ 50 the lag along the chain
+    (q R N / 2 > 0.4 p_A) lets chamber 1 reach the stress-free floor during the deflation,
+    where simulate() stops as documented; the scaling study wants the whole protocol, as the
+    other solvers integrate it (the Ogden law is defined below lam = 1).
+    """
     case = make_case(f"N{n}-{regime}", n_grid=2001)
     ctx = make_context(case)
     m = BY_KEY[key]
+    if key in ("default", "default-np"):
+        jit = None if key == "default" else False
+        m = Method(
+            key,
+            m.label + " (floor 0.5)",
+            m.family,
+            m.jac,
+            lambda c, r, a, b, jit=jit: run_ogdenfit(c, None, jit, b, min_stretch=0.5),
+            sweep=False,
+        )
     m.run(ctx, 1e-3 if m.sweep else None, 1e-6 * case.v0, 60.0)  # JIT warm-up
     raw, times = timed(m, ctx, rtol, budget, repeats)
     ev = evaluate(case, raw, None)
@@ -511,6 +535,12 @@ def scaling(
                 if key in dead:
                     rows.append({**base, "outcome": "skipped", "message": dead[key]})
                     continue
+                if key in ("numbalsoda", "CVODE+J") and default_rtol is None:
+                    # the default failed: give the others its lag-derived tolerance anyway
+                    from ogdenfit.simulate import default_tolerance
+
+                    c = make_case(f"N{n}-{regime}", n_grid=3)
+                    default_rtol = default_tolerance(c.chain, c.protocol).rtol
                 rtol = default_rtol if key in ("numbalsoda", "CVODE+J") else None
                 arg = f"{n},{regime},{key},{'' if rtol is None else repr(rtol)}"
                 cmd = [
@@ -841,6 +871,8 @@ def plot(rows: list[dict[str, Any]], refs: dict[str, Reference], path: Path) -> 
 
     sw = [r for r in rows if r["study"] == "sweep"]
     cases = [c for c in ALL_CASES if any(r["case"] == c for r in sw)]
+    if not cases:
+        return b""
     ncol = 2
     nrow = math.ceil(len(cases) / ncol)
     fig, axes = plt.subplots(nrow, ncol, figsize=(13, 4.6 * nrow), squeeze=False)
