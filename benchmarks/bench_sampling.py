@@ -6,8 +6,8 @@ default multi-start), then:
 1. **Log-probability throughput**, vectorised vs per walker, in one run: the same
    :class:`ogdenfit.sampling_target.Target` called once on a batch of walkers (what emcee
    does with ``vectorize=True``) against one call per walker (emcee's default interface);
-   batches of 18 (half the default 36-walker ensemble: one emcee call) and 36 walkers. Also
-   the same ratio for whole emcee runs (``vectorize=True`` vs ``False``, 300 steps).
+   batches of 18 and 36 walkers (emcee calls it with half the ensemble at a time). Also the
+   same ratio for whole emcee runs (``vectorize=True`` vs ``False``, 36 walkers, 300 steps).
 2. **Converged posterior**: ``of.sample(res)`` with its defaults (DE moves, one noise level,
    run until longer than 50 tau and tau stable to 1%) for several seeds: wall time, steps,
    max tau, min ESS and ESS per second; the same with the stretch move for comparison.
