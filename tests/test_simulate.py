@@ -317,3 +317,29 @@ def test_fitted_models_from_fit_drive_the_chain_like_their_laws():
     np.testing.assert_allclose(a._dense.y, b._dense.y, rtol=1e-13)
     json.dumps(a.summary())
     json.dumps(a.chain.to_dict())
+
+
+def test_analysis_in_tiny_sample_blocks_gives_identical_results(monkeypatch):
+    # the post-integration analysis evaluates the fine samples block by block (bounded
+    # memory); every operation is row-wise, so one sample per block must change nothing
+    import time
+
+    import ogdenfit.simulate as sim
+
+    proto = of.Protocol.inflate_hold_deflate(chain(3), rate=1e-9)
+    t0 = time.perf_counter()
+    ref = quiet(chain(3), proto)
+    t_ref = time.perf_counter() - t0
+    m = ref._dense.t.size  # one block per fine sample is ~2 m blocks
+    monkeypatch.setattr(sim, "_ANALYSIS_BLOCK_ELEMENTS", 1)
+    t0 = time.perf_counter()
+    tiny = quiet(chain(3), proto)
+    t_tiny = time.perf_counter() - t0
+    assert m > 50
+    assert tiny.states() == ref.states()
+    assert tiny.transitions().equals(ref.transitions())
+    assert tiny.unstable_intervals == ref.unstable_intervals
+    assert tiny.window_intervals == ref.window_intervals
+    assert tiny.frame.equals(ref.frame)
+    # a per-row Python loop costs microseconds per sample, not a different algorithm
+    assert t_tiny < 5 * t_ref + 1e-4 * m

@@ -1095,9 +1095,7 @@ def _analyse(
             "non-finite or non-positive interpolated volume",
         )
     lam_fine = ode.stretch(y_fine)
-    _, dp_fine = ode.kernel.pressure_slope(lam_fine)
-    k_fine = dp_fine * lam_fine / (3.0 * y_fine)
-    s_fine = stability_indicator(k_fine)
+    s_fine = _stability_on_samples(ode, lam_fine, y_fine)
 
     lps = chain.limit_points
     lam_a = np.array([lp.lam_a if lp is not None else np.nan for lp in lps])
@@ -1173,6 +1171,28 @@ def _analyse(
         _windows=tuple(tuple(w) for w in windows),
         _n_grid=n_grid,
     )
+
+
+# Elements (samples x chambers) per block of the analysis' stability evaluation: the
+# pressure kernel builds (terms x samples x chambers) temporaries, so the samples are taken a
+# block at a time to keep memory O(block) instead of O(terms x samples x chambers).
+_ANALYSIS_BLOCK_ELEMENTS = 1 << 18
+
+
+def _stability_on_samples(ode: ChainODE, lam: Array, y: Array) -> Array:
+    """Stability indicator at every fine sample, evaluated in blocks of samples.
+
+    Every operation is row-wise, so the result does not depend on the block size; memory is
+    bounded by ``terms x _ANALYSIS_BLOCK_ELEMENTS`` floats instead of growing with the run.
+    """
+    m, n = lam.shape
+    rows = max(1, _ANALYSIS_BLOCK_ELEMENTS // max(n, 1))
+    out = np.empty(m)
+    for i in range(0, m, rows):
+        lam_b = lam[i : i + rows]
+        _, dp = ode.kernel.pressure_slope(lam_b)
+        out[i : i + rows] = stability_indicator(dp * lam_b / (3.0 * y[i : i + rows]))
+    return out
 
 
 def _overlap_warning(
