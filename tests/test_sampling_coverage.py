@@ -115,12 +115,13 @@ def test_posterior_agrees_with_least_squares_on_a_well_determined_problem():
     s = post.summary()
     for name in ("mu", "jm"):
         se = res.stderr[name]
-        assert abs(s.loc[name, "median"] - res.params[name]) < 0.2 * se, name
-        assert s.loc[name, "sd"] == pytest.approx(se, rel=0.15), name
+        # Monte Carlo errors at ESS ~4000: 0.02 se for the median, 1.1 % for the sd
+        assert abs(s.loc[name, "median"] - res.params[name]) < 0.1 * se, name
+        assert s.loc[name, "sd"] == pytest.approx(se, rel=0.05), name
     lp = res.limit_points[0]
     d = post.derived_summary(max_draws=600)
     assert abs(d.loc["lam_A", "median"] - lp.lam_a) < 0.3 * lp.lam_a_err
-    assert d.loc["lam_A", "sd"] == pytest.approx(lp.lam_a_err, rel=0.25)
+    assert d.loc["lam_A", "sd"] == pytest.approx(lp.lam_a_err, rel=0.12)  # 600 draws
     assert abs(d.loc["T_A", "median"] - lp.p_a) < 0.3 * lp.p_a_err
 
 
