@@ -372,3 +372,20 @@ def test_scene_sample_table_takes_every_prior_form():
     for bad, why in (("beta(1, 2)", "unknown prior kind 'beta'"), ("normal(1, 0)", "sd > 0")):
         with pytest.raises(SceneError, match=rf"\[sample\.priors\] mu = .*{why}"):
             scene({"mu": bad})
+
+
+def test_data_argument_is_a_file_or_a_bundled_dataset(tmp_path):
+    """What DATA means on the command line, as a public helper."""
+    treloar = of.load_calibration_or_dataset("treloar1944")
+    assert treloar.frame.equals(of.datasets.load("treloar1944").frame)
+    csv = tmp_path / "b.csv"
+    csv.write_text("radius_mm,pressure_kPa\n12,0\n15,4.5\n18,6.0\n")
+    data = of.load_calibration_or_dataset(csv, r0="12 mm", d0="0.3 mm")
+    np.testing.assert_allclose(data.frame["stretch"], [1.0, 1.25, 1.5])
+    assert of.load_calibration_or_dataset(str(csv), r0=0.012).frame.equals(data.frame)
+    with pytest.raises(ValueError, match="recorded trajectory, not calibration data"):
+        of.load_calibration_or_dataset("chain2_slow")
+    with pytest.raises(FileNotFoundError, match="nor is 'treloar' a bundled calibration"):
+        of.load_calibration_or_dataset("treloar")
+    with pytest.raises(ValueError, match="r0 must be a length > 0"):
+        of.load_calibration_or_dataset(csv, r0="-1")

@@ -19,6 +19,7 @@ _LAZY: dict[str, str] = {
     "laws": "ogdenfit.laws",
     "datasets": "ogdenfit.datasets",
     "load_calibration": "ogdenfit.data",
+    "load_calibration_or_dataset": "ogdenfit.fitting_data",
     "load_recording": "ogdenfit.data",
     "CalibrationData": "ogdenfit.data",
     "Recording": "ogdenfit.data",
