@@ -389,3 +389,24 @@ def test_data_argument_is_a_file_or_a_bundled_dataset(tmp_path):
         of.load_calibration_or_dataset("treloar")
     with pytest.raises(ValueError, match="r0 must be a length > 0"):
         of.load_calibration_or_dataset(csv, r0="-1")
+
+
+def test_moves_and_small_ensembles():
+    """One free parameter with known sigma (1 dimension): 2 walkers are enough for the
+    stretch move, but the default moves' snooker splits the ensemble in 4 -- a clear error,
+    not emcee's. Passing emcee's faulty DESnookerMove warns."""
+    import emcee
+
+    from ogdenfit.sampling import _emcee_snooker_broken
+
+    lam = np.linspace(1.2, 3.0, 6)
+    y = of.NeoHookean(mu=4e5).nominal_stress(lam, "uniaxial") * 1.01
+    res = of.fit(
+        "neo-hookean", (lam, y, np.full(6, 1e3)), kind="uniaxial", starts=1, limit_points=False
+    )
+    assert _short(res, n_walkers=2, moves="stretch", max_steps=50, min_steps=50).names == ("mu",)
+    with pytest.raises(ValueError, match="at least 4 with these moves"):
+        _short(res, n_walkers=2, max_steps=50, min_steps=50)
+    if _emcee_snooker_broken():
+        with pytest.warns(UserWarning, match="DESnookerMove does not sample"):
+            _short(res, n_walkers=8, moves=emcee.moves.DESnookerMove(), max_steps=20, min_steps=20)

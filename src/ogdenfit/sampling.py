@@ -8,7 +8,9 @@ likelihood, the noise levels, the priors and the sampling coordinates). The run:
    wide, in the sampling coordinates); every start is checked and redrawn until its
    log-probability is finite (stable, inside bounds, prior > 0);
 2. emcee's ensemble sampler moves them with the log-probability vectorised over walkers
-   (``vectorize=True``: one numpy evaluation per half-ensemble);
+   (``vectorize=True``: one numpy evaluation per half-ensemble, a quarter for the snooker
+   move); the default moves are 80 % ``DEMove`` and 20 %
+   :class:`~ogdenfit.sampling_moves.SnookerMove`;
 3. every ``check_every`` steps the integrated autocorrelation time ``tau`` of every parameter
    is estimated; the run stops when the chain is longer than ``tau_factor * max(tau)`` steps
    and every ``tau`` changed by less than ``tau_rtol`` since the previous check -- or when
@@ -481,6 +483,14 @@ def sample_problem(
             f"n_walkers must be even and at least 2 x {ndim} dimensions = {2 * ndim}; "
             f"got {n_walkers}"
         )
+    splits = max(
+        getattr(m[0] if isinstance(m, tuple) else m, "nsplits", 2) for m in _as_list(emcee_moves)
+    )
+    if n_walkers < splits:  # every part of a split ensemble needs a walker
+        raise ValueError(
+            f"n_walkers must be at least {splits} with these moves (the snooker move splits the "
+            f"ensemble in {splits}); got {n_walkers}"
+        )
     fingerprint = {
         "data_sha256": problem.observations.sha256,
         "names": ",".join(target.names),
@@ -755,9 +765,7 @@ def _moves(moves: Any) -> Any:
         if moves == "stretch":
             return emcee.moves.StretchMove()
         raise ValueError(f"moves must be 'de', 'stretch' or emcee moves; got {moves!r}")
-    given = [
-        m[0] if isinstance(m, tuple) else m for m in (moves if isinstance(moves, list) else [moves])
-    ]
+    given = [m[0] if isinstance(m, tuple) else m for m in _as_list(moves)]
     if any(type(m) is emcee.moves.DESnookerMove for m in given) and _emcee_snooker_broken():
         warnings.warn(
             f"emcee {emcee.__version__}'s DESnookerMove does not sample the posterior correctly "
@@ -767,6 +775,11 @@ def _moves(moves: Any) -> Any:
             stacklevel=4,
         )
     return moves
+
+
+def _as_list(moves: Any) -> list[Any]:
+    """The moves as a list (emcee takes one move, a list of moves or of (move, weight))."""
+    return list(moves) if isinstance(moves, list) else [moves]
 
 
 def _emcee_snooker_broken() -> bool:
