@@ -180,3 +180,33 @@ def test_compiled_kernel_failure_raises_with_time_state_and_message(monkeypatch)
     err = info.value
     assert err.solver_message == "step budget exhausted"
     assert 0 < err.t < 1e5 and err.y.shape == (2,) and np.all(err.y > chain.volume0 * 0.999)
+
+
+@pytest.mark.parametrize("jit", [False, True])
+def test_huge_steps_on_a_conserved_volume_reject_instead_of_failing(jit):
+    # R = 1e-8 x the paper's tube, then a hold of 1e13 s: h grows to ~1e9 s where
+    # I / (h gamma) - J is (numerically) the singular -J (zero eigenvalue of the conserved
+    # total volume); such steps are rejected and retried smaller instead of raising
+    if jit:
+        pytest.importorskip("numba")
+    law = of.Ogden(mu=[0.63e6, 0.0012e6, -0.01e6], alpha=[1.3, 5.0, -2.0])
+    ch = of.Chamber(law, r0=0.01, d0=3e-4)
+    v0 = float(ch.volume(1.0))
+    tube = of.Tube(length=0.4, radius=1.5e-3 * 1e-8**-0.25)
+    q = 1e-9
+    steps = [(q, 3 * v0 * (1.15**3 - 1) / q), (0.0, 1e13)]
+    chain = of.Chain([ch] * 3, tubes=tube, fluid=of.Fluid(1.2, 1260.0))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        tr = of.simulate(chain, of.Protocol.steps(steps), jit=jit)
+    assert tr.stopped is None and tr.t_end == pytest.approx(steps[0][1] + 1e13, rel=1e-12)
+    f = tr.frame
+    v = f[["volume_1", "volume_2", "volume_3"]].to_numpy()
+    p = f[["pressure_1", "pressure_2", "pressure_3"]].to_numpy()
+    pumped = q * np.minimum(f.time.to_numpy(), steps[0][1])
+    assert np.max(np.abs(v.sum(axis=1) - 3 * v0 - pumped)) < 1e-10 * v.sum(axis=1).max()
+    assert tr.volume_error < 1e-10
+    # equal pressures at the end, on the common small-branch stretch 1.15
+    p_a = ch.limit_points().p_a
+    assert np.ptp(p[-1]) < 1e-8 * p_a
+    np.testing.assert_allclose(f[["stretch_1", "stretch_2", "stretch_3"]].iloc[-1], 1.15, rtol=1e-9)

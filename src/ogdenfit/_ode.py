@@ -26,9 +26,10 @@ Guards
 ------
 A problem may refuse a stage value by raising :class:`OutOfDomain` from ``rhs``; the step is
 then rejected and retried with a quarter of the step, so that an accepted state is always in
-the physical domain. Non-finite stage values are treated the same way. A problem can also cap
-the step size (``rhs_jac`` returns ``h_cap``): the chain uses it to resolve the growth of an
-unstable mode instead of letting the L-stable method damp it.
+the physical domain. Non-finite stage values, and a singular or numerically singular stage
+matrix (huge steps on a problem with a conserved quantity), are treated the same way. A
+problem can also cap the step size (``rhs_jac`` returns ``h_cap``): the chain uses it to
+resolve the growth of an unstable mode instead of letting the L-stable method damp it.
 
 Nothing here knows about chambers: the chain's right-hand side lives in
 :mod:`ogdenfit.simulate`.
@@ -96,6 +97,17 @@ _SAFETY = 0.9
 _FAC_MIN = 0.2
 _FAC_MAX = 6.0
 _ORDER_EXPONENT = 0.25  # the error estimate is O(h^4)
+
+
+# A stage matrix ``I / (h gamma) - J`` with ``1 / (h gamma)`` below the unit round-off
+# times ``max |J_ii|`` has lost the shift to rounding: it is numerically ``-J``, singular
+# whenever ``J`` has a zero eigenvalue (the chain's conserved total volume). Such a step is
+# rejected and retried with a quarter of it, like an exactly singular solve (dgtsv info != 0).
+ILL_CONDITIONED = 2.0**-53
+
+
+class _SingularStage(Exception):
+    """The stage matrix of a step is singular or numerically singular (step rejected)."""
 
 
 class OutOfDomain(Exception):
@@ -259,8 +271,9 @@ def rodas4(
     Raises
     ------
     IntegrationError
-        When the step size underflows, the step budget is exhausted or a linear solve is
-        singular; the error carries the last accepted time and state.
+        When the step size underflows or the step budget is exhausted; the error carries
+        the last accepted time and state. A singular (or numerically singular, see
+        :data:`ILL_CONDITIONED`) stage matrix rejects the step and retries a quarter of it.
     """
     t = float(t0)
     y = np.array(y0, dtype=float)
@@ -310,6 +323,8 @@ def rodas4(
         y5 = y_emb = y
         ok = True
         try:
+            if inv_hg < ILL_CONDITIONED * float(np.max(np.abs(di))):
+                raise _SingularStage  # I / (h gamma) - J rounds to -J (singular)
             for i in range(6):
                 if i == 0:
                     b = f0.copy()
@@ -336,18 +351,15 @@ def rodas4(
                 else:
                     _, _, _, ki, info = dgtsv(dl, dd, du, b)
                 if info != 0:
-                    raise IntegrationError(
-                        f"RODAS4: singular iteration matrix at t = {t:.9g} s (h = {h:.3g} s)",
-                        t,
-                        y,
-                        f"dgtsv info = {info}",
-                    )
+                    raise _SingularStage
                 ks.append(ki)
                 if i == 4:
                     y_emb = y5 + ki
         except OutOfDomain:
             ok = False
             log.n_domain_rejected += 1
+        except _SingularStage:
+            ok = False  # a rejected step: shrink h (the matrix tends to I / (h gamma))
         if ok:
             k6 = ks[5]
             y_new = y_emb + k6

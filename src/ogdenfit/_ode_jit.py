@@ -34,13 +34,14 @@ except ImportError:  # pragma: no cover
 
 
 from ogdenfit import _ode
-from ogdenfit._ode import _A, _C, _CT, _D, _GAMMA, _H1, _H2
+from ogdenfit._ode import _A, _C, _CT, _D, _GAMMA, _H1, _H2, ILL_CONDITIONED
 
 # the step-size control and the starting step are the numpy integrator's own functions,
 # compiled here (one definition for both kernels). numba's on-disk cache does not notice
 # edits in another file: after changing them in _ode.py, touch this file (or delete
 # __pycache__/*.nbi); tests/test_simulate_integrator.py compares the step counts of both
-# kernels and fails on a stale cache.
+# kernels and fails on a stale cache. The same holds for constants imported from _ode
+# (ILL_CONDITIONED): numba freezes globals at compile time.
 _initial_step = njit(cache=True)(_ode.initial_step)
 _reject_factor = njit(cache=True)(_ode.reject_factor)
 _accept_factor = njit(cache=True)(_ode.accept_factor)
@@ -60,7 +61,7 @@ STATUS_DONE = 0
 STATUS_STOPPED = 1
 STATUS_UNDERFLOW = -1
 STATUS_BUDGET = -2
-STATUS_SINGULAR = -3
+STATUS_SINGULAR = -3  # no longer returned: a singular stage matrix rejects the step
 
 
 @njit(cache=True)
@@ -283,14 +284,19 @@ def rodas4_piece(
             break
         tries += 1
         inv_hg = 1.0 / (h * gamma)
+        dmax = 0.0
         for i in range(n):
             dd[i] = inv_hg - di[i]
+            dmax = max(dmax, abs(di[i]))
         for i in range(n - 1):
             dl[i] = -lo[i]
             du[i] = -up[i]
         ok = True
-        singular = False
+        # numerically singular stage matrix (see _ode.ILL_CONDITIONED): rejected below
+        singular = inv_hg < ILL_CONDITIONED * dmax
         for s in range(6):
+            if singular:
+                break
             if s == 0:
                 for i in range(n):
                     b[i] = f0[i]
@@ -338,9 +344,11 @@ def rodas4_piece(
             if s == 4:
                 for i in range(n):
                     yemb[i] += K[4, i]
-        if singular:
-            status = STATUS_SINGULAR
-            break
+        if singular:  # a rejected step, not an error: the matrix tends to I / (h gamma)
+            n_rej += 1
+            h *= 0.25
+            prev_reject = True
+            continue
         if ok:
             for i in range(n):
                 ynew[i] = yemb[i] + K[5, i]
