@@ -343,3 +343,24 @@ def test_analysis_in_tiny_sample_blocks_gives_identical_results(monkeypatch):
     assert tiny.frame.equals(ref.frame)
     # a per-row Python loop costs microseconds per sample, not a different algorithm
     assert t_tiny < 5 * t_ref + 1e-4 * m
+
+
+@pytest.mark.parametrize("rtol", [1e-3, 1e-4])
+def test_loose_rtol_does_not_stop_a_long_chain_resting_at_the_floor(rtol):
+    # 20 chambers start at rest on the floor (lam = 1); the far ones carry an integration
+    # error of order rtol before the inflow reaches them: that must not count as reaching
+    # the floor (the slack scales with rtol), while real deflation below it still stops
+    c20 = chain(20)
+    proto = of.Protocol.inflate_hold_deflate(c20, rate=1e-9)
+    tr = quiet(c20, proto, rtol=rtol)
+    assert tr.stopped is None
+    assert tr.t_end == pytest.approx(tr.pieces[-1].t1, rel=1e-12)
+    states = tr.states()
+    assert len(states) == 41 and states[20] == "1" * 20 and states[-1] == "0" * 20
+    assert tr.frame[[f"stretch_{i + 1}" for i in range(20)]].to_numpy().min() >= 1 - 10 * rtol
+    down = of.Protocol.steps([(3e-9, 3e3), (-3e-9, 6e3)])
+    with pytest.warns(RuntimeWarning, match="chamber 1 reached min_stretch"):
+        stop = of.simulate(chain(2), down, rtol=rtol)
+    # detected with the rtol-scaled slack, but located on the floor itself
+    assert stop.at([stop.t_end]).stretch_1.iloc[0] == pytest.approx(1.0, abs=1e-9)
+    assert stop.frame.stretch_1.min() >= 1.0 - 1e-9

@@ -76,8 +76,12 @@ RTOL_MIN = 1e-11
 RTOL_NO_LAG = 1e-6
 #: absolute tolerance per chamber, as a fraction of rtol times its stress-free volume
 ATOL_FRACTION = 1e-3
-#: relative slack of the deflation floor (round-off at rest on the floor is not a crossing)
+#: smallest relative slack of the deflation floor (round-off at rest on the floor is not a
+#: crossing); the slack in use is ``max(FLOOR_SLACK, FLOOR_SLACK_RTOL * rtol)`` so that the
+#: integration error a chamber resting at the floor may carry (a few rtol) does not stop a run
 FLOOR_SLACK = 1e-9
+#: slack of the deflation floor per unit of the relative tolerance in use
+FLOOR_SLACK_RTOL = 10.0
 #: an unstable chain must not be stepped faster than this many e-folds of its growth bound
 UNSTABLE_STEP = 1.0
 #: e-folds beyond ln(1/initial difference) that identical chambers started together on
@@ -647,10 +651,13 @@ def simulate(
         LSODA/odeint, sparse for BDF/Radau on long chains). ``rodas4`` always uses it.
     min_stretch : float, default 1.0
         Deflation floor. Below its stress-free size a thin membrane would be in compression
-        and buckle, outside this model; when a chamber reaches ``min_stretch`` the run
-        stops there (``on_empty="stop"``: a warning, ``Trajectory.stopped`` says when and
-        which chamber) or raises :class:`ChamberEmptied` (``on_empty="raise"``). Volumes
-        never become negative.
+        and buckle, outside this model; when a chamber reaches ``min_stretch`` (its volume
+        less a relative 1e-9; ``rodas4`` detects it with a slack ``max(1e-9, 10 rtol)`` so
+        that the integration error of a chamber at rest on the floor does not count, then
+        locates the crossing of the floor itself) the run stops there
+        (``on_empty="stop"``: a warning, ``Trajectory.stopped`` says when and which
+        chamber) or raises :class:`ChamberEmptied` (``on_empty="raise"``). Volumes never
+        become negative.
     on_empty : {"stop", "raise"}
     max_step : float, optional
         Largest step, s.
@@ -709,11 +716,15 @@ def simulate(
     tol = _tolerance(chain, protocol, v_total0, rtol, atol)
     # the floor, less a relative 1e-9: round-off must not stop a chamber that rests at it
     vmin = chain.volume0 * min_stretch**3 * (1.0 - FLOOR_SLACK)
+    # rodas4 detects the floor with a slack scaled by rtol (the integration error of a
+    # chamber at rest on the floor is not a crossing) and then locates the crossing of vmin
+    slack = max(FLOOR_SLACK, FLOOR_SLACK_RTOL * tol.rtol)
+    v_detect = chain.volume0 * min_stretch**3 * (1.0 - slack)
 
     t_start = _time.perf_counter()
     if method == "rodas4":
         use_jit = _use_jit(jit, ode)
-        dense, stats, stop = _run_rodas(ode, pieces, v0, tol, vmin, max_step, use_jit)
+        dense, stats, stop = _run_rodas(ode, pieces, v0, tol, vmin, v_detect, max_step, use_jit)
     else:
         dense, stats, stop = _run_scipy(ode, pieces, v0, tol, vmin, max_step, method, jacobian)
     wall = _time.perf_counter() - t_start
@@ -818,12 +829,31 @@ def _rodas_failure(ode: ChainODE, piece: Piece, t: float, y: Array, why: str) ->
     )
 
 
+def _locate_floor(dense: _RodasDense, vmin: Array, v_detect: Array) -> tuple[float, int]:
+    """Time and chamber of the last fall below ``vmin`` of the chambers that ended below
+    ``v_detect`` (the earliest of them): the floor's crossing, not the detection's."""
+    best_t, best_j = math.inf, -1
+    for j in np.nonzero(dense.y[-1] < v_detect)[0]:
+        above = np.nonzero(dense.y[:, j] >= vmin[j])[0]
+        if above.size == 0:
+            tj = float(dense.t[0])
+        else:
+            i = int(above[-1])  # y[i] >= vmin > y[i + 1]
+            tj, _ = _locate_stop(
+                dense, dense.t[i], dense.t[i + 1], vmin, dense.y[i], dense.y[i + 1]
+            )
+        if tj < best_t:
+            best_t, best_j = tj, int(j)
+    return best_t, best_j
+
+
 def _run_rodas(
     ode: ChainODE,
     pieces: tuple[Piece, ...],
     v0: Array,
     tol: Tolerance,
     vmin: Array,
+    v_detect: Array,
     max_step: float | None,
     use_jit: bool,
 ) -> tuple[_RodasDense, SolverStats, StopInfo | None]:
@@ -851,7 +881,7 @@ def _run_rodas(
                 kern,
                 piece.q0,
                 piece.slope,
-                vmin,
+                v_detect,
                 ode.volume_max,
                 UNSTABLE_STEP,
             )
@@ -881,7 +911,7 @@ def _run_rodas(
         y = v0.copy()
         h0 = None
         status = 0
-        stop_fn = lambda yy: bool((yy < vmin).any())  # noqa: E731
+        stop_fn = lambda yy: bool((yy < v_detect).any())  # noqa: E731
         for piece in pieces:
             prob = _PieceProblem(ode, piece)
             try:
@@ -907,9 +937,8 @@ def _run_rodas(
         dense = _RodasDense.from_log(log)
         n_rej, n_rhs, n_jac = log.n_rejected, log.n_rhs, log.n_jac
         label = "rodas4 (numpy)"
-    if dense.t.size >= 2 and bool((dense.y[-1] < vmin).any()):
-        ta, tb = dense.t[-2], dense.t[-1]
-        t_stop, j = _locate_stop(dense, ta, tb, vmin, dense.y[-2], dense.y[-1])
+    if dense.t.size >= 2 and bool((dense.y[-1] < v_detect).any()):
+        t_stop, j = _locate_floor(dense, vmin, v_detect)
         stop_info = StopInfo(t_stop, j + 1, "deflation would shrink it below its floor")
     stats = SolverStats(label, dense.t.size - 1, n_rej, n_rhs, n_jac, 0.0)
     return dense, stats, stop_info
