@@ -263,7 +263,9 @@ class CalibrateStage(Stage):
                     "goodness of fit",
                     f"RMSE {_pressure(res.rmse)}, R² {res.r2:.5f}, "
                     f"χ² {res.chi2:.4g}, reduced χ² {res.redchi:.4g} "
-                    f"(n = {res.n_data}, p = {res.n_params})",
+                    f"(n = {res.n_data}, p = {res.n_params}, dof = {res.dof}"
+                    + (f", {res.n_reference} reference points" if res.n_reference else "")
+                    + ")",
                 ),
                 ("weighting", res.weighting),
                 ("covariance", res.covariance_note),
