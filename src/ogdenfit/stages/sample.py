@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ogdenfit.scene import SceneError, SceneInfo, TableReader
-from ogdenfit.stages.base import Section, Stage, StageContext, Table, fmt
+from ogdenfit.stages.base import Section, Stage, StageContext, Table, fmt, recorded_warnings
 
 __all__ = ["STAGE", "SampleConfig", "SampleValue"]
 
@@ -60,6 +60,8 @@ class SampleStage(Stage):
     table = "sample"
     title = "Posterior (emcee)"
     description = "Bayesian posterior of a fit: corner plot, intervals, limit points, diagnostics"
+    requires = ("calibrate",)
+    requires_reason = " (the posterior is sampled around a least-squares fit)"
 
     def configure(self, reader: TableReader | None, info: SceneInfo) -> SampleConfig:
         assert reader is not None
@@ -115,15 +117,7 @@ class SampleStage(Stage):
         derived = reader.integer("derived_draws", default=2000, minimum=10, maximum=10**6)
         return SampleConfig(fit, tuple(opts), derived)
 
-    def needs(self, config: SampleConfig) -> tuple[str, ...]:
-        return ("calibrate",)
-
-    def need_reason(self, config: SampleConfig, need: str) -> str:
-        return " (the posterior is sampled around a least-squares fit)"
-
     def run(self, ctx: StageContext) -> Section:
-        import warnings
-
         from ogdenfit.sampling import sample
 
         cfg: SampleConfig = ctx.config
@@ -143,13 +137,12 @@ class SampleStage(Stage):
                     f"{', '.join(res.names)})"
                 )
         seed = ctx.seed_for("sample")
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
+        with recorded_warnings() as caught:
             try:
                 post = sample(res, seed=seed, progress=ctx.progress, **options)
             except ValueError as exc:
                 raise SceneError(f"[sample]: {exc}") from None
-        notes = [str(w.message) for w in caught]
+        notes = list(caught)
         notes += [w for w in post.warnings if w not in notes]
         return self._section(ctx, post, law, seed, notes)
 
@@ -282,9 +275,7 @@ class SampleStage(Stage):
             f"emcee ensemble sampling of the {law} fit's posterior, on the same "
             "residual that least squares minimised."
         )
-        return Section(
-            stage=self.name,
-            title=self.title,
+        return self.section(
             summary=summary,
             figures=figures,
             tables=tables,
