@@ -37,6 +37,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ogdenfit._chain_ode import ChainODE, growth_rate, growth_rate_bound, stability_indicator
 from ogdenfit._events import (
+    Crossing,
     Thresholds,
     Transition,
     episodes,
@@ -1103,29 +1104,6 @@ def _analyse(
     stop: StopInfo | None,
     n_grid: int,
 ) -> Trajectory:
-    keep = dense.t <= t_end
-    t_nodes = dense.t[keep]
-    y_nodes = dense.y[keep]
-    if t_nodes[-1] < t_end:
-        t_nodes = np.append(t_nodes, t_end)
-        y_nodes = np.vstack([y_nodes, dense(np.array([t_end]))])
-    tm, ym = dense.midpoints()
-    mkeep = tm < t_end
-    t_fine = np.concatenate([t_nodes, tm[mkeep]])
-    y_fine = np.concatenate([y_nodes, ym[mkeep]])
-    order = np.argsort(t_fine, kind="stable")
-    t_fine, y_fine = t_fine[order], y_fine[order]
-    if np.any(~np.isfinite(y_fine) | (y_fine <= 0)):
-        i = int(np.argmax((~np.isfinite(y_fine) | (y_fine <= 0)).any(axis=1)))
-        raise IntegrationError(
-            f"the dense solution left the physical domain at t = {t_fine[i]:.9g} s",
-            float(t_fine[i]),
-            y_fine[i],
-            "non-finite or non-positive interpolated volume",
-        )
-    lam_fine = ode.stretch(y_fine)
-    s_fine = _stability_on_samples(ode, lam_fine, y_fine)
-
     lps = chain.limit_points
     lam_a = np.array([lp.lam_a if lp is not None else np.nan for lp in lps])
     lam_b = np.array(
@@ -1133,32 +1111,31 @@ def _analyse(
     )
     thr = Thresholds(lam_a, lam_b)
     xtol = 1e-10 * max(t_end, 1.0)
-
     inv_v0 = 1.0 / chain.volume0
 
     def lam_scalar(t: float, j: int) -> float:
         return math.cbrt(dense.scalar(t, j) * inv_v0[j])
 
-    crossings = []
-    for name, th in (("lam_a", lam_a), ("lam_b", lam_b)):
-        cols = np.nonzero(np.isfinite(th))[0]
-        if cols.size == 0:
-            continue
-        g = lam_fine[:, cols] - th[cols]
-        sub = locate_crossings(
-            t_fine,
-            g,
-            lambda t, k, cols=cols, th=th: lam_scalar(t, int(cols[k])) - th[cols[k]],
-            name,
-            xtol,
+    if isinstance(dense, _RodasDense) and _compiled_analysis():
+        t_fine, s_fine, lam_first, crossings = _events_compiled(
+            ode, dense, t_end, lam_a, lam_b, xtol
         )
-        crossings += [type(c)(c.t, int(cols[c.chamber]), c.threshold, c.direction) for c in sub]
+    else:
+        t_fine, s_fine, lam_first, crossings = _events_numpy(
+            ode, dense, t_end, lam_a, lam_b, xtol, lam_scalar
+        )
+    n_keep = int(np.searchsorted(dense.t, t_end, side="right"))
+    t_nodes = dense.t[:n_keep]
+    y_nodes = dense.y[:n_keep]
+    if t_nodes[-1] < t_end:
+        t_nodes = np.append(t_nodes, t_end)
+        y_nodes = np.vstack([y_nodes, dense(np.array([t_end]))])
 
     s_cross = locate_crossings(t_fine, s_fine[:, None], None, "stability", xtol)
     unstable = episodes(0.0, t_end, bool(s_fine[0] < 0), s_cross)
 
     transitions, labels0, windows = label_transitions(
-        thr, lam_fine[0], crossings, unstable, t_end, lam_scalar
+        thr, lam_first, crossings, unstable, t_end, lam_scalar
     )
 
     # volume invariant on the nodes
@@ -1168,7 +1145,7 @@ def _analyse(
     vol_err = float(np.max(np.abs(total - expected)) / np.sum(v0))
 
     warns: list[str] = []
-    lam0 = lam_fine[0]
+    lam0 = lam_first
     for a, b, chs in window_overlaps(windows, chain.identical_groups):
         w = _overlap_warning(ode, dense, lam0, a, b, chs)
         if w:
@@ -1200,6 +1177,105 @@ def _analyse(
         _windows=tuple(tuple(w) for w in windows),
         _n_grid=n_grid,
     )
+
+
+def _compiled_analysis() -> bool:
+    """Whether the compiled event location runs (numba installed, ``OGDENFIT_JIT`` not 0)."""
+    if os.environ.get("OGDENFIT_JIT") == "0":
+        return False
+    from ogdenfit import _analysis_jit
+
+    return bool(_analysis_jit.AVAILABLE)
+
+
+def _domain_error(t: float, y: Array) -> IntegrationError:
+    return IntegrationError(
+        f"the dense solution left the physical domain at t = {t:.9g} s",
+        float(t),
+        y,
+        "non-finite or non-positive interpolated volume",
+    )
+
+
+def _events_numpy(
+    ode: ChainODE,
+    dense: Any,
+    t_end: float,
+    lam_a: Array,
+    lam_b: Array,
+    xtol: float,
+    lam_scalar: Any,
+) -> tuple[Array, Array, Array, list[Crossing]]:
+    """Fine samples (nodes + step midpoints up to ``t_end``), the stability indicator on
+    them, the stretches at t = 0 and the threshold crossings, with numpy and ``brentq``."""
+    keep = dense.t <= t_end
+    t_nodes = dense.t[keep]
+    y_nodes = dense.y[keep]
+    if t_nodes[-1] < t_end:
+        t_nodes = np.append(t_nodes, t_end)
+        y_nodes = np.vstack([y_nodes, dense(np.array([t_end]))])
+    tm, ym = dense.midpoints()
+    mkeep = tm < t_end
+    t_fine = np.concatenate([t_nodes, tm[mkeep]])
+    y_fine = np.concatenate([y_nodes, ym[mkeep]])
+    order = np.argsort(t_fine, kind="stable")
+    t_fine, y_fine = t_fine[order], y_fine[order]
+    if np.any(~np.isfinite(y_fine) | (y_fine <= 0)):
+        i = int(np.argmax((~np.isfinite(y_fine) | (y_fine <= 0)).any(axis=1)))
+        raise _domain_error(t_fine[i], y_fine[i])
+    lam_fine = ode.stretch(y_fine)
+    s_fine = _stability_on_samples(ode, lam_fine, y_fine)
+    crossings: list[Crossing] = []
+    for name, th in (("lam_a", lam_a), ("lam_b", lam_b)):
+        cols = np.nonzero(np.isfinite(th))[0]
+        if cols.size == 0:
+            continue
+        g = lam_fine[:, cols] - th[cols]
+        sub = locate_crossings(
+            t_fine,
+            g,
+            lambda t, k, cols=cols, th=th: lam_scalar(t, int(cols[k])) - th[cols[k]],
+            name,
+            xtol,
+        )
+        crossings += [Crossing(c.t, int(cols[c.chamber]), c.threshold, c.direction) for c in sub]
+    return t_fine, s_fine, lam_fine[0], crossings
+
+
+def _events_compiled(
+    ode: ChainODE, dense: _RodasDense, t_end: float, lam_a: Array, lam_b: Array, xtol: float
+) -> tuple[Array, Array, Array, list[Crossing]]:
+    """:func:`_events_numpy` on the RODAS4 dense output, compiled (:mod:`._analysis_jit`):
+    the same samples, the same crossings (to the root finder's ``xtol``)."""
+    from ogdenfit import _analysis_jit as aj
+
+    t, y, h1, h2 = dense.t, dense.y, dense.h1, dense.h2
+    if t.size < 2:  # nothing was integrated (t_end = 0): the start is the only sample
+        t, y = t[:1], y[:1]
+        h1 = h2 = np.zeros((0, y.shape[1]))
+    kern = ode.kernel
+    if kern.all_power:
+        t_fine, s_fine, bad = aj.stability_samples(
+            t, y, h1, h2, float(t_end), kern._C1, kern._E1, ode._inv_v0
+        )
+        if bad >= 0:
+            raise _domain_error(t_fine[bad], dense(np.array([t_fine[bad]]))[0])
+    else:
+        t_fine, y_fine = aj.fine_samples(t, y, h1, h2, float(t_end))
+        if np.any(~np.isfinite(y_fine) | (y_fine <= 0)):
+            i = int(np.argmax((~np.isfinite(y_fine) | (y_fine <= 0)).any(axis=1)))
+            raise _domain_error(t_fine[i], y_fine[i])
+        s_fine = _stability_on_samples(ode, ode.stretch(y_fine), y_fine)
+    v0 = ode.volume0
+    found: list[tuple[float, int, str, int]] = []
+    for name, th in (("lam_a", lam_a), ("lam_b", lam_b)):
+        if not np.any(np.isfinite(th)):
+            continue
+        tc, ch, dr = aj.threshold_crossings(t, y, h1, h2, float(t_end), v0 * th**3, float(xtol))
+        found += [(float(a), int(b), name, int(c)) for a, b, c in zip(tc, ch, dr, strict=True)]
+    found.sort(key=lambda c: (c[0], c[1]))
+    crossings = [Crossing(a, b, name, c) for a, b, name, c in found]
+    return t_fine, s_fine, ode.stretch(y[0]), crossings
 
 
 # Elements (samples x chambers) per block of the analysis' stability evaluation: the
