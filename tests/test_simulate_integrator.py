@@ -210,3 +210,85 @@ def test_huge_steps_on_a_conserved_volume_reject_instead_of_failing(jit):
     p_a = ch.limit_points().p_a
     assert np.ptp(p[-1]) < 1e-8 * p_a
     np.testing.assert_allclose(f[["stretch_1", "stretch_2", "stretch_3"]].iloc[-1], 1.15, rtol=1e-9)
+
+
+def _mixed_chain():
+    """Ogden-3, neo-Hookean and Mooney-Rivlin chambers (zero-padded, c01 pair listed reversed)."""
+    fluid = of.Fluid(1.2, 1260.0)
+    laws = [
+        of.Ogden(mu=[0.63e6, 0.0012e6, -0.01e6], alpha=[1.3, 5.0, -2.0]),
+        of.NeoHookean(3e5),
+        of.MooneyRivlin(2e5, 3e4),
+    ]
+    chambers = [of.Chamber(law, r0=0.01, d0=3e-4) for law in laws]
+    return of.Chain(chambers, tubes=of.Tube(0.4, 1.5e-3), fluid=fluid)
+
+
+def test_compiled_power_sum_is_the_power_sum_to_round_off():
+    # the kernel evaluates lam**e as exp(e log lam) and an Ogden pair's second power as
+    # 1 / (w**2 lam**9); against numpy's lam**e term by term, relative to sum |terms|
+    pytest.importorskip("numba")
+    from ogdenfit import _ode_jit
+    from ogdenfit.simulate import _ode_for
+
+    kern = _ode_for(_mixed_chain()).kernel
+    C, E = kern._C1, kern._E1
+    generic = (np.vstack([C, np.ones((1, 3))]), np.vstack([E, np.full((1, 3), 0.37)]))
+    lam = np.geomspace(0.5, 20.0, 301)
+    for c0, e0 in [(C, E), generic]:
+        c, e = _ode_jit.pair_form(c0, e0)
+        # the Ogden and neo-Hookean terms pair up as they are, the extra term gets a partner
+        assert c.shape[0] == (c0.shape[0] if c0 is C else 2 * c0.shape[0])
+        for i in range(3):
+            terms = c0[:, i, None] * lam ** e0[:, i, None]
+            dterms = e0[:, i, None] * terms
+            got = np.array([_ode_jit._power_sum(x, c, e, i) for x in lam**3])
+            both = np.array([_ode_jit._power_sum_slope(x, c, e, i) for x in lam**3])
+            scale = np.abs(terms).sum(axis=0)
+            assert np.max(np.abs(got - terms.sum(axis=0)) / scale) < 1e-14
+            assert np.max(np.abs(both[:, 0] - terms.sum(axis=0)) / scale) < 1e-14
+            dscale = np.abs(dterms).sum(axis=0)
+            assert np.max(np.abs(both[:, 1] - dterms.sum(axis=0)) / dscale) < 1e-14
+
+
+def test_compiled_factor_and_solve_match_lapack_dgtsv():
+    # one factorisation, several right-hand sides, rows with and without pivoting
+    pytest.importorskip("numba")
+    from scipy.linalg.lapack import dgtsv
+
+    from ogdenfit import _ode_jit
+
+    rng = np.random.default_rng(7)
+    for n in (1, 2, 3, 8, 40):
+        dl0, du0 = rng.normal(size=n - 1), rng.normal(size=n - 1)
+        d0 = rng.normal(size=n) * rng.choice([0.1, 3.0], size=n)  # |dl| > |d| in some rows
+        wl, wd, wu, fact = np.empty(n - 1), np.empty(n), np.empty(n - 1), np.empty(n - 1)
+        piv = np.zeros(n - 1, dtype=bool)
+        assert _ode_jit._gttrf(dl0, d0, du0, wl, wd, wu, fact, piv)
+        assert n < 8 or piv.any() and not piv.all()
+        for _ in range(3):
+            b = rng.normal(size=n)
+            x = np.empty(n)
+            _ode_jit._gttrs(wl, wd, wu, fact, piv, b, x)
+            ref = b / d0 if n == 1 else dgtsv(dl0, d0, du0, b)[3]
+            np.testing.assert_allclose(x, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
+    # a singular matrix is reported
+    z = np.zeros(2)
+    assert not _ode_jit._gttrf(
+        np.zeros(1), z, np.zeros(1), *(np.empty(k) for k in (1, 2, 1, 1)), piv[:1]
+    )
+
+
+def test_compiled_and_numpy_kernels_agree_on_a_mixed_chain():
+    # Ogden-3, neo-Hookean and Mooney-Rivlin chambers: the zero-padded and swapped pairs
+    pytest.importorskip("numba")
+    chain = _mixed_chain()
+    proto = of.Protocol.steps([(1e-8, 3e5), (0.0, 1e4)])  # the neo-Hookean chamber snaps
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        a = of.simulate(chain, proto, jit=True)
+        b = of.simulate(chain, proto, jit=False)
+    assert a.solver.method == "rodas4 (numba)" and b.solver.method == "rodas4 (numpy)"
+    assert a.solver.n_steps == b.solver.n_steps
+    assert a.states() == b.states() == ["000", "010"]
+    np.testing.assert_allclose(a._dense.y, b._dense.y, rtol=1e-9)

@@ -10,6 +10,15 @@ which dominates on the short chains of the paper (a step costs microseconds inst
 ~100 us). ``tests/test_simulate_integrator.py`` checks that both implementations give the
 same trajectories.
 
+Per-step cost (the arithmetic is the numpy path's up to round-off): the powers are
+``exp(e * log(lam))`` with one logarithm per chamber and one exponential per Ogden pair of
+terms, the pair's second power by division (:func:`pair_form`; a cube root and six ``pow``
+calls per chamber before, which took ~80 % of a step); the stage matrix
+``I / (h gamma) - J`` is factorised once per step and the six stages reuse the factors
+(dgtsv's elimination split into factor and solve: the same numbers); a stage's value,
+domain test and pressures are one loop over the chambers, its tube balance and right-hand
+side another; the accepted state's buffers are swapped, not copied.
+
 Imported only when numba is installed (:data:`AVAILABLE`); without it the numpy path runs.
 """
 
@@ -64,63 +73,112 @@ STATUS_BUDGET = -2
 STATUS_SINGULAR = -3  # no longer returned: a singular stage matrix rejects the step
 
 
-@njit(cache=True)
-def _pressure(y, C, E, inv_v0, p):  # pragma: no cover - compiled
-    n = y.size
-    ok = True
-    for i in range(n):
-        lam = np.cbrt(y[i] * inv_v0[i])
-        s = 0.0
-        for k in range(C.shape[0]):
-            s += C[k, i] * lam ** E[k, i]
-        p[i] = s
-        if not math.isfinite(s):
-            ok = False
-    return ok
+#: relative tolerance on ``E[2j + 1] = -2 E[2j] - 9`` for the pairs of :func:`pair_form`
+PAIR_RTOL = 1e-14
+
+
+def pair_form(C, E):
+    """The power sum ``sum_k C[k, i] lam**E[k, i]`` as pairs of terms ``(2j, 2j + 1)`` with
+    ``E[2j + 1] = -2 E[2j] - 9``, the form :func:`_power_sum` evaluates.
+
+    A power-sum law's tension comes in such pairs (``_chain_ode._power_sum``): Ogden's
+    ``alpha`` gives ``lam**(alpha - 3)`` and ``lam**(-2 alpha - 3)`` (Mooney-Rivlin and
+    neo-Hookean are Ogden pairs with alpha = +-2), and the second power is the first's
+    ``1 / (w**2 lam**9)`` with ``lam**9 = (V / V0)**3``, which saves an exponential per pair.
+    ``C``, ``E`` are returned as they are when their terms pair up: the exponents to
+    ``PAIR_RTOL`` relative (a few units in the last place of the exponents as stored; the
+    second power is then ``lam**E[2j + 1]`` to a relative ``PAIR_RTOL |log lam|``, round-off),
+    or both coefficients zero (the padding of a chain whose laws have fewer terms); a pair
+    listed partner first is swapped. Otherwise every term gets a partner of coefficient zero
+    (twice the terms, the same sum).
+    """
+    C = np.ascontiguousarray(C, dtype=float)
+    E = np.ascontiguousarray(E, dtype=float)
+    nk = C.shape[0]
+    if nk % 2 == 0:
+        a, b = E[0::2], E[1::2]
+        ca, cb = C[0::2], C[1::2]
+        forward = np.abs(b - (-2.0 * a - 9.0)) <= PAIR_RTOL * (np.abs(b) + 9.0)
+        forward |= (ca == 0.0) & (cb == 0.0)
+        backward = np.abs(a - (-2.0 * b - 9.0)) <= PAIR_RTOL * (np.abs(a) + 9.0)
+        if bool(np.all(forward | backward)):
+            if not np.any(~forward):
+                return C, E
+            swap = ~forward  # a pair listed partner first (Mooney-Rivlin's c01 terms)
+            C2, E2 = C.copy(), E.copy()
+            C2[0::2] = np.where(swap, cb, ca)
+            C2[1::2] = np.where(swap, ca, cb)
+            E2[0::2] = np.where(swap, b, a)
+            E2[1::2] = np.where(swap, a, b)
+            return C2, E2
+    C2 = np.zeros((2 * nk, C.shape[1]))
+    E2 = np.empty((2 * nk, C.shape[1]))
+    C2[0::2] = C
+    E2[0::2] = E
+    E2[1::2] = -2.0 * E - 9.0
+    return C2, E2
 
 
 @njit(cache=True)
-def _balance(p, G, q, out):  # pragma: no cover - compiled
-    """``dV/dt`` from the pressures: tube ``i`` carries ``G_i (p_i - p_(i+1))``, pump ``q``."""
-    n = p.size
-    for i in range(n):
-        out[i] = 0.0
-    for i in range(n - 1):
-        qi = (p[i] - p[i + 1]) * G[i]
-        out[i] -= qi
-        out[i + 1] += qi
-    out[0] += q
+def _power_sum(x, C, E, i):  # pragma: no cover - compiled
+    """``p_i = sum_k C[k, i] lam**E[k, i]`` at ``x = lam**3 = V / V0`` (``x > 0``).
+
+    ``C``, ``E`` in :func:`pair_form`. Per pair, ``w = exp(E[2j] log(lam))`` and its partner
+    ``1 / (w**2 x**3)``: one logarithm per chamber and one exponential per pair, instead of
+    a cube root and a ``pow`` per term. Both powers equal the numpy path's ``lam**e`` to
+    round-off (a relative error of a few ``|e log lam|`` units in the last place, as a cube
+    root followed by ``pow``).
+    """
+    loglam = math.log(x) / 3.0
+    x3 = x * x * x
+    s = 0.0
+    for k in range(0, C.shape[0], 2):
+        w = math.exp(E[k, i] * loglam)
+        s += C[k, i] * w
+        s += C[k + 1, i] / (w * w * x3)
+    return s
 
 
 @njit(cache=True)
-def _rhs(y, q, C, E, inv_v0, G, p, out):  # pragma: no cover - compiled
-    ok = _pressure(y, C, E, inv_v0, p)
-    _balance(p, G, q, out)
-    return ok
+def _power_sum_slope(x, C, E, i):  # pragma: no cover - compiled
+    """``(p_i, lam dp_i/dlam)`` at ``x = V / V0``, evaluated as :func:`_power_sum`."""
+    loglam = math.log(x) / 3.0
+    x3 = x * x * x
+    s = 0.0
+    ds = 0.0
+    for k in range(0, C.shape[0], 2):
+        w = math.exp(E[k, i] * loglam)
+        w2 = 1.0 / (w * w * x3)
+        s += C[k, i] * w
+        ds += C[k, i] * E[k, i] * w
+        s += C[k + 1, i] * w2
+        ds += C[k + 1, i] * E[k + 1, i] * w2
+    return s, ds
 
 
 @njit(cache=True)
 def _rhs_jac(y, q, C, E, inv_v0, G, gsum, p, out, lo, di, up, kk):  # pragma: no cover
+    """``f = dV/dt`` and the tridiagonal Jacobian at ``y`` (``y > 0``); False if not finite.
+
+    Tube ``i`` carries ``G_i (p_i - p_(i+1))`` and the pump ``q``; ``kk_i = dp_i/dV_i``.
+    """
     n = y.size
     ok = True
     for i in range(n):
-        lam = np.cbrt(y[i] * inv_v0[i])
-        s = 0.0
-        ds = 0.0
-        for k in range(C.shape[0]):
-            pw = lam ** E[k, i]
-            s += C[k, i] * pw
-            ds += C[k, i] * E[k, i] * pw
+        s, ds = _power_sum_slope(y[i] * inv_v0[i], C, E, i)
         p[i] = s
         kk[i] = ds / (3.0 * y[i])  # dp/dlam * lam / (3 V), with ds = lam dp/dlam
         if not (math.isfinite(s) and math.isfinite(ds)):
             ok = False
-    _balance(p, G, q, out)
+    q_in = q
     for i in range(n):
+        q_out = (p[i] - p[i + 1]) * G[i] if i < n - 1 else 0.0
+        out[i] = q_in - q_out
+        q_in = q_out
         di[i] = -kk[i] * gsum[i]
-    for i in range(n - 1):
-        lo[i] = G[i] * kk[i]
-        up[i] = G[i] * kk[i + 1]
+        if i < n - 1:
+            lo[i] = G[i] * kk[i]
+            up[i] = G[i] * kk[i + 1]
     return ok
 
 
@@ -151,12 +209,18 @@ def _step_cap(kk, gsum, unstable_step):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def _gtsv(dl0, d0, du0, b, dl, d, du, x):  # pragma: no cover - compiled
-    """LAPACK dgtsv (partial pivoting) for one right-hand side; returns False if singular."""
+def _gttrf(dl0, d0, du0, dl, d, du, fact, piv):  # pragma: no cover - compiled
+    """LU factors of a tridiagonal matrix, eliminated exactly as LAPACK dgtsv does.
+
+    Partial pivoting; ``d``, ``du`` and ``dl`` (the second super-diagonal fill-in of a
+    pivoted row) receive U, ``fact`` the multipliers and ``piv`` the row swaps, for
+    :func:`_gttrs`. Returns False if the matrix is singular. One factorisation serves the
+    six stages of a step (their matrix ``I / (h gamma) - J`` is the same): the solves give
+    the same numbers as six dgtsv calls.
+    """
     n = d0.size
     for i in range(n):
         d[i] = d0[i]
-        x[i] = b[i]
     for i in range(n - 1):
         dl[i] = dl0[i]
         du[i] = du0[i]
@@ -164,32 +228,44 @@ def _gtsv(dl0, d0, du0, b, dl, d, du, x):  # pragma: no cover - compiled
         if abs(d[i]) >= abs(dl[i]):
             if d[i] == 0.0:
                 return False
-            fact = dl[i] / d[i]
-            d[i + 1] -= fact * du[i]
-            x[i + 1] -= fact * x[i]
+            f = dl[i] / d[i]
+            d[i + 1] -= f * du[i]
             dl[i] = 0.0
+            piv[i] = False
         else:
-            fact = d[i] / dl[i]
+            f = d[i] / dl[i]
             d[i] = dl[i]
             temp = d[i + 1]
-            d[i + 1] = du[i] - fact * temp
+            d[i + 1] = du[i] - f * temp
             if i < n - 2:
                 dl[i] = du[i + 1]
-                du[i + 1] = -fact * dl[i]
+                du[i + 1] = -f * dl[i]
             else:
                 dl[i] = 0.0
             du[i] = temp
+            piv[i] = True
+        fact[i] = f
+    return d[n - 1] != 0.0
+
+
+@njit(cache=True)
+def _gttrs(dl, d, du, fact, piv, b, x):  # pragma: no cover - compiled
+    """Solve with the factors of :func:`_gttrf` (dgtsv's forward and back substitution)."""
+    n = d.size
+    for i in range(n):
+        x[i] = b[i]
+    for i in range(n - 1):
+        if piv[i]:
             temp = x[i]
             x[i] = x[i + 1]
-            x[i + 1] = temp - fact * x[i + 1]
-    if d[n - 1] == 0.0:
-        return False
+            x[i + 1] = temp - fact[i] * x[i + 1]
+        else:
+            x[i + 1] -= fact[i] * x[i]
     x[n - 1] /= d[n - 1]
     if n > 1:
         x[n - 2] = (x[n - 2] - du[n - 2] * x[n - 1]) / d[n - 2]
     for i in range(n - 3, -1, -1):
         x[i] = (x[i] - du[i] * x[i + 1] - dl[i] * x[i + 2]) / d[i]
-    return True
 
 
 @njit(cache=True)
@@ -220,8 +296,9 @@ def rodas4_piece(
     H2,
     gamma,
 ):  # pragma: no cover - compiled
-    """One protocol piece; returns (ts, ys, h1s, h2s, count, status, h_next, counters)."""
+    """One protocol piece; returns (ts, ys, h1s, h2s, status, h_next, t, y, counters)."""
     n = y0.size
+    m = max(n - 1, 0)
     cap = 64
     ts = np.empty(cap)
     ys = np.empty((cap, n))
@@ -237,29 +314,30 @@ def rodas4_piece(
     span = t1 - t0
     p = np.empty(n)
     f0 = np.empty(n)
-    lo = np.empty(max(n - 1, 0))
+    lo = np.empty(m)
     di = np.empty(n)
-    up = np.empty(max(n - 1, 0))
+    up = np.empty(m)
     kk = np.empty(n)
-    dl = np.empty(max(n - 1, 0))
+    dl = np.empty(m)
     dd = np.empty(n)
-    du = np.empty(max(n - 1, 0))
-    wl = np.empty(max(n - 1, 0))
+    du = np.empty(m)
+    wl = np.empty(m)
     wd = np.empty(n)
-    wu = np.empty(max(n - 1, 0))
+    wu = np.empty(m)
+    fact = np.empty(m)
+    piv = np.zeros(m, dtype=np.bool_)
     K = np.empty((6, n))
-    yi = np.empty(n)
-    fi = np.empty(n)
     b = np.empty(n)
     ynew = np.empty(n)
     yemb = np.empty(n)
     f_n = np.empty(n)
-    lo_n = np.empty(max(n - 1, 0))
+    lo_n = np.empty(m)
     di_n = np.empty(n)
-    up_n = np.empty(max(n - 1, 0))
+    up_n = np.empty(m)
     kk_n = np.empty(n)
-    q_t = q0
-    _rhs_jac(y, q_t, C, E, inv_v0, G, gsum, p, f0, lo, di, up, kk)
+    aco = np.empty(6)
+    cco = np.empty(6)
+    _rhs_jac(y, q0, C, E, inv_v0, G, gsum, p, f0, lo, di, up, kk)
     n_rhs += 1
     n_jac += 1
     hcap = _step_cap(kk, gsum, unstable_step)
@@ -291,79 +369,80 @@ def rodas4_piece(
         for i in range(n - 1):
             dl[i] = -lo[i]
             du[i] = -up[i]
-        ok = True
-        # numerically singular stage matrix (see _ode.ILL_CONDITIONED): rejected below
+        # numerically singular stage matrix (see _ode.ILL_CONDITIONED), or singular: a
+        # rejected step, not an error (the matrix tends to I / (h gamma) as h shrinks)
         singular = inv_hg < ILL_CONDITIONED * dmax
-        for s in range(6):
-            if singular:
-                break
-            if s == 0:
-                for i in range(n):
-                    b[i] = f0[i]
-            else:
-                if s < 5:
-                    for i in range(n):
-                        acc = y[i]
-                        for j in range(s):
-                            acc += AM[s, j] * K[j, i]
-                        yi[i] = acc
-                else:
-                    for i in range(n):
-                        yi[i] = yemb[i]
-                for i in range(n):
-                    if not (yi[i] > 0.0 and yi[i] < vmax[i]):
-                        ok = False
-                if not ok:
-                    break
-                fine = _rhs(yi, q0 + slope * (t + CT[s] * h - t0), C, E, inv_v0, G, p, fi)
-                n_rhs += 1
-                if not fine:
-                    ok = False
-                    break
-                for i in range(n):
-                    acc = fi[i]
-                    for j in range(s):
-                        acc += (CM[s, j] / h) * K[j, i]
-                    b[i] = acc
-                if s == 4:
-                    for i in range(n):
-                        yemb[i] = yi[i]
-            if slope != 0.0 and DV[s] != 0.0:
-                b[0] += h * DV[s] * slope
-            if n == 1:
-                if dd[0] == 0.0:
-                    singular = True
-                    break
-                K[s, 0] = b[0] / dd[0]
-            else:
-                if not _gtsv(dl, dd, du, b, wl, wd, wu, fi):
-                    singular = True
-                    break
-                for i in range(n):
-                    K[s, i] = fi[i]
-            if s == 4:
-                for i in range(n):
-                    yemb[i] += K[4, i]
-        if singular:  # a rejected step, not an error: the matrix tends to I / (h gamma)
+        if not singular:
+            singular = not _gttrf(dl, dd, du, wl, wd, wu, fact, piv)
+        if singular:
             n_rej += 1
             h *= 0.25
             prev_reject = True
             continue
+        ok = True
+        for s in range(6):
+            if s == 0:
+                for i in range(n):
+                    b[i] = f0[i]
+            else:
+                for j in range(s):
+                    aco[j] = AM[s, j]
+                    cco[j] = CM[s, j] / h
+                # stage value, its domain and its pressures, chamber by chamber
+                fine = True
+                for i in range(n):
+                    if s < 5:
+                        v = y[i]
+                        for j in range(s):
+                            v += aco[j] * K[j, i]
+                        if s == 4:
+                            yemb[i] = v
+                    else:
+                        v = yemb[i]
+                    if not (v > 0.0 and v < vmax[i]):
+                        ok = False
+                        break
+                    pi = _power_sum(v * inv_v0[i], C, E, i)
+                    p[i] = pi
+                    if not math.isfinite(pi):
+                        fine = False
+                if not ok:
+                    break
+                n_rhs += 1
+                if not fine:
+                    ok = False
+                    break
+                # tube balance f(t + c_s h, y_s) and the stage's right-hand side
+                q_in = q0 + slope * (t + CT[s] * h - t0)
+                for i in range(n):
+                    q_out = (p[i] - p[i + 1]) * G[i] if i < n - 1 else 0.0
+                    acc = q_in - q_out
+                    q_in = q_out
+                    for j in range(s):
+                        acc += cco[j] * K[j, i]
+                    b[i] = acc
+            if slope != 0.0 and DV[s] != 0.0:
+                b[0] += h * DV[s] * slope
+            ks = K[s]
+            _gttrs(wl, wd, wu, fact, piv, b, ks)
+            if s == 4:
+                for i in range(n):
+                    yemb[i] += ks[i]
+        err = 0.0
         if ok:
             for i in range(n):
-                ynew[i] = yemb[i] + K[5, i]
-                if not (math.isfinite(ynew[i]) and ynew[i] > 0.0 and ynew[i] < vmax[i]):
+                yn = yemb[i] + K[5, i]
+                ynew[i] = yn
+                if not (math.isfinite(yn) and yn > 0.0 and yn < vmax[i]):
                     ok = False
+                sc = atol[i] + rtol * max(abs(y[i]), abs(yn))
+                err += (K[5, i] / sc) ** 2
         if not ok:
             n_rej += 1
             n_dom += 1
             h *= 0.25
             prev_reject = True
             continue
-        err = 0.0
-        for i in range(n):
-            sc = atol[i] + rtol * max(abs(y[i]), abs(ynew[i]))
-            err += (K[5, i] / sc) ** 2
         err = math.sqrt(err / n)
         if not math.isfinite(err):
             n_rej += 1
@@ -411,14 +490,13 @@ def rodas4_piece(
             h2s[count, i] = a2
         count += 1
         t = t_new
-        for i in range(n):
-            y[i] = ynew[i]
-            f0[i] = f_n[i]
-            di[i] = di_n[i]
-            kk[i] = kk_n[i]
-        for i in range(n - 1):
-            lo[i] = lo_n[i]
-            up[i] = up_n[i]
+        # the new state and its f, J become the current ones (buffers swapped, not copied)
+        y, ynew = ynew, y
+        f0, f_n = f_n, f0
+        di, di_n = di_n, di
+        kk, kk_n = kk_n, kk
+        lo, lo_n = lo_n, lo
+        up, up_n = up_n, up
         hcap = _step_cap(kk, gsum, unstable_step)
         fac = _accept_factor(err, h, h_acc, err_acc, prev_reject)
         prev_reject = False
@@ -449,7 +527,12 @@ def rodas4_piece(
 def run_piece(
     t0, t1, y0, rtol, atol, h0, max_step, max_steps, kern, q0, slope, vmin, vmax, unstable_step
 ):
-    """Call the compiled kernel with the module's RODAS4 coefficient tables."""
+    """Call the compiled kernel with the module's RODAS4 coefficient tables.
+
+    ``kern = (C, E, inv_v0, G, gsum)``: the power sum ``p_i = sum_k C[k, i] lam_i**E[k, i]``
+    (put in :func:`pair_form`), ``1 / V0``, the tube conductances and their sums per chamber.
+    """
+    C, E = pair_form(kern[0], kern[1])
     return rodas4_piece(
         float(t0),
         float(t1),
@@ -459,8 +542,8 @@ def run_piece(
         float(h0),
         float(max_step),
         int(max_steps),
-        kern[0],
-        kern[1],
+        C,
+        E,
         kern[2],
         kern[3],
         kern[4],
