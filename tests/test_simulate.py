@@ -8,6 +8,7 @@ import pytest
 from scipy.optimize import brentq
 
 import ogdenfit as of
+import ogdenfit.simulate as sim
 from ogdenfit._events import window_overlaps
 from ogdenfit.simulate import ChamberEmptied, IntegrationError
 
@@ -201,8 +202,17 @@ def test_default_tolerance_is_derived_from_the_lag():
     tr = quiet(chain(2), proto)
     lag = 1e-9 * TUBE.resistance(GLY) / 2
     assert tr.tolerance.lag == pytest.approx(lag, rel=1e-12)
-    assert tr.tolerance.rtol == pytest.approx(1e-3 * lag / LP.p_a, rel=1e-12)
+    # the paper's tubes: LAG_FRACTION * lag / p_A is above the clip RTOL_MAX
+    assert sim.LAG_FRACTION * lag / LP.p_a > sim.RTOL_MAX
+    assert tr.tolerance.rtol == sim.RTOL_MAX and "clipped" in tr.tolerance.reason
     assert "lag" in tr.tolerance.reason
+    # tubes 1e4 times less resistive (radius x 10): the lag rule itself
+    wide = of.Chain.uniform(CH, 2, of.Tube(length=0.4, radius=1.5e-2), GLY)
+    tol = sim.default_tolerance(wide, of.Protocol.inflate_hold_deflate(wide, rate=1e-9))
+    lag_wide = 1e-9 * of.Tube(length=0.4, radius=1.5e-2).resistance(GLY) / 2
+    assert tol.lag == pytest.approx(lag_wide, rel=1e-12)
+    assert tol.rtol == pytest.approx(sim.LAG_FRACTION * lag_wide / LP.p_a, rel=1e-12)
+    assert sim.RTOL_MIN < tol.rtol < sim.RTOL_MAX
     user = quiet(chain(2), proto, rtol=1e-7)
     assert user.tolerance.rtol == 1e-7 and "user" in user.tolerance.reason
 

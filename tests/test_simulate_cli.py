@@ -30,7 +30,8 @@ def test_paper_chain_prints_the_sequence_and_writes_the_frame(tmp_path, capsys):
     chain = of.Chain([ch] * 3, tubes=TUBE, fluid=GLY)
     traj = of.simulate(chain, of.Protocol.inflate_hold_deflate(chain, rate=1e-9))
     assert states_line(text) == traj.states() == ["000", "001", "011", "111", "110", "100", "000"]
-    assert text.count(" snap ") == 5 and "rtol 4.88e-06" in text and "lag" in text
+    assert text.count(" snap ") == 5 and f"rtol {traj.tolerance.rtol:.3g}" in text
+    assert "lag" in text and traj.tolerance.reason in text
     assert "plausibility: passed" in text
     # the written frame: the trajectory, SI units in the headers, and it loads as a recording
     frame = pd.read_csv(out, comment="#")

@@ -141,10 +141,19 @@ def test_long_chain_fills_evenly_below_the_fold(n):
     chain = of.Chain.uniform(CH, n, tube_for(1.0), GLY)
     tr = run(chain, of.Protocol.steps(steps))
     d = assert_physical(tr, n * V0, lambda t: pumped(t, steps))
-    np.testing.assert_allclose(d["lam"][-1], lam_mean, rtol=1e-7)
+    # the equilibrium to what the run's tolerance resolves: the last step of the hold passed
+    # the local error test with a relative error up to ~rtol, which bounds the transient it
+    # may leave (a relative stretch error rtol moves p by its elasticity d ln p / d ln lam)
+    rtol = tr.tolerance.rtol
+    np.testing.assert_allclose(d["lam"][-1], lam_mean, rtol=rtol)
     p_star = common_pressure(n * V0 * lam_mean**3, n)
-    np.testing.assert_allclose(d["p"][-1], p_star, rtol=1e-6)
+    elasticity = float(CH.dpressure(lam_mean)) * lam_mean / p_star
+    np.testing.assert_allclose(d["p"][-1], p_star, rtol=elasticity * rtol)
     assert set(tr.states()) == {"0" * n}
+    if n == 2:  # and to 1e-7 when the user asks for rtol 1e-8
+        tight = run(chain, of.Protocol.steps(steps), rtol=1e-8)
+        lam_end = tight.frame.iloc[-1][["stretch_1", "stretch_2"]].to_numpy(dtype=float)
+        np.testing.assert_allclose(lam_end, lam_mean, rtol=1e-7)
 
 
 def test_n200_paper_protocol_stays_physical():
@@ -359,6 +368,14 @@ def test_strongly_asymmetric_chambers(chambers, first):
     d = assert_physical(tr, float(v0.sum()), lambda t: pumped(t, steps))
     tt = tr.transitions()
     assert tt.iloc[0].chamber == first
-    assert np.ptp(d["p"][-1]) < 1e-6 * max(pa)
+    # equal pressures after the hold, to what the tolerance resolves: a relative stretch
+    # error rtol moves chamber i's pressure by rtol * lam |dp_i/dlam|
+    lam_end = d["lam"][-1]
+    slope = max(abs(float(ch.dpressure(x))) * x for ch, x in zip(chambers, lam_end, strict=True))
+    assert np.ptp(d["p"][-1]) < tr.tolerance.rtol * slope
+    # and to 1e-6 p_A when the user asks for rtol 1e-8
+    tight = run(chain, of.Protocol.steps(steps), rtol=1e-8)
+    p_end = tight.frame.iloc[-1][["pressure_1", "pressure_2"]].to_numpy(dtype=float)
+    assert np.ptp(p_end) < 1e-6 * max(pa)
     end = tr.states()[-1]
     assert end[2 - first] == "1" and end[first - 1] == "0"

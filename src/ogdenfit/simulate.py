@@ -70,8 +70,11 @@ __all__ = [
 #: methods :func:`simulate` accepts
 METHODS = ("rodas4", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA", "odeint")
 
-#: the default rtol is this fraction of the smallest lag-to-peak-pressure ratio
-LAG_FRACTION = 1e-3
+#: the default rtol is this fraction of the smallest lag-to-peak-pressure ratio; chosen on
+#: the measured margin (``reports/lag_margin.md``: 37 chains, N = 2..50, tube resistances
+#: over four decades, asymmetric chambers): the loosest rtol that still gives the right state
+#: sequence was at least 0.46 lag/p_A, so 3e-2 keeps a factor >= 15 below it everywhere
+LAG_FRACTION = 3e-2
 RTOL_MAX = 1e-4
 RTOL_MIN = 1e-11
 RTOL_NO_LAG = 1e-6
@@ -174,9 +177,11 @@ def default_tolerance(
     builds between neighbours, against the peak pressure ``p_A``; the relative volume
     difference it creates between chambers is about ``Delta p / p_A``. A relative error
     larger than that can pick the wrong chamber. The default is
-    ``rtol = 1e-3 * Delta p_min / p_A``, clipped to ``[1e-11, 1e-4]`` (``1e-6`` when no
-    segment pumps), and ``atol = 1e-3 * rtol * V0_i`` per chamber (the volume never falls
-    below the stress-free one, so the relative part governs).
+    ``rtol = LAG_FRACTION * Delta p_min / p_A`` (:data:`LAG_FRACTION` = 3e-2: measured, the
+    sequence was right down to rtol >= 0.46 Delta p_min / p_A on every chain tried, see
+    ``reports/lag_margin.md``), clipped to ``[1e-11, 1e-4]`` (``1e-6`` when no segment
+    pumps), and ``atol = 1e-3 * rtol * V0_i`` per chamber (the volume never falls below the
+    stress-free one, so the relative part governs).
     """
     v_init = float(np.sum(chain.volume0)) if initial_volume is None else float(initial_volume)
     pieces = protocol.resolve(chain.fluid, v_init)
