@@ -125,13 +125,26 @@ def fill_sequence(n: int) -> list[str]:
 
 
 # ---------------------------------------------------------------------------- checks
+# End-of-hold equilibria are checked to ``rel`` or to what the run's own tolerance resolves,
+# whichever is looser: the last step of a hold passes the local error test with a relative
+# error up to ~rtol, and a relative stretch error rtol moves chamber i's pressure by
+# rtol * lam |dp_i/dlam| (its elasticity times rtol, relative).
+def _tolerance_spread(tr, lam: np.ndarray) -> float:
+    """Pressure spread (Pa) a relative stretch error of rtol allows at stretches ``lam``."""
+    slope = max(
+        abs(float(ch.dpressure(x))) * float(x) for ch, x in zip(tr.chain.chambers, lam, strict=True)
+    )
+    return tr.tolerance.rtol * slope
+
+
 def chk_equal_pressures(rel: float = 1e-6):
     def c(tr, d):
         spread = float(np.ptp(d["p"][-1]))
+        limit = max(rel * LP.p_a, _tolerance_spread(tr, d["lam"][-1]))
         return (
             "equal pressures at the end",
-            spread <= rel * LP.p_a,
-            f"spread {spread:.3g} Pa (limit {rel * LP.p_a:.3g})",
+            spread <= limit,
+            f"spread {spread:.3g} Pa (limit {limit:.3g}: {rel:g} p_A or rtol x lam |dp/dlam|)",
         )
 
     return c
@@ -162,11 +175,18 @@ def chk_first_snap(chamber: int):
     return c
 
 
-def chk_stretch_end(value: float, rel: float = 1e-6):
+def chk_stretch_end(value: float, rel: float = 1e-6, hold: bool = False):
+    """The end stretches equal ``value`` to ``rel`` (after a hold: or to the run's rtol)."""
+
     def c(tr, d):
         lam = d["lam"][-1]
         err = float(np.max(np.abs(lam / value - 1)))
-        return (f"end stretch = {value:.6g}", err <= rel, f"max rel. deviation {err:.2g}")
+        limit = max(rel, tr.tolerance.rtol) if hold else rel
+        return (
+            f"end stretch = {value:.6g}",
+            err <= limit,
+            f"max rel. deviation {err:.2g} (limit {limit:.2g})",
+        )
 
     return c
 
@@ -257,7 +277,13 @@ def chk_common_pressure(n: int, total: float, rel: float = 1e-6):
 
     def c(tr, d):
         err = float(np.max(np.abs(d["p"][-1] / p_star - 1)))
-        return ("common pressure (root finding)", err <= rel, f"rel. dev. {err:.2g}")
+        lam = d["lam"][-1]
+        limit = max(rel, _tolerance_spread(tr, lam) / p_star)
+        return (
+            "common pressure (root finding)",
+            err <= limit,
+            f"rel. dev. {err:.2g} (limit {limit:.2g})",
+        )
 
     return c
 
@@ -342,7 +368,7 @@ def cases_length() -> list[Case]:
                 n * V0,
                 steps_pumped(steps),
                 checks=[
-                    chk_stretch_end(lam_mean, 1e-7),
+                    chk_stretch_end(lam_mean, 1e-7, hold=True),
                     chk_common_pressure(n, n * V0 * lam_mean**3),
                 ],
             )
@@ -396,7 +422,11 @@ def cases_stretch() -> list[Case]:
                 of.Protocol.steps(steps),
                 2 * V0,
                 steps_pumped(steps),
-                checks=[chk_stretch_end(lam_t, 1e-7), chk_equal_pressures(), chk_end_state("11")],
+                checks=[
+                    chk_stretch_end(lam_t, 1e-7, hold=True),
+                    chk_equal_pressures(),
+                    chk_end_state("11"),
+                ],
             )
         )
     chain = of.Chain([CH], fluid=GLY)
