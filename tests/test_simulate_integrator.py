@@ -292,3 +292,38 @@ def test_compiled_and_numpy_kernels_agree_on_a_mixed_chain():
     assert a.solver.n_steps == b.solver.n_steps
     assert a.states() == b.states() == ["000", "010"]
     np.testing.assert_allclose(a._dense.y, b._dense.y, rtol=1e-9)
+
+
+def test_partial_sum_stage_solve_conserves_the_sum_at_any_step():
+    # J with zero column sums (a chain of tubes): the stage solve in the partial sums gives
+    # the solution of (I / (h gamma) - J) k = b, and sum(k) = h gamma sum(b) to round-off
+    # even at h |J| = 1e12, where the shift 1 / (h gamma) is lost against J in the volumes
+    from scipy.linalg.lapack import dgtsv
+
+    from ogdenfit._ode import _GAMMA, sum_form, zero_column_sums
+
+    rng = np.random.default_rng(3)
+    n = 6
+    g = rng.uniform(0.5, 2.0, n - 1)  # tube conductances
+    k = rng.uniform(0.5, 2.0, n) * 1e8  # chamber stiffnesses
+    lo, up = g * k[:-1], g * k[1:]
+    di = np.zeros(n)
+    di[:-1] -= lo
+    di[1:] -= up
+    assert zero_column_sums(lo, di, up)
+    assert not zero_column_sums(lo, di * (1 + 1e-9), up)
+    b = rng.normal(size=n)
+    for h in (1e-9, 1e-3, 1e4):
+        inv_hg = 1.0 / (h * _GAMMA)
+        dense = np.diag(inv_hg - di) - np.diag(up, 1) - np.diag(lo, -1)
+        dl, dd, du = sum_form(inv_hg, lo, up)
+        kw = dgtsv(dl, dd, du, np.cumsum(b))[3]
+        ks = np.diff(kw, prepend=0.0)
+        kv = dgtsv(-lo, inv_hg - di, -up, b)[3]
+        ref = np.linalg.solve(dense, b) if h * 1e8 < 1e6 else None
+        if ref is not None:
+            np.testing.assert_allclose(ks, ref, rtol=1e-9, atol=1e-12 * np.abs(ref).max())
+        target = h * _GAMMA * b.sum()
+        assert abs(ks.sum() - target) <= 1e-13 * np.abs(ks).max()
+        if h == 1e4:  # the volumes' own solve has lost the conservation to eps h |J|
+            assert abs(kv.sum() - target) > 1e3 * abs(ks.sum() - target)

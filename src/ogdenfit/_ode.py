@@ -99,6 +99,68 @@ _FAC_MAX = 6.0
 _ORDER_EXPONENT = 0.25  # the error estimate is O(h^4)
 
 
+# Time and the smallest step. Within a piece the right-hand side depends on time only
+# through the inflow, so a step shorter than a unit in the last place (ulp) of a large ``t``
+# can be meaningful for the state: a snap through tubes of tiny resistance lives on ~1e-8 s
+# at t = 1e7 s, where the ulp of t is 1.9e-9 s. The integrators therefore carry the time as
+# an unevaluated sum ``t + t_lo`` (:func:`advance_time`, exact to ~1e-32 relative) and step
+# by any ``h``; the recorded time stamps are ``t``, rounded to double precision. Steps that
+# end at the same stamp as the last recorded node are merged into the next node that
+# advances the stamp, whose dense output is then the chord between the two nodes (within a
+# few ulps of time nothing finer is representable).
+# A step is too small ("step size too small") when a rejection has cut it below
+# ``STEP_FLOOR_REL * max(|t|, interval)``: a stuck integration (a wall, a lock-up, a singular
+# right-hand side) ends there as before, unless the step is physics: one that moves the
+# state by more than its error scale (``h ||f / sc|| > 1``, ``sc = atol + rtol |y|``: a
+# collapse through tubes of tiny resistance), or one set by the problem's step cap (the
+# chain's unstable-mode cap: a snap), down to ``CAP_FRACTION`` of the cap that last limited a
+# step, until the steps are back above the floor. Steps that grow back after such a phase
+# (no rejection) are never too small. Any step must exceed ``STEP_FLOOR * |t|``, where even
+# ``t + t_lo`` stops advancing.
+STEP_FLOOR_REL = 1e-13
+STEP_FLOOR = 2.0**-100
+CAP_FRACTION = 1e-3
+
+
+def step_too_small(
+    h: float, t: float, span: float, rejected: bool, cap_ref: float, f_scaled: float
+) -> bool:
+    """The floor test above (``rejected``: ``h`` follows a rejection; ``cap_ref``: the cap
+    that last limited a step below the floor, ``inf`` when none did since the steps were
+    last above it; ``f_scaled = ||f / sc||``, RMS, at the step's start).
+
+    Scalar arithmetic only: :mod:`ogdenfit._ode_jit` compiles this same function.
+    """
+    if not h > STEP_FLOOR * abs(t):
+        return True
+    if not rejected or h > STEP_FLOOR_REL * max(abs(t), span) or h * f_scaled > 1.0:
+        return False
+    return h <= CAP_FRACTION * cap_ref
+
+
+def cap_reference(h: float, hcap: float, t: float, span: float, cap_ref: float) -> float:
+    """The ``cap_ref`` of :func:`step_too_small` for a trial step ``h = min(h, ..., hcap)``.
+
+    Scalar arithmetic only: :mod:`ogdenfit._ode_jit` compiles this same function.
+    """
+    if h > STEP_FLOOR_REL * max(abs(t), span):
+        return math.inf
+    return hcap if h == hcap else cap_ref
+
+
+def advance_time(t: float, t_lo: float, h: float) -> tuple[float, float]:
+    """``(t + t_lo) + h`` as a new pair ``(t', t_lo')``, ``t'`` the nearest double (TwoSum).
+
+    Scalar arithmetic only: :mod:`ogdenfit._ode_jit` compiles this same function.
+    """
+    s = t + h
+    bb = s - t
+    err = (t - (s - bb)) + (h - bb)
+    lo = t_lo + err
+    hi = s + lo
+    return hi, lo - (hi - s)
+
+
 # A stage matrix ``I / (h gamma) - J`` with ``1 / (h gamma)`` below the unit round-off
 # times ``max |J_ii|`` has lost the shift to rounding: it is numerically ``-J``, singular
 # whenever ``J`` has a zero eigenvalue (the chain's conserved total volume). Such a step is
@@ -156,7 +218,9 @@ class StepLog:
 
     ``t`` has one more entry than the per-step arrays: step ``i`` goes from ``t[i]`` to
     ``t[i+1]``, from ``y[i]`` to ``y[i+1]``, with dense-output coefficients ``h1[i]``,
-    ``h2[i]``.
+    ``h2[i]``. The times are strictly increasing: steps that end within the ulp of the
+    previous node's time stamp are merged into the next node, whose ``h1``, ``h2`` are then
+    zero (the chord; see :data:`STEP_FLOOR`).
     """
 
     t: list[float] = field(default_factory=list)
@@ -271,15 +335,20 @@ def rodas4(
     Raises
     ------
     IntegrationError
-        When the step size underflows or the step budget is exhausted; the error carries
-        the last accepted time and state. A singular (or numerically singular, see
-        :data:`ILL_CONDITIONED`) stage matrix rejects the step and retries a quarter of it.
+        When the step size underflows (:func:`step_too_small`: below 1e-13 of the time
+        without moving the state or following the step cap, or no longer advancing the
+        time) or the step budget is exhausted; the error carries the last accepted time and
+        state. A singular (or numerically singular, see :data:`ILL_CONDITIONED`) stage
+        matrix rejects the step and retries a quarter of it.
     """
-    t = float(t0)
+    t = float(t0)  # the time is t + t_lo (see advance_time); t is the time stamp
+    t_lo = 0.0
+    stamp = t  # the last recorded time stamp (log.t[-1])
+    merged = False  # accepted steps since that node that did not advance the stamp
+    n_nodes = 0  # nodes appended by this call
     y = np.array(y0, dtype=float)
     span = t1 - t0
     scalar = y.size == 1  # LAPACK's dgtsv wrapper rejects n = 1
-    hmin_rel = 1e-13
     a_rows = _A
     c_rows = _C
     n_tries = 0
@@ -287,13 +356,16 @@ def rodas4(
     f0, lo, di, up, hcap = problem.rhs_jac(t, y)
     log.n_rhs += 1
     log.n_jac += 1
+    cap_ref = math.inf  # the step cap that last set a step below the floor (STEP_FLOOR)
+    f_scaled = _norm(f0 / (atol + rtol * np.abs(y)))  # for the floor test
+    conserving = zero_column_sums(lo, di, up)
     h = initial_step(f0, y, atol, rtol, span) if h0 is None else float(h0)
     h = min(h, max_step, span)
     fac_prev_reject = False
     h_acc = 0.0  # last accepted step and its error (predictive control)
     err_acc = 1.0
 
-    while t < t1:
+    while (t1 - t) - t_lo > 0.0:  # t + t_lo < t1 (t may round to t1 before the end)
         if n_tries >= max_steps:
             raise IntegrationError(
                 f"RODAS4 stopped at t = {t:.9g} s after {max_steps} step attempts",
@@ -303,10 +375,11 @@ def rodas4(
             )
         h = min(h, max_step, hcap)
         last = False
-        if t + h >= t1 or t + 1.01 * h >= t1:
-            h = t1 - t
+        if 1.01 * h >= (t1 - t) - t_lo:
+            h = (t1 - t) - t_lo
             last = True
-        if h <= hmin_rel * max(abs(t), span):
+        cap_ref = cap_reference(h, hcap, t, span, cap_ref)
+        if step_too_small(h, t, span, fac_prev_reject, cap_ref, f_scaled):  # STEP_FLOOR
             raise IntegrationError(
                 f"RODAS4 step size underflow at t = {t:.9g} s (h = {h:.3g} s)",
                 t,
@@ -315,9 +388,12 @@ def rodas4(
             )
         n_tries += 1
         inv_hg = 1.0 / (h * _GAMMA)
-        dl = -lo
-        dd = inv_hg - di
-        du = -up
+        if conserving:  # the stage matrix in the partial sums of y (see sum_form)
+            dl, dd, du = sum_form(inv_hg, lo, up)
+        else:
+            dl = -lo
+            dd = inv_hg - di
+            du = -up
         dfdt = problem.dfdt(t)
         ks: list[Array] = []
         y5 = y_emb = y
@@ -348,6 +424,9 @@ def rodas4(
                 if scalar:
                     ki = b / dd
                     info = 0 if dd[0] != 0.0 else 1
+                elif conserving:  # solve for the partial sums of k, then difference them
+                    _, _, _, kw, info = dgtsv(dl, dd, du, np.cumsum(b))
+                    ki = np.diff(kw, prepend=0.0)
                 else:
                     _, _, _, ki, info = dgtsv(dl, dd, du, b)
                 if info != 0:
@@ -379,8 +458,9 @@ def rodas4(
             fac_prev_reject = True
             continue
         # accept: validate the new state with the problem (domain) before committing
+        t_new, lo_new = (t1, 0.0) if last else advance_time(t, t_lo, h)
         try:
-            f_new, lo_n, di_n, up_n, hcap_n = problem.rhs_jac(t + h, y_new)
+            f_new, lo_n, di_n, up_n, hcap_n = problem.rhs_jac(t_new + lo_new, y_new)
         except OutOfDomain:
             log.n_rejected += 1
             log.n_domain_rejected += 1
@@ -389,24 +469,86 @@ def rodas4(
             continue
         log.n_rhs += 1
         log.n_jac += 1
-        k1, k2, k3, k4, k5 = ks[0], ks[1], ks[2], ks[3], ks[4]
-        h1 = _H1[0] * k1 + _H1[1] * k2 + _H1[2] * k3 + _H1[3] * k4 + _H1[4] * k5
-        h2 = _H2[0] * k1 + _H2[1] * k2 + _H2[2] * k3 + _H2[3] * k4 + _H2[4] * k5
-        t = t1 if last else t + h
+        t, t_lo = t_new, lo_new
         y = y_new
-        log.t.append(t)
-        log.y.append(y)
-        log.h1.append(h1)
-        log.h2.append(h2)
+        if t > stamp:  # a new node; after merged steps its dense output is the chord
+            if merged:
+                h1 = h2 = np.zeros_like(y)
+            else:
+                k1, k2, k3, k4, k5 = ks[0], ks[1], ks[2], ks[3], ks[4]
+                h1 = _H1[0] * k1 + _H1[1] * k2 + _H1[2] * k3 + _H1[3] * k4 + _H1[4] * k5
+                h2 = _H2[0] * k1 + _H2[1] * k2 + _H2[2] * k3 + _H2[3] * k4 + _H2[4] * k5
+            log.t.append(t)
+            log.y.append(y)
+            log.h1.append(h1)
+            log.h2.append(h2)
+            stamp = t
+            merged = False
+            n_nodes += 1
+        else:
+            merged = True  # the step ended within the ulp of the last node's stamp
         f0, lo, di, up, hcap = f_new, lo_n, di_n, up_n, hcap_n
+        f_scaled = _norm(f0 / (atol + rtol * np.abs(y)))
+        conserving = zero_column_sums(lo, di, up)
         h_next = h * accept_factor(err, h, h_acc, err_acc, fac_prev_reject)
         fac_prev_reject = False
         h_acc = h
         err_acc = max(1e-2, err)
         if stop is not None and stop(y):
+            if merged:
+                # the stopping state must be a node: it replaces the last node of this call
+                # (the chord from the one before), or one ulp later when there is none
+                if n_nodes == 0:
+                    log.t.append(math.nextafter(stamp, math.inf))
+                    log.y.append(y)
+                    log.h1.append(np.zeros_like(y))
+                    log.h2.append(np.zeros_like(y))
+                else:
+                    log.y[-1] = y
+                    log.h1[-1] = np.zeros_like(y)
+                    log.h2[-1] = np.zeros_like(y)
             return SegmentResult(t, y, h_next, True)
         h = h_next
     return SegmentResult(t, y, h, False)
+
+
+def zero_column_sums(lo: Array, di: Array, up: Array) -> bool:
+    """Whether the tridiagonal Jacobian's columns sum to zero, to round-off.
+
+    Then ``sum(y)`` changes at a rate independent of ``y`` (the chain: each tube moves volume
+    between neighbours) and :func:`rodas4` solves its stages in the partial sums of ``y``
+    (:func:`sum_form`), which conserve ``sum(y)`` to round-off at any step size.
+    """
+    col = di.copy()
+    mag = np.abs(di)
+    col[:-1] += lo
+    col[1:] += up
+    mag[:-1] += np.abs(lo)
+    mag[1:] += np.abs(up)
+    return bool(np.all(np.abs(col) <= 8 * 2.0**-52 * mag))
+
+
+def sum_form(inv_hg: float, lo: Array, up: Array) -> tuple[Array, Array, Array]:
+    """The stage matrix ``I / (h gamma) - J`` in the partial sums ``w_i = y_1 + ... + y_i``.
+
+    For a tridiagonal ``J`` with zero column sums and ``T`` the partial-sum matrix,
+    ``T J T^-1`` is tridiagonal with row ``i`` ``(lo_i, -(lo_i + up_i), up_i)`` (``lo_i =
+    J[i+1, i]``, ``up_i = J[i, i+1]``) and a zero last row: ``w_N = sum(y)`` changes by a
+    rate that does not depend on ``y``. Solving for ``T k`` with the right-hand side ``T b``
+    gives the same stage increments ``k``, but the one of ``sum(y)`` comes from the exact last
+    row ``(T k)_N / (h gamma) = sum(b)``. In ``y`` itself, ``1 / (h gamma)`` is lost to
+    rounding against ``|J|`` on long stiff steps (``h |J|`` up to 1e12 in a hold through
+    tubes of tiny resistance), and with it the conservation of ``sum(y)``, to a relative
+    ``eps h |J|`` per step. Returns (sub-, main, super-diagonal); ``n >= 2``. The numba
+    kernel (:mod:`ogdenfit._ode_jit`) builds the same matrix.
+    """
+    n = lo.size + 1
+    dd = np.empty(n)
+    dd[:-1] = inv_hg + (lo + up)
+    dd[-1] = inv_hg
+    dl = np.zeros(n - 1)
+    dl[:-1] = -lo[1:]
+    return dl, dd, -up
 
 
 def dense_eval(y0: Array, y1: Array, h1: Array, h2: Array, theta: Array | float) -> Array:

@@ -50,10 +50,13 @@ from ogdenfit._ode import _A, _C, _CT, _D, _GAMMA, _H1, _H2, ILL_CONDITIONED
 # edits in another file: after changing them in _ode.py, touch this file (or delete
 # __pycache__/*.nbi); tests/test_simulate_integrator.py compares the step counts of both
 # kernels and fails on a stale cache. The same holds for constants imported from _ode
-# (ILL_CONDITIONED): numba freezes globals at compile time.
+# (ILL_CONDITIONED; STEP_FLOOR* inside step_too_small): numba freezes globals at compile time.
 _initial_step = njit(cache=True)(_ode.initial_step)
 _reject_factor = njit(cache=True)(_ode.reject_factor)
 _accept_factor = njit(cache=True)(_ode.accept_factor)
+_advance_time = njit(cache=True)(_ode.advance_time)
+_step_too_small = njit(cache=True)(_ode.step_too_small)
+_cap_reference = njit(cache=True)(_ode.cap_reference)
 
 _AM = np.zeros((6, 6))
 _CM = np.zeros((6, 6))
@@ -209,6 +212,34 @@ def _step_cap(kk, gsum, unstable_step):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
+def _scaled_norm(f, y, atol, rtol):  # pragma: no cover - compiled
+    """``||f / (atol + rtol |y|)||``, RMS (as ``_ode._norm`` on the numpy path)."""
+    acc = 0.0
+    for i in range(f.size):
+        v = f[i] / (atol[i] + rtol * abs(y[i]))
+        acc += v * v
+    return math.sqrt(acc / f.size)
+
+
+@njit(cache=True)
+def _sum_form(inv_hg, lo, up, dl, dd, du):  # pragma: no cover - compiled
+    """The stage matrix ``I / (h gamma) - J`` in the partial sums of the volumes.
+
+    The chain's Jacobian has zero column sums (a tube moves volume between neighbours), so
+    the stages are solved for ``T k`` (``T`` the partial-sum matrix) with the right-hand side
+    ``T b``: the same increments, and the total volume conserved to round-off at any step
+    size (see :func:`ogdenfit._ode.sum_form`, which builds the same matrix for the numpy
+    path, and why the volumes themselves lose it on long stiff steps).
+    """
+    n = dd.size
+    for i in range(n - 1):
+        dd[i] = inv_hg + (lo[i] + up[i])
+        du[i] = -up[i]
+        dl[i] = -lo[i + 1] if i < n - 2 else 0.0
+    dd[n - 1] = inv_hg
+
+
+@njit(cache=True)
 def _gttrf(dl0, d0, du0, dl, d, du, fact, piv):  # pragma: no cover - compiled
     """LU factors of a tridiagonal matrix, eliminated exactly as LAPACK dgtsv does.
 
@@ -310,7 +341,10 @@ def rodas4_piece(
     n_rhs = 0
     n_jac = 0
     y = y0.copy()
-    t = t0
+    t = t0  # the time is t + t_lo (see _ode.advance_time); t is the time stamp
+    t_lo = 0.0
+    stamp = t0  # the last recorded time stamp (the caller's node at t0 before any)
+    merged = False  # accepted steps since that node that did not advance the stamp
     span = t1 - t0
     p = np.empty(n)
     f0 = np.empty(n)
@@ -336,11 +370,15 @@ def rodas4_piece(
     up_n = np.empty(m)
     kk_n = np.empty(n)
     aco = np.empty(6)
+    bw = np.empty(n)
+    xw = np.empty(n)
     cco = np.empty(6)
     _rhs_jac(y, q0, C, E, inv_v0, G, gsum, p, f0, lo, di, up, kk)
     n_rhs += 1
     n_jac += 1
     hcap = _step_cap(kk, gsum, unstable_step)
+    cap_ref = math.inf  # the step cap that last set a step below the floor (_ode.STEP_FLOOR)
+    f_scaled = _scaled_norm(f0, y, atol, rtol)  # for the floor test
     h = h0 if h0 > 0 else _initial_step(f0, y, atol, rtol, span)
     h = min(h, max_step, span)
     prev_reject = False
@@ -348,27 +386,28 @@ def rodas4_piece(
     err_acc = 1.0
     tries = 0
     status = STATUS_DONE
-    while t < t1:
+    while (t1 - t) - t_lo > 0.0:  # t + t_lo < t1 (t may round to t1 before the end)
         if tries >= max_steps:
             status = STATUS_BUDGET
             break
         h = min(h, max_step, hcap)
         last = False
-        if t + 1.01 * h >= t1:
-            h = t1 - t
+        if 1.01 * h >= (t1 - t) - t_lo:
+            h = (t1 - t) - t_lo
             last = True
-        if h <= 1e-13 * max(abs(t), span):
+        # steps below the ulp of t are fine when they move the state or follow the cap (_ode)
+        cap_ref = _cap_reference(h, hcap, t, span, cap_ref)
+        if _step_too_small(h, t, span, prev_reject, cap_ref, f_scaled):
             status = STATUS_UNDERFLOW
             break
         tries += 1
+        tau = (t - t0) + t_lo  # time since the start of the piece
         inv_hg = 1.0 / (h * gamma)
         dmax = 0.0
         for i in range(n):
-            dd[i] = inv_hg - di[i]
             dmax = max(dmax, abs(di[i]))
-        for i in range(n - 1):
-            dl[i] = -lo[i]
-            du[i] = -up[i]
+        # the stage matrix in the partial sums of the volumes (see _sum_form)
+        _sum_form(inv_hg, lo, up, dl, dd, du)
         # numerically singular stage matrix (see _ode.ILL_CONDITIONED), or singular: a
         # rejected step, not an error (the matrix tends to I / (h gamma) as h shrinks)
         singular = inv_hg < ILL_CONDITIONED * dmax
@@ -413,7 +452,7 @@ def rodas4_piece(
                     ok = False
                     break
                 # tube balance f(t + c_s h, y_s) and the stage's right-hand side
-                q_in = q0 + slope * (t + CT[s] * h - t0)
+                q_in = q0 + slope * (tau + CT[s] * h)
                 for i in range(n):
                     q_out = (p[i] - p[i + 1]) * G[i] if i < n - 1 else 0.0
                     acc = q_in - q_out
@@ -423,11 +462,17 @@ def rodas4_piece(
                     b[i] = acc
             if slope != 0.0 and DV[s] != 0.0:
                 b[0] += h * DV[s] * slope
-            ks = K[s]
-            _gttrs(wl, wd, wu, fact, piv, b, ks)
+            acc = 0.0
+            for i in range(n):
+                acc += b[i]
+                bw[i] = acc
+            _gttrs(wl, wd, wu, fact, piv, bw, xw)
+            K[s, 0] = xw[0]
+            for i in range(1, n):
+                K[s, i] = xw[i] - xw[i - 1]
             if s == 4:
                 for i in range(n):
-                    yemb[i] += ks[i]
+                    yemb[i] += K[4, i]
         err = 0.0
         if ok:
             for i in range(n):
@@ -455,10 +500,12 @@ def rodas4_piece(
             h *= _reject_factor(err, prev_reject)
             prev_reject = True
             continue
-        t_new = t1 if last else t + h
-        fine = _rhs_jac(
-            ynew, q0 + slope * (t_new - t0), C, E, inv_v0, G, gsum, p, f_n, lo_n, di_n, up_n, kk_n
-        )
+        if last:
+            t_new, lo_new = t1, 0.0
+        else:
+            t_new, lo_new = _advance_time(t, t_lo, h)
+        q_new = q0 + slope * ((t_new - t0) + lo_new)
+        fine = _rhs_jac(ynew, q_new, C, E, inv_v0, G, gsum, p, f_n, lo_n, di_n, up_n, kk_n)
         n_rhs += 1
         n_jac += 1
         if not fine:
@@ -467,7 +514,7 @@ def rodas4_piece(
             h *= 0.25
             prev_reject = True
             continue
-        if count == cap:
+        if t_new > stamp and count == cap:
             cap2 = 2 * cap
             ts2 = np.empty(cap2)
             ys2 = np.empty((cap2, n))
@@ -478,18 +525,26 @@ def rodas4_piece(
             h12[:cap] = h1s
             h22[:cap] = h2s
             ts, ys, h1s, h2s, cap = ts2, ys2, h12, h22, cap2
-        ts[count] = t_new
-        for i in range(n):
-            ys[count, i] = ynew[i]
-            a1 = 0.0
-            a2 = 0.0
-            for j in range(5):
-                a1 += H1[j] * K[j, i]
-                a2 += H2[j] * K[j, i]
-            h1s[count, i] = a1
-            h2s[count, i] = a2
-        count += 1
+        if t_new > stamp:
+            # a new node; after merged steps its dense output is the chord (see _ode)
+            ts[count] = t_new
+            for i in range(n):
+                ys[count, i] = ynew[i]
+                a1 = 0.0
+                a2 = 0.0
+                if not merged:
+                    for j in range(5):
+                        a1 += H1[j] * K[j, i]
+                        a2 += H2[j] * K[j, i]
+                h1s[count, i] = a1
+                h2s[count, i] = a2
+            count += 1
+            stamp = t_new
+            merged = False
+        else:
+            merged = True  # the step ended within the ulp of the last node's stamp
         t = t_new
+        t_lo = lo_new
         # the new state and its f, J become the current ones (buffers swapped, not copied)
         y, ynew = ynew, y
         f0, f_n = f_n, f0
@@ -498,6 +553,7 @@ def rodas4_piece(
         lo, lo_n = lo_n, lo
         up, up_n = up_n, up
         hcap = _step_cap(kk, gsum, unstable_step)
+        f_scaled = _scaled_norm(f0, y, atol, rtol)
         fac = _accept_factor(err, h, h_acc, err_acc, prev_reject)
         prev_reject = False
         h_acc = h
@@ -508,6 +564,16 @@ def rodas4_piece(
             if y[i] < vmin[i]:
                 stop = True
         if stop:
+            if merged:
+                # the stopping state must be a node: it replaces the last node of this call
+                # (the chord from the one before), or one ulp later when there is none
+                if count == 0:
+                    ts[0] = np.nextafter(stamp, np.inf)
+                    count = 1
+                for i in range(n):
+                    ys[count - 1, i] = y[i]
+                    h1s[count - 1, i] = 0.0
+                    h2s[count - 1, i] = 0.0
             status = STATUS_STOPPED
             break
     counters = np.array([n_rej, n_dom, n_rhs, n_jac, tries])
