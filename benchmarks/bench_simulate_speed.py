@@ -9,14 +9,23 @@ work-precision harness).
 2. Cost against N (2 ... 200) on the slow paper protocol family and per step.
 3. The compiled kernel's first call: in a fresh process with an empty numba cache (it
    compiles), then in a second fresh process (``cache=True``: it loads the cached code).
+4. Per-step cost of the compiled kernel on the ``_cases`` paper-protocol family (N = 2, 20,
+   50, 200; ``tr.solver.wall_time``, the integration alone): ns per chamber per step,
+   medians of repeats. With ``--baseline FILE`` (a copy of an older ``_ode_jit.py``, e.g.
+   ``git show REV:src/ogdenfit/_ode_jit.py > /tmp/old_ode_jit.py``) both kernels run
+   interleaved in the same process and the ratio old/new is printed.
+5. Tubes of tiny resistance (1e-6 .. 1e-12 x the paper's) on the N = 2 paper protocol:
+   completes?, state sequence, volume invariant, integration time, nodes and steps merged
+   below the ulp of t.
 
-Run: ``python benchmarks/bench_simulate_speed.py`` (about a minute on 2 cores; ``--part 3``
-runs only the first-call measurement).
+Run: ``python benchmarks/bench_simulate_speed.py`` (parts 1-3, about a minute on 2 cores;
+``--part 4`` takes ~40 s, ~1 min with a baseline; ``--part 5`` a few seconds).
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import os
 import statistics
 import subprocess
@@ -142,11 +151,82 @@ def part3() -> None:
             )
 
 
+def _load_kernel(path: str):
+    spec = importlib.util.spec_from_file_location("baseline_ode_jit", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def part4(baseline: str | None) -> None:
+    from ogdenfit import _ode_jit
+
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    from _cases import make_case
+
+    kernels = {"new": _ode_jit.run_piece}
+    if baseline:
+        kernels = {"old": _load_kernel(baseline).run_piece, **kernels}
+    print("\nper-step cost of the compiled kernel, paper protocol family (integration time)")
+    try:
+        for name, reps in (("N2-mild", 21), ("N20-mild", 7), ("N50-mild", 5), ("N200-mild", 1)):
+            c = make_case(name, n_grid=11)
+            walls: dict[str, list[float]] = {k: [] for k in kernels}
+            steps = {}
+            for fn in kernels.values():  # warm-up (compiles an uncached baseline)
+                _ode_jit.run_piece = fn
+                of.simulate(c.chain, c.protocol, min_stretch=0.5)
+            for _ in range(reps):
+                for k, fn in kernels.items():  # interleaved: the same machine load for both
+                    _ode_jit.run_piece = fn
+                    tr = of.simulate(c.chain, c.protocol, min_stretch=0.5)
+                    walls[k].append(tr.solver.wall_time)
+                    steps[k] = tr.solver.n_steps
+            med = {k: statistics.median(v) for k, v in walls.items()}
+            cells = [
+                f"{k} {med[k] * 1e3:9.2f} ms {steps[k]:6d} steps "
+                f"{med[k] / steps[k] / c.n * 1e9:6.0f} ns/chamber/step"
+                for k in kernels
+            ]
+            ratio = f"  old/new {med['old'] / med['new']:.2f}" if baseline else ""
+            print(f"  {name:10s} ({reps:2d} repeats) " + " | ".join(cells) + ratio)
+    finally:
+        _ode_jit.run_piece = kernels["new"]
+
+
+def part5() -> None:
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    from _cases import chain_for, paper_protocol
+
+    from ogdenfit._ode import IntegrationError
+
+    print("\nN = 2 paper protocol through tubes of tiny resistance (rodas4 numba, default tol)")
+    of.simulate(chain(2), of.Protocol.steps([(1e-8, 1e3)]))  # load the compiled kernel
+    for factor in (1.0, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-12):
+        tiny = chain_for(2, "mild", radius=1.5e-3 * factor**-0.25)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                tr = of.simulate(tiny, paper_protocol(tiny))
+            except IntegrationError as err:
+                print(f"  R x {factor:7.0e}: FAILED ({err.solver_message} at t = {err.t:.6g} s)")
+                continue
+        s = tr.solver
+        merged = s.n_jac - len(tr.pieces) - s.n_steps
+        print(
+            f"  R x {factor:7.0e}: {' '.join(tr.states()):26s} invariant {tr.volume_error:8.1e}"
+            f"  {s.wall_time * 1e3:7.1f} ms  {s.n_steps:6d} nodes  {merged:5d} merged"
+            f"  rtol {tr.tolerance.rtol:.2g}  {len(caught)} warning(s)"
+        )
+
+
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--part", type=int, choices=(1, 2, 3), help="run only this part")
+    parser.add_argument("--part", type=int, choices=(1, 2, 3, 4, 5), help="run only this part")
+    parser.add_argument("--baseline", help="part 4: an older _ode_jit.py to compare against")
     args = parser.parse_args()
     warnings.simplefilter("ignore", RuntimeWarning)
-    for k, fn in ((1, part1), (2, part2), (3, part3)):
-        if args.part in (None, k):
+    parts = ((1, part1), (2, part2), (3, part3), (4, lambda: part4(args.baseline)), (5, part5))
+    for k, fn in parts:
+        if args.part == k or (args.part is None and k <= 3):
             fn()
