@@ -152,3 +152,22 @@ def test_out_of_domain_sample_raises_with_its_time():
     lam_a, lam_b = _thresholds(chain)
     with pytest.raises(sim.IntegrationError, match="left the physical domain at t = "):
         sim._events_compiled(tr._ode, bad, tr.t_end, lam_a, lam_b, 1e-6)
+
+
+def test_floor_stop_on_a_long_chain_is_the_first_crossing_of_the_floor():
+    # 30 chambers, inflated evenly then deflated fast: many chambers end below the detection
+    # slack in the same step; the stop is the earliest crossing of the floor itself
+    n = 30
+    chain = of.Chain.uniform(CH, n, of.Tube(0.4, 1.5e-2), GLY)
+    floor = 1.1
+    v_in = n * CH.volume0 * (1.2**3 - floor**3)
+    proto = of.Protocol.steps([(1e-8, v_in / 1e-8), (0.0, 1e3), (-1e-7, 2 * v_in / 1e-7)])
+    with pytest.warns(RuntimeWarning, match="reached min_stretch"):
+        tr = of.simulate(chain, proto, min_stretch=floor, initial_stretch=floor)
+    stop = tr.stopped
+    assert stop is not None
+    v_floor = CH.volume0 * floor**3 * (1.0 - sim.FLOOR_SLACK)
+    v_stop = tr._dense(np.array([stop.time]))[0]
+    assert v_stop[stop.chamber - 1] == pytest.approx(v_floor, rel=1e-9)
+    lam = tr.frame[[f"stretch_{i + 1}" for i in range(n)]].to_numpy()
+    assert lam.min() >= floor * (1.0 - 1e-9)

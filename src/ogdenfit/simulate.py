@@ -838,15 +838,23 @@ def _rodas_failure(ode: ChainODE, piece: Piece, t: float, y: Array, why: str) ->
 def _locate_floor(dense: _RodasDense, vmin: Array, v_detect: Array) -> tuple[float, int]:
     """Time and chamber of the last fall below ``vmin`` of the chambers that ended below
     ``v_detect`` (the earliest of them): the floor's crossing, not the detection's."""
+    from scipy.optimize import brentq
+
     best_t, best_j = math.inf, -1
     for j in np.nonzero(dense.y[-1] < v_detect)[0]:
         above = np.nonzero(dense.y[:, j] >= vmin[j])[0]
         if above.size == 0:
             tj = float(dense.t[0])
         else:
-            i = int(above[-1])  # y[i] >= vmin > y[i + 1]
-            tj, _ = _locate_stop(
-                dense, dense.t[i], dense.t[i + 1], vmin, dense.y[i], dense.y[i + 1]
+            i = int(above[-1])  # y[i] >= vmin > y[i + 1]: this chamber's own crossing
+            ta, tb = float(dense.t[i]), float(dense.t[i + 1])
+            tj = float(
+                brentq(
+                    lambda t, j=int(j): dense.scalar(t, j) - vmin[j],
+                    ta,
+                    tb,
+                    xtol=1e-12 * max(1.0, tb),
+                )
             )
         if tj < best_t:
             best_t, best_j = tj, int(j)
