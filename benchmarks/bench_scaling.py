@@ -29,7 +29,6 @@ import math
 import os
 import statistics
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -40,6 +39,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _cases import chain_for, paper_protocol  # noqa: E402
 
 import ogdenfit as of  # noqa: E402
+from ogdenfit._format import write_text_atomic  # noqa: E402
 from ogdenfit.chain import Protocol  # noqa: E402
 
 logger = logging.getLogger("bench_scaling")
@@ -142,13 +142,6 @@ def markdown(rows: list[dict], header: str) -> str:
     return "\n".join(md) + "\n"
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--ns", default="2,5,10,20,50,100,200")
@@ -184,10 +177,10 @@ def main(argv: list[str] | None = None) -> int:
         f"checks. min_stretch = 0.5 (long chains reach lam = 1 during the deflation)."
     )
     out = Path(args.out)
-    _write_atomic(out.with_suffix(".md"), markdown(rows, header))
+    write_text_atomic(out.with_suffix(".md"), markdown(rows, header))
     keys = list(rows[0])
     csv = [",".join(keys)] + [",".join(str(r[k]) for k in keys) for r in rows]
-    _write_atomic(out.with_suffix(".csv"), "\n".join(csv) + "\n")
+    write_text_atomic(out.with_suffix(".csv"), "\n".join(csv) + "\n")
     print(markdown(rows, header))
     return 0
 
