@@ -201,7 +201,11 @@ def default_tolerance(
         if raw > RTOL_MAX:
             clip = f", clipped to {RTOL_MAX:g}"
         elif raw < RTOL_MIN:
-            clip = f", clipped to {RTOL_MIN:g}"
+            clip = (
+                f", clipped to {RTOL_MIN:g} (so the lag is not resolved with the usual margin "
+                f"and the sequence is not guaranteed: see the plausibility check, or pass "
+                f"rtol down to ~1e-12)"
+            )
         reason = (
             f"smallest quasi-static lag q*R*(N-i)/N = {lag:.4g} Pa against peak pressure "
             f"p_A = {p_ref:.4g} Pa (ratio {ratio:.3g}); rtol = {LAG_FRACTION:g} * ratio = "
