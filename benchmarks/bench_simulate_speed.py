@@ -75,14 +75,15 @@ def part1() -> None:
         ("LSODA banded J, rtol 1e-6", {"method": "LSODA", "rtol": 1e-6}, 3),
         ("RK45 no J, rtol 1e-3", {"method": "RK45", "rtol": 1e-3, "jacobian": False}, 2),
     ]
+    c2 = chain(2)  # built once: the Chain's limit points are set-up, not simulation
     for pname, proto in protos.items():
-        ref = of.simulate(chain(2), proto, method="Radau", rtol=1e-12)
+        ref = of.simulate(c2, proto, method="Radau", rtol=1e-12)
         t = np.linspace(0, ref.t_end * 0.999, 2000)
         print(f"\n{pname}: reference Radau rtol 1e-12, states {' '.join(ref.states())}")
         base = None
         rows = []
         for label, kw, rep in runs:
-            wall, tr = timed(lambda kw=kw, p=proto: of.simulate(chain(2), p, **kw), rep)
+            wall, tr = timed(lambda kw=kw, p=proto: of.simulate(c2, p, **kw), rep)
             err = grid_error(tr, ref, t)
             rows.append((label, wall, err, tr.states() == ref.states(), tr.solver.n_steps, tr))
             if label.startswith("RK45"):
