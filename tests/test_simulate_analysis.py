@@ -171,3 +171,17 @@ def test_floor_stop_on_a_long_chain_is_the_first_crossing_of_the_floor():
     assert v_stop[stop.chamber - 1] == pytest.approx(v_floor, rel=1e-9)
     lam = tr.frame[[f"stretch_{i + 1}" for i in range(n)]].to_numpy()
     assert lam.min() >= floor * (1.0 - 1e-9)
+
+
+def test_compiled_dense_output_equals_the_numpy_polynomial():
+    chain = of.Chain.uniform(CH, 3, TUBE, GLY)
+    tr = of.simulate(chain, of.Protocol.steps([(1e-8, 1.5e5), (0.0, 1e4)]))
+    d = tr._dense
+    rng = np.random.default_rng(3)
+    times = np.concatenate([rng.uniform(-10.0, tr.t_end + 10.0, 500), d.t[::7]])
+    k = np.clip(np.searchsorted(d.t, times, side="right") - 1, 0, d.t.size - 2)
+    th = ((times - d.t[k]) / (d.t[k + 1] - d.t[k]))[:, None]
+    want = (1 - th) * d.y[k] + th * d.y[k + 1] + th * (1 - th) * (d.h1[k] + th * d.h2[k])
+    np.testing.assert_allclose(aj.dense_at(d.t, d.y, d.h1, d.h2, times), want, rtol=1e-14)
+    np.testing.assert_allclose(d(times), want, rtol=1e-14)  # the path simulate uses
+    np.testing.assert_array_equal(d(d.t[::7]), d.y[::7])  # nodes exactly

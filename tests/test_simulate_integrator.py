@@ -170,8 +170,8 @@ def test_compiled_kernel_failure_raises_with_time_state_and_message(monkeypatch)
 
     real = _ode_jit.run_piece
 
-    def tiny_budget(*args):  # the 8th argument is the step budget
-        return real(*args[:7], 20, *args[8:])
+    def tiny_budget(*args, **kwargs):  # the 8th argument is the step budget
+        return real(*args[:7], 20, *args[8:], **kwargs)
 
     monkeypatch.setattr(_ode_jit, "run_piece", tiny_budget)
     chain = paper_chain(2)

@@ -294,3 +294,29 @@ def stability_samples(t, y, h1, h2, t_end, C, E, inv_v0):  # pragma: no cover - 
                 bad = c
             c += 1
     return ts, ss, bad
+
+
+@njit(cache=True)
+def dense_at(t, y, h1, h2, times):  # pragma: no cover - compiled
+    """The dense solution at ``times`` (any order), shape (len(times), N).
+
+    The step containing each time is found by bisection, as ``np.searchsorted(t, time,
+    side="right") - 1`` clipped to the steps (times outside extrapolate the first or last
+    step's polynomial, as the numpy path does).
+    """
+    n = y.shape[1]
+    m = times.size
+    out = np.empty((m, n))
+    ns = t.size - 1
+    for r in range(m):
+        x = times[r]
+        if ns == 0:
+            for i in range(n):
+                out[r, i] = y[0, i]
+            continue
+        k = np.searchsorted(t, x, side="right") - 1
+        k = min(max(k, 0), ns - 1)
+        th = (x - t[k]) / (t[k + 1] - t[k])
+        for i in range(n):
+            out[r, i] = _dense(y[k, i], y[k + 1, i], h1[k, i], h2[k, i], th)
+    return out

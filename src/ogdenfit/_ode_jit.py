@@ -591,14 +591,29 @@ def rodas4_piece(
 
 
 def run_piece(
-    t0, t1, y0, rtol, atol, h0, max_step, max_steps, kern, q0, slope, vmin, vmax, unstable_step
+    t0,
+    t1,
+    y0,
+    rtol,
+    atol,
+    h0,
+    max_step,
+    max_steps,
+    kern,
+    q0,
+    slope,
+    vmin,
+    vmax,
+    unstable_step,
+    paired=False,
 ):
     """Call the compiled kernel with the module's RODAS4 coefficient tables.
 
     ``kern = (C, E, inv_v0, G, gsum)``: the power sum ``p_i = sum_k C[k, i] lam_i**E[k, i]``
-    (put in :func:`pair_form`), ``1 / V0``, the tube conductances and their sums per chamber.
+    (put in :func:`pair_form` here, unless ``paired``: already in that form, e.g. once for
+    all the pieces of a protocol), ``1 / V0``, the tube conductances and their sums per chamber.
     """
-    C, E = pair_form(kern[0], kern[1])
+    C, E = (kern[0], kern[1]) if paired else pair_form(kern[0], kern[1])
     return rodas4_piece(
         float(t0),
         float(t1),

@@ -297,6 +297,10 @@ class _RodasDense:
         ns = self.t.size - 1
         if ns == 0:
             return np.repeat(self.y[:1], t.size, axis=0)
+        if t.size > 16 and _compiled_analysis():  # the same polynomial, compiled
+            from ogdenfit import _analysis_jit
+
+            return _analysis_jit.dense_at(self.t, self.y, self.h1, self.h2, np.ravel(t))
         idx = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, ns - 1)
         dt = self.t[idx + 1] - self.t[idx]
         th = ((t - self.t[idx]) / dt)[:, None]
@@ -881,7 +885,8 @@ def _run_rodas(
     if use_jit:
         from ogdenfit import _ode_jit
 
-        kern = (ode.kernel._C1, ode.kernel._E1, ode._inv_v0, ode.conductances, ode._gsum)
+        c_pair, e_pair = _ode_jit.pair_form(ode.kernel._C1, ode.kernel._E1)  # once per run
+        kern = (c_pair, e_pair, ode._inv_v0, ode.conductances, ode._gsum)
         ts, ys, h1s, h2s = [np.array([0.0])], [v0[None, :].copy()], [], []
         y = v0.copy()
         h = 0.0
@@ -902,6 +907,7 @@ def _run_rodas(
                 v_detect,
                 ode.volume_max,
                 UNSTABLE_STEP,
+                paired=True,
             )
             t_s, y_s, a1, a2, status, h, t_reached, y_reached, cnt = out
             counters += cnt
