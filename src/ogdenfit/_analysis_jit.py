@@ -30,18 +30,7 @@ import math
 
 import numpy as np
 
-try:  # pragma: no cover - exercised when numba is installed
-    from numba import njit
-
-    AVAILABLE = True
-except ImportError:  # pragma: no cover
-    AVAILABLE = False
-
-    def njit(*args, **kwargs):  # type: ignore[no-redef]
-        def wrap(f):
-            return f
-
-        return wrap if not args or not callable(args[0]) else args[0]
+from ogdenfit._ode_jit import AVAILABLE, njit  # noqa: F401 (re-exported: the same optional numba)
 
 
 @njit(cache=True)
@@ -213,15 +202,14 @@ def _n_samples(t, t_end):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def fine_samples(t, y, h1, h2, t_end):  # pragma: no cover - compiled
-    """Sample times (M,) and volumes (M, N): nodes, midpoints and ``t_end`` (see module)."""
-    n = y.shape[1]
+def _samples(t, t_end):  # pragma: no cover - compiled
+    """Every sample as (step, fraction of it, time): t[0], then each step's midpoint and end
+    (cut at ``t_end``), in time order."""
     total = _n_samples(t, t_end)
+    ks = np.zeros(total, dtype=np.int64)
+    ths = np.zeros(total)
     ts = np.empty(total)
-    ys = np.empty((total, n))
     ts[0] = t[0]
-    for i in range(n):
-        ys[0, i] = y[0, i]
     th = np.empty(3)
     c = 1
     for k in range(t.size - 1):
@@ -229,10 +217,27 @@ def fine_samples(t, y, h1, h2, t_end):  # pragma: no cover - compiled
         if m == 0:
             break
         for s in range(1, m):
+            ks[c] = k
+            ths[c] = th[s]
             ts[c] = _sample_time(t, k, th[s], t_end)
-            for i in range(n):
-                ys[c, i] = _dense(y[k, i], y[k + 1, i], h1[k, i], h2[k, i], th[s])
             c += 1
+    return ks, ths, ts
+
+
+@njit(cache=True)
+def _fill(y, h1, h2, k, th, out):  # pragma: no cover - compiled
+    """The volumes at fraction ``th`` of step ``k`` into ``out`` (the node itself at 0)."""
+    for i in range(y.shape[1]):
+        out[i] = y[k, i] if th == 0.0 else _dense(y[k, i], y[k + 1, i], h1[k, i], h2[k, i], th)
+
+
+@njit(cache=True)
+def fine_samples(t, y, h1, h2, t_end):  # pragma: no cover - compiled
+    """Sample times (M,) and volumes (M, N): nodes, midpoints and ``t_end`` (see module)."""
+    ks, ths, ts = _samples(t, t_end)
+    ys = np.empty((ts.size, y.shape[1]))
+    for r in range(ts.size):
+        _fill(y, h1, h2, ks[r], ths[r], ys[r])
     return ts, ys
 
 
@@ -269,30 +274,15 @@ def _indicator(y, C, E, inv_v0):  # pragma: no cover - compiled
 def stability_samples(t, y, h1, h2, t_end, C, E, inv_v0):  # pragma: no cover - compiled
     """Sample times (M,), the stability indicator at each, and the index of the first sample
     outside the physical domain (non-finite or non-positive volume; -1 when none)."""
-    n = y.shape[1]
-    total = _n_samples(t, t_end)
-    ts = np.empty(total)
-    ss = np.empty(total)
-    buf = np.empty(n)
+    ks, ths, ts = _samples(t, t_end)
+    ss = np.empty(ts.size)
+    buf = np.empty(y.shape[1])
     bad = -1
-    ts[0] = t[0]
-    ss[0] = _indicator(y[0], C, E, inv_v0)
-    if math.isnan(ss[0]):
-        bad = 0
-    th = np.empty(3)
-    c = 1
-    for k in range(t.size - 1):
-        m = _step_thetas(t, k, t_end, th)
-        if m == 0:
-            break
-        for s in range(1, m):
-            ts[c] = _sample_time(t, k, th[s], t_end)
-            for i in range(n):
-                buf[i] = _dense(y[k, i], y[k + 1, i], h1[k, i], h2[k, i], th[s])
-            ss[c] = _indicator(buf, C, E, inv_v0)
-            if bad < 0 and math.isnan(ss[c]):
-                bad = c
-            c += 1
+    for r in range(ts.size):
+        _fill(y, h1, h2, ks[r], ths[r], buf)
+        ss[r] = _indicator(buf, C, E, inv_v0)
+        if bad < 0 and math.isnan(ss[r]):
+            bad = r
     return ts, ss, bad
 
 
