@@ -97,8 +97,9 @@ def test_compiled_events_match_numpy(name, recwarn):
     np.testing.assert_allclose(s_c, s_n, rtol=1e-9, atol=1e-12)
     np.testing.assert_array_equal(lam_c, lam_n)
     assert len(c_c) == len(c_n) > 0
-    # the numpy path lists lam_a crossings, then lam_b ones; the labelling sorts them by time
+    # both list the lam_a crossings, then the lam_b ones; the labelling sorts them by time
     c_n = sorted(c_n, key=lambda c: (c.t, c.chamber))
+    c_c = sorted(c_c, key=lambda c: (c.t, c.chamber))
     for a, b in zip(c_c, c_n, strict=True):
         assert (a.chamber, a.threshold, a.direction) == (b.chamber, b.threshold, b.direction)
         assert abs(a.t - b.t) <= 4 * xtol

@@ -102,7 +102,7 @@ def _root(y0, y1, a1, a2, target, tha, thb, ga, gb, tol):  # pragma: no cover - 
         else:
             slow = 0
             width = thb - tha
-    # the end with the smaller residual (the linear estimate when the bracket is tiny)
+    # the secant estimate inside the final bracket (narrower than tol, or 400 iterations)
     return (tha * gb - thb * ga) / (gb - ga) if gb != ga else 0.5 * (tha + thb)
 
 

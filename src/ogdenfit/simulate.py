@@ -1147,12 +1147,7 @@ def _analyse(
         t_fine, s_fine, lam_first, crossings = _events_numpy(
             ode, dense, t_end, lam_a, lam_b, xtol, lam_scalar
         )
-    n_keep = int(np.searchsorted(dense.t, t_end, side="right"))
-    t_nodes = dense.t[:n_keep]
-    y_nodes = dense.y[:n_keep]
-    if t_nodes[-1] < t_end:
-        t_nodes = np.append(t_nodes, t_end)
-        y_nodes = np.vstack([y_nodes, dense(np.array([t_end]))])
+    t_nodes, y_nodes = _nodes_until(dense, t_end)
 
     s_cross = locate_crossings(t_fine, s_fine[:, None], None, "stability", xtol)
     unstable = episodes(0.0, t_end, bool(s_fine[0] < 0), s_cross)
@@ -1211,6 +1206,17 @@ def _compiled_analysis() -> bool:
     return bool(_analysis_jit.AVAILABLE)
 
 
+def _nodes_until(dense: Any, t_end: float) -> tuple[Array, Array]:
+    """Step nodes up to ``t_end`` (views) and ``t_end`` itself when it falls inside a step."""
+    n_keep = int(np.searchsorted(dense.t, t_end, side="right"))
+    t_nodes = dense.t[:n_keep]
+    y_nodes = dense.y[:n_keep]
+    if t_nodes[-1] < t_end:
+        t_nodes = np.append(t_nodes, t_end)
+        y_nodes = np.vstack([y_nodes, dense(np.array([t_end]))])
+    return t_nodes, y_nodes
+
+
 def _domain_error(t: float, y: Array) -> IntegrationError:
     return IntegrationError(
         f"the dense solution left the physical domain at t = {t:.9g} s",
@@ -1218,6 +1224,14 @@ def _domain_error(t: float, y: Array) -> IntegrationError:
         y,
         "non-finite or non-positive interpolated volume",
     )
+
+
+def _check_domain(t_fine: Array, y_fine: Array) -> None:
+    """Raise at the first sample with a non-finite or non-positive volume."""
+    bad = ~np.isfinite(y_fine) | (y_fine <= 0)
+    if np.any(bad):
+        i = int(np.argmax(bad.any(axis=1)))
+        raise _domain_error(t_fine[i], y_fine[i])
 
 
 def _events_numpy(
@@ -1231,21 +1245,14 @@ def _events_numpy(
 ) -> tuple[Array, Array, Array, list[Crossing]]:
     """Fine samples (nodes + step midpoints up to ``t_end``), the stability indicator on
     them, the stretches at t = 0 and the threshold crossings, with numpy and ``brentq``."""
-    keep = dense.t <= t_end
-    t_nodes = dense.t[keep]
-    y_nodes = dense.y[keep]
-    if t_nodes[-1] < t_end:
-        t_nodes = np.append(t_nodes, t_end)
-        y_nodes = np.vstack([y_nodes, dense(np.array([t_end]))])
+    t_nodes, y_nodes = _nodes_until(dense, t_end)
     tm, ym = dense.midpoints()
     mkeep = tm < t_end
     t_fine = np.concatenate([t_nodes, tm[mkeep]])
     y_fine = np.concatenate([y_nodes, ym[mkeep]])
     order = np.argsort(t_fine, kind="stable")
     t_fine, y_fine = t_fine[order], y_fine[order]
-    if np.any(~np.isfinite(y_fine) | (y_fine <= 0)):
-        i = int(np.argmax((~np.isfinite(y_fine) | (y_fine <= 0)).any(axis=1)))
-        raise _domain_error(t_fine[i], y_fine[i])
+    _check_domain(t_fine, y_fine)
     lam_fine = ode.stretch(y_fine)
     s_fine = _stability_on_samples(ode, lam_fine, y_fine)
     crossings: list[Crossing] = []
@@ -1285,19 +1292,17 @@ def _events_compiled(
             raise _domain_error(t_fine[bad], dense(np.array([t_fine[bad]]))[0])
     else:
         t_fine, y_fine = aj.fine_samples(t, y, h1, h2, float(t_end))
-        if np.any(~np.isfinite(y_fine) | (y_fine <= 0)):
-            i = int(np.argmax((~np.isfinite(y_fine) | (y_fine <= 0)).any(axis=1)))
-            raise _domain_error(t_fine[i], y_fine[i])
+        _check_domain(t_fine, y_fine)
         s_fine = _stability_on_samples(ode, ode.stretch(y_fine), y_fine)
-    v0 = ode.volume0
-    found: list[tuple[float, int, str, int]] = []
+    crossings: list[Crossing] = []  # in the order found; label_transitions sorts them by time
     for name, th in (("lam_a", lam_a), ("lam_b", lam_b)):
         if not np.any(np.isfinite(th)):
             continue
-        tc, ch, dr = aj.threshold_crossings(t, y, h1, h2, float(t_end), v0 * th**3, float(xtol))
-        found += [(float(a), int(b), name, int(c)) for a, b, c in zip(tc, ch, dr, strict=True)]
-    found.sort(key=lambda c: (c[0], c[1]))
-    crossings = [Crossing(a, b, name, c) for a, b, name, c in found]
+        v_th = ode.volume0 * th**3
+        tc, ch, dr = aj.threshold_crossings(t, y, h1, h2, float(t_end), v_th, float(xtol))
+        crossings += [
+            Crossing(float(a), int(b), name, int(c)) for a, b, c in zip(tc, ch, dr, strict=True)
+        ]
     return t_fine, s_fine, ode.stretch(y[0]), crossings
 
 
