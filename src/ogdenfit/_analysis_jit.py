@@ -30,7 +30,8 @@ import math
 
 import numpy as np
 
-from ogdenfit._ode_jit import AVAILABLE, njit  # noqa: F401 (re-exported: the same optional numba)
+# AVAILABLE and njit: the kernel's own optional numba (and fallback), re-exported
+from ogdenfit._ode_jit import AVAILABLE, _power_sum_slope, njit  # noqa: F401
 
 
 @njit(cache=True)
@@ -244,7 +245,8 @@ def fine_samples(t, y, h1, h2, t_end):  # pragma: no cover - compiled
 @njit(cache=True)
 def _indicator(y, C, E, inv_v0):  # pragma: no cover - compiled
     """:func:`ogdenfit._chain_ode.stability_indicator` of ``k_i = dF_i/dV_i`` at volumes y,
-    with ``p_i = sum_k C[k, i] lam_i**E[k, i]``; NaN when a volume is outside the domain."""
+    with ``p_i = sum_k C[k, i] lam_i**E[k, i]`` in :func:`ogdenfit._ode_jit.pair_form` (the
+    integrator's own evaluation); NaN when a volume is outside the domain."""
     n = y.size
     nneg = 0
     sneg = 0.0
@@ -253,11 +255,8 @@ def _indicator(y, C, E, inv_v0):  # pragma: no cover - compiled
         v = y[i]
         if not (math.isfinite(v) and v > 0.0):
             return math.nan
-        log_lam = math.log(v * inv_v0[i]) / 3.0
-        ds = 0.0
-        for q in range(C.shape[0]):
-            ds += C[q, i] * E[q, i] * math.exp(E[q, i] * log_lam)
-        kk = ds / (3.0 * v)
+        _, ds = _power_sum_slope(v * inv_v0[i], C, E, i)
+        kk = ds / (3.0 * v)  # dp/dV, as the integrator's Jacobian has it
         if kk < 0.0:
             nneg += 1
             sneg += -kk

@@ -1285,8 +1285,11 @@ def _events_compiled(
         h1 = h2 = np.zeros((0, y.shape[1]))
     kern = ode.kernel
     if kern.all_power:
+        from ogdenfit._ode_jit import pair_form
+
+        c_pair, e_pair = pair_form(kern._C1, kern._E1)  # the integrator's power sum
         t_fine, s_fine, bad = aj.stability_samples(
-            t, y, h1, h2, float(t_end), kern._C1, kern._E1, ode._inv_v0
+            t, y, h1, h2, float(t_end), c_pair, e_pair, ode._inv_v0
         )
         if bad >= 0:
             raise _domain_error(t_fine[bad], dense(np.array([t_fine[bad]]))[0])
