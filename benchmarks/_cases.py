@@ -28,7 +28,8 @@ from dataclasses import dataclass
 import numpy as np
 
 import ogdenfit as of
-from ogdenfit.chain import Chain, Piece, Protocol
+from ogdenfit.simulation.chain import Chain
+from ogdenfit.simulation.protocol import Piece, Protocol
 
 PAPER_LAW = dict(mu=[0.63e6, 0.0012e6, -0.01e6], alpha=[1.3, 5.0, -2.0])
 R0 = 0.01

@@ -3,7 +3,8 @@
 The compiled solvers of the benchmark (numbalsoda's LSODA, SUNDIALS CVODE through
 scikit-sundae) need the chain's ODE as compiled code. This module rebuilds it from the
 chambers' own parameters, independently of the package's kernels, and checks it against
-:class:`ogdenfit._chain_ode.ChainODE` (the simulator's documented low-level RHS) before use.
+:class:`ogdenfit.simulation.chain_ode.ChainODE` (the simulator's documented low-level RHS)
+before use.
 
 State: chamber volumes ``V_i`` (m^3); ``lam_i = (V_i / V0_i)**(1/3)``;
 ``p_i = sum_k C[k, i] lam_i**E[k, i]`` (Pa) for laws that are power sums of the stretch
@@ -25,8 +26,8 @@ import numpy as np
 from numba import cfunc, njit
 from numba import types as nbt
 
-from ogdenfit.chain import Chain
 from ogdenfit.laws import MooneyRivlin, NeoHookean, Ogden
+from ogdenfit.simulation.chain import Chain
 
 # numbalsoda's right-hand-side signature: f(t, u, du, data)
 LSODA_SIG = nbt.void(
@@ -195,7 +196,7 @@ class NumbaChain:
 
     def _check(self, chain: Chain) -> None:
         """The compiled RHS and Jacobian must match the package's to round-off."""
-        from ogdenfit._chain_ode import ChainODE
+        from ogdenfit.simulation.chain_ode import ChainODE
 
         ode = ChainODE(chain)
         rng = np.random.default_rng(0)

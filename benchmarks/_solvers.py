@@ -69,7 +69,7 @@ class Context:
 
 
 def make_context(case: Case, with_numba: bool = True) -> Context:
-    from ogdenfit._chain_ode import ChainODE
+    from ogdenfit.simulation.chain_ode import ChainODE
 
     nb = None
     if with_numba:
@@ -338,8 +338,8 @@ def run_ogdenfit(
     1.25, so the floor plays no role in the physics here. The default runs keep the default
     floor.
     """
-    from ogdenfit._ode import IntegrationError
-    from ogdenfit.simulate import simulate
+    from ogdenfit.integrate.rodas4 import IntegrationError
+    from ogdenfit.simulation.driver import simulate
 
     out = _empty(ctx)
     raw = Raw(out)

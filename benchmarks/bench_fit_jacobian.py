@@ -31,8 +31,9 @@ import numpy as np
 import scipy
 
 import ogdenfit as of
-from ogdenfit import fitting, fitting_starts
-from ogdenfit.fitting import Problem
+from ogdenfit.fitting import least_squares as fitting
+from ogdenfit.fitting import starts as fitting_starts
+from ogdenfit.fitting.problem import Problem
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "treloar1944.csv"
 

@@ -4,7 +4,7 @@ Treloar (1944), all three modes (56 points), Ogden-3 fitted by least squares (``
 default multi-start), then:
 
 1. **Log-probability throughput**, vectorised vs per walker, in one run: the same
-   :class:`ogdenfit.sampling_target.Target` called once on a batch of walkers (what emcee
+   :class:`ogdenfit.sampling.target.Target` called once on a batch of walkers (what emcee
    does with ``vectorize=True``) against one call per walker (emcee's default interface);
    batches of 18 and 36 walkers (emcee calls it with half the ensemble at a time). Also the
    same ratio for whole emcee runs (``vectorize=True`` vs ``False``, 36 walkers, 300 steps).
@@ -26,8 +26,8 @@ import warnings
 import numpy as np
 
 import ogdenfit as of
-from ogdenfit.sampling import ConvergenceWarning, sample
-from ogdenfit.sampling_target import Target, noise_model
+from ogdenfit.sampling.sampler import ConvergenceWarning, sample
+from ogdenfit.sampling.target import Target, noise_model
 
 
 def _timeit(fn, repeat: int, number: int) -> float:

@@ -39,8 +39,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _cases import chain_for, paper_protocol  # noqa: E402
 
 import ogdenfit as of  # noqa: E402
-from ogdenfit._format import write_text_atomic  # noqa: E402
-from ogdenfit.chain import Protocol  # noqa: E402
+from ogdenfit.core.atomic import write_text_atomic  # noqa: E402
+from ogdenfit.simulation.protocol import Protocol  # noqa: E402
 
 logger = logging.getLogger("bench_scaling")
 REPORTS = Path(__file__).resolve().parents[1] / "reports"

@@ -123,7 +123,7 @@ FIRST_CALL = """
 import time
 t0 = time.perf_counter()
 import ogdenfit as of
-from ogdenfit import _ode_jit
+from ogdenfit.integrate import rodas4_compiled as _ode_jit
 t1 = time.perf_counter()
 ch = of.Chamber(of.laws.get("ogden3"), r0=0.01, d0=3e-4)
 chain = of.Chain([ch, ch], tubes=of.Tube(0.4, 1.5e-3), fluid=of.Fluid(1.2, 1260.0))
@@ -160,7 +160,7 @@ def _load_kernel(path: str):
 
 
 def part4(baseline: str | None) -> None:
-    from ogdenfit import _ode_jit
+    from ogdenfit.integrate import rodas4_compiled as _ode_jit
 
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
     from _cases import make_case
@@ -199,7 +199,7 @@ def part5() -> None:
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
     from _cases import chain_for, paper_protocol
 
-    from ogdenfit._ode import IntegrationError
+    from ogdenfit.integrate.rodas4 import IntegrationError
 
     print("\nN = 2 paper protocol through tubes of tiny resistance (rodas4 numba, default tol)")
     of.simulate(chain(2), of.Protocol.steps([(1e-8, 1e3)]))  # load the compiled kernel

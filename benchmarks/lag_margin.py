@@ -1,8 +1,8 @@
 """How much tolerance does the state sequence really need? The margin of the default rtol rule.
 
-``ogdenfit.simulate`` derives its default relative tolerance from the pressure lag the viscous
-flow builds (``rtol = LAG_FRACTION * lag / p_A``, ``lag = q min_i R_i (N - i) / N``, clipped to
-``[RTOL_MIN, RTOL_MAX]``). This harness measures, case by case:
+``ogdenfit.simulate`` derives its default relative tolerance from the pressure lag the
+viscous flow builds (``rtol = LAG_FRACTION * lag / p_A``, ``lag = q min_i R_i (N - i) / N``,
+clipped to ``[RTOL_MIN, RTOL_MAX]``). This harness measures, case by case:
 
 * the right state sequence: from a reference run (rodas4 at the tighter of 1e-10 and the
   default rule's rtol), checked against a second reference a factor sqrt(10) tighter (looser
@@ -74,8 +74,9 @@ from _cases import (  # noqa: E402
 from _report import write_atomic  # noqa: E402
 
 import ogdenfit as of  # noqa: E402
-from ogdenfit import simulate as sim_mod  # noqa: E402
-from ogdenfit.chain import Chain, Protocol  # noqa: E402
+from ogdenfit.simulation import tolerance as sim_mod  # noqa: E402
+from ogdenfit.simulation.chain import Chain  # noqa: E402
+from ogdenfit.simulation.protocol import Protocol  # noqa: E402
 
 logger = logging.getLogger("lag_margin")
 

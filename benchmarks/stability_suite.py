@@ -1,7 +1,7 @@
 """Stability suite, full version: ogdenfit's default solver on stiff and extreme chains.
 
-Every case runs ``ogdenfit.simulate`` with its defaults (unless the case is about an option,
-e.g. ``on_empty="raise"``) and is judged by physics computed here, independently of the
+Every case runs ``ogdenfit.simulate`` with its defaults (unless the case is about an
+option, e.g. ``on_empty="raise"``) and is judged by physics computed here, independently of the
 simulator's bookkeeping:
 
 * the volume invariant: total volume against the initial volume plus the integral of the
@@ -44,7 +44,8 @@ import numpy as np
 from scipy.optimize import brentq
 
 import ogdenfit as of
-from ogdenfit.simulate import ChamberEmptied, IntegrationError, simulate
+from ogdenfit.integrate.rodas4 import IntegrationError
+from ogdenfit.simulation.driver import ChamberEmptied, simulate
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _report import html, write_atomic  # noqa: E402
@@ -946,7 +947,7 @@ def main(argv: list[str] | None = None) -> int:
     import datetime
     import platform
 
-    from ogdenfit import _ode_jit
+    from ogdenfit.integrate import rodas4_compiled as _ode_jit
 
     meta = {
         "date": datetime.date.today().isoformat(),

@@ -537,7 +537,7 @@ def scaling(
                     continue
                 if key in ("numbalsoda", "CVODE+J") and default_rtol is None:
                     # the default failed: give the others its lag-derived tolerance anyway
-                    from ogdenfit.simulate import default_tolerance
+                    from ogdenfit.simulation.tolerance import default_tolerance
 
                     c = make_case(f"N{n}-{regime}", n_grid=3)
                     default_rtol = default_tolerance(c.chain, c.protocol).rtol
@@ -605,7 +605,7 @@ def slope(ns: list[int], ts: list[float]) -> float:
 
 # ---------------------------------------------------------------------------- profile
 def profile_default(n: int = 2, regime: str = "mild", reps: int = 20) -> str:
-    from ogdenfit.simulate import simulate
+    from ogdenfit.simulation.driver import simulate
 
     case = make_case(f"N{n}-{regime}")
     simulate(case.chain, case.protocol)  # warm

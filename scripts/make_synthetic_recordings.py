@@ -51,7 +51,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from ogdenfit._format import write_text_atomic
+from ogdenfit.core.atomic import write_text_atomic
 
 logger = logging.getLogger("make_synthetic_recordings")
 

@@ -17,32 +17,31 @@ from ogdenfit.laws import Gent, MooneyRivlin, NeoHookean, Ogden, Yeoh
 # public name -> module that defines it (imported lazily on first attribute access)
 _LAZY: dict[str, str] = {
     "laws": "ogdenfit.laws",
-    "datasets": "ogdenfit.datasets",
+    "datasets": "ogdenfit.data.datasets",
     "load_calibration": "ogdenfit.data",
-    "load_calibration_or_dataset": "ogdenfit.fitting_data",
+    "load_calibration_or_dataset": "ogdenfit.data.datasets",
     "load_recording": "ogdenfit.data",
     "CalibrationData": "ogdenfit.data",
     "Recording": "ogdenfit.data",
-    "fit": "ogdenfit.fitting",
-    "compare_laws": "ogdenfit.fitting",
-    "FitResult": "ogdenfit.results",
-    "FittedModel": "ogdenfit.results",
-    "Posterior": "ogdenfit.posterior",
-    "load_posterior": "ogdenfit.posterior",
-    "priors": "ogdenfit.priors",
-    "load_model": "ogdenfit.results",
-    "sample": "ogdenfit.sampling",
-    "Chain": "ogdenfit.chain",
-    "Tube": "ogdenfit.chain",
-    "Fluid": "ogdenfit.chain",
-    "Protocol": "ogdenfit.chain",
-    "simulate": "ogdenfit.simulate",
-    "Trajectory": "ogdenfit.simulate",
-    "compare": "ogdenfit.compare",
+    "fit": "ogdenfit.fitting.least_squares",
+    "compare_laws": "ogdenfit.fitting.least_squares",
+    "FitResult": "ogdenfit.fitting.result",
+    "FittedModel": "ogdenfit.model",
+    "load_model": "ogdenfit.model",
+    "Posterior": "ogdenfit.sampling.posterior",
+    "load_posterior": "ogdenfit.sampling.posterior",
+    "priors": "ogdenfit.sampling.priors",
+    "sample": "ogdenfit.sampling.sampler",
+    "Chain": "ogdenfit.simulation.chain",
+    "Tube": "ogdenfit.simulation.chain",
+    "Fluid": "ogdenfit.simulation.chain",
+    "Protocol": "ogdenfit.simulation.protocol",
+    "simulate": "ogdenfit.simulation.driver",
+    "Trajectory": "ogdenfit.simulation.trajectory",
 }
 
 #: public names that are submodules themselves (all others are attributes of their module)
-_SUBMODULES = frozenset({"laws", "datasets"})
+_SUBMODULES = frozenset({"laws", "datasets", "priors"})
 
 __all__ = [
     "__version__",

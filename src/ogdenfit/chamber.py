@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
-from ogdenfit._validation import as_stretch, finite_scalar, positive_scalar, shown
+from ogdenfit.core.arguments import as_stretch, finite_scalar, positive_scalar, shown
 
 logger = logging.getLogger(__name__)
 

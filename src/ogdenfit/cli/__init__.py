@@ -27,9 +27,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     for name in COMMANDS:
         try:
-            module = importlib.import_module(f"ogdenfit.cli.{name}")
+            module = importlib.import_module(f"ogdenfit.cli.{name}_command")
         except ModuleNotFoundError as exc:
-            if exc.name != f"ogdenfit.cli.{name}":
+            if exc.name != f"ogdenfit.cli.{name}_command":
                 raise
             continue
         module.add_parser(sub)

@@ -270,3 +270,20 @@ def quantity_to_si(value: Any, family: str, name: str) -> float:
     if not np.isfinite(out):
         raise DataError(f"{name} must be finite; got {value!r}")
     return out
+
+
+def as_length(value: Any, name: str) -> float | None:
+    """A length in metres from a number (metres), ``"0.012"`` or a quantity ``"12 mm"``.
+
+    ``None`` stays ``None``. Raises ``ValueError`` naming ``name`` for anything else or a
+    length that is not > 0.
+    """
+    if value is None:
+        return None
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        out = quantity_to_si(value, "length", name)
+    if not out > 0 or not np.isfinite(out):
+        raise ValueError(f"{name} must be a length > 0; got {value!r}")
+    return out

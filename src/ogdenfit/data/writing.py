@@ -10,8 +10,8 @@ from typing import Any
 
 import pandas as pd
 
-from ogdenfit._format import write_text_atomic
 from ogdenfit._version import __version__
+from ogdenfit.core.atomic import write_text_atomic
 from ogdenfit.data.sources import SourceInfo
 from ogdenfit.data.table import META_PREFIX
 

@@ -32,7 +32,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ogdenfit._validation import as_stretch
+from ogdenfit.core.arguments import as_stretch
 
 Array = NDArray[np.float64]
 

@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.optimize import brentq
 
-from ogdenfit._validation import finite_scalar, positive_scalar
+from ogdenfit.core.arguments import finite_scalar, positive_scalar
 from ogdenfit.laws.base import MODES, Array, ParamSpec, mode_exponents, power_sum_derivative
 from ogdenfit.laws.invariant import InvariantLaw
 

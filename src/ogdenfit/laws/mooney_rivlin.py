@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ogdenfit._validation import finite_scalar
+from ogdenfit.core.arguments import finite_scalar
 from ogdenfit.laws.base import Array, ParamSpec
 from ogdenfit.laws.invariant import InvariantLaw
 

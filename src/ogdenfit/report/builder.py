@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+import datetime
 import html.parser
 import logging
 import re
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
-from ogdenfit._format import write_text_atomic
-from ogdenfit.stages.runner import RunResult
+from ogdenfit._version import __version__
+from ogdenfit.core.atomic import write_text_atomic
+from ogdenfit.report.sections import Section
 
 __all__ = [
     "render",
@@ -53,11 +55,22 @@ def _seconds(value: float) -> str:
     return f"{v / 60:.1f} min"
 
 
-def render(run: RunResult) -> str:
+class Run(Protocol):
+    """What a report is rendered from; a :class:`ogdenfit.pipeline.runner.RunResult` is one.
+
+    ``scene`` has the scene's ``title``, ``description`` and provenance fields the templates
+    show; ``sections`` are the stages' sections in run order.
+    """
+
+    scene: Any
+    sections: Sequence[Section]
+    started: datetime.datetime
+    elapsed: float
+
+
+def render(run: Run) -> str:
     """The report of ``run`` as one HTML document (figures embedded, styles inline, no
     scripts, no external URLs)."""
-    import ogdenfit
-
     env = environment()
     css = env.loader.get_source(env, "style.css")[0]
     template = env.get_template("base.html.j2")
@@ -67,7 +80,7 @@ def render(run: RunResult) -> str:
         sections=run.sections,
         run=run,
         css=css,
-        version=ogdenfit.__version__,
+        version=__version__,
         started=run.started.replace(microsecond=0).isoformat().replace("+00:00", " UTC"),
     )
     problems = external_references(document)

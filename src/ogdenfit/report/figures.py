@@ -8,7 +8,7 @@ import io
 import re
 from typing import Any
 
-from ogdenfit.stages.base import Figure
+from ogdenfit.report.sections import Figure
 
 __all__ = ["new_figure", "embed"]
 
@@ -46,7 +46,7 @@ def new_figure(
 def embed(
     fig: Any, *, key: str, caption: str, alt: str, fmt: str = "png", dpi: int = 110
 ) -> Figure:
-    """Encode ``fig`` as a report :class:`~ogdenfit.stages.base.Figure`.
+    """Encode ``fig`` as a report :class:`~ogdenfit.pipeline.stage.Figure`.
 
     Parameters
     ----------

@@ -1,0 +1,175 @@
+"""``ogdenfit fit DATA --law ogden3 [--out model.json]``: fit a law and print the report.
+
+``DATA`` is a calibration file (any layout :func:`ogdenfit.load_calibration` reads) or the
+name of a bundled dataset (``treloar1944``, ``synthetic_balloons``). The exit code is 0 for a
+converged fit, 1 when the fit did not converge (the report says so) and 2 for bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import warnings
+from pathlib import Path
+from typing import Any
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    """Register the ``fit`` subcommand."""
+    p = sub.add_parser(
+        "fit",
+        help="fit a hyperelastic law to calibration data and print the report",
+        description="Least-squares calibration (lmfit) of a hyperelastic law; prints the report.",
+    )
+    p.add_argument("data", help="calibration file (CSV/TSV/Excel) or bundled dataset name")
+    p.add_argument("--law", default="ogden3", help="law name (default ogden3; see of.laws.names())")
+    p.add_argument("--out", help="write the fitted model as JSON here")
+    p.add_argument(
+        "--weighting",
+        default="auto",
+        choices=("auto", "absolute", "relative", "sigma"),
+        help="residual weights (default: the data's sigma when every point has one)",
+    )
+    p.add_argument(
+        "--branches",
+        default="both",
+        choices=("both", "loading", "unloading"),
+        help="which branches to fit (default both)",
+    )
+    p.add_argument("--starts", type=int, default=10, help="local fits of the multi-start stage")
+    p.add_argument("--seed", type=int, default=0, help="seed of the multi-start stage")
+    p.add_argument(
+        "--max-nfev", type=int, help="evaluation budget of each local fit (default: scipy's)"
+    )
+    add_data_options(p)
+    p.add_argument("--reference", help="reference chamber (c = 0)")
+    p.add_argument("--no-asymmetry", action="store_true", help="no per-chamber asymmetry factors")
+    p.add_argument("--per-chamber-law", action="store_true", help="one law per chamber")
+    p.add_argument(
+        "--fit-scale", action="store_true", help="fit an overall scale on d0/r0 (needs stress data)"
+    )
+    p.add_argument(
+        "--fix",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="hold a parameter fixed (repeatable), e.g. --fix alpha_1=1.3",
+    )
+    p.set_defaults(func=run)
+
+
+def _fixed(items: list[str]) -> dict[str, float]:
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep:
+            raise ValueError(f"--fix needs NAME=VALUE; got {item!r}")
+        try:
+            out[name.strip()] = float(value)
+        except ValueError:
+            raise ValueError(f"--fix {item!r}: {value!r} is not a number") from None
+    return out
+
+
+def add_data_options(p: argparse.ArgumentParser) -> None:
+    """The options that say how ``DATA`` is read (``ogdenfit fit`` and ``ogdenfit sample``)."""
+    p.add_argument(
+        "--r0",
+        help="stress-free radius of every chamber: metres or a quantity such as '12 mm' "
+        "(needed to turn a radius/diameter/volume column into a stretch)",
+    )
+    p.add_argument(
+        "--d0", help="stress-free wall thickness of every chamber: metres or e.g. '0.3 mm'"
+    )
+    p.add_argument("--kind", help="test kind when the file has no kind column")
+    p.add_argument(
+        "--drop-invalid",
+        action="store_true",
+        help="drop rows with empty/NaN/infinite cells or non-positive stretch (with a warning "
+        "naming them) instead of stopping",
+    )
+    p.add_argument(
+        "--duplicates",
+        default="drop",
+        choices=("drop", "keep", "raise"),
+        help="rows identical to an earlier one: drop with a warning (default), keep, or stop",
+    )
+
+
+def load_data(args: argparse.Namespace, command: str) -> tuple[Any, float | None, float | None]:
+    """``DATA`` of a command (a file or a bundled dataset name), with ``--r0``/``--d0`` (m).
+
+    Uses ``args.data``, ``args.kind``, ``args.r0``, ``args.d0``, ``args.drop_invalid`` and
+    ``args.duplicates``. The loader's advice is given in the command's own options
+    (``--drop-invalid``, ``--duplicates keep``) and its warnings are printed as
+    ``ogdenfit COMMAND: warning: ...`` on stderr.
+    """
+    from ogdenfit.data import DataError, DataWarning
+    from ogdenfit.data.datasets import load_calibration_or_dataset
+    from ogdenfit.data.units import as_length
+
+    r0 = as_length(args.r0, "--r0")
+    d0 = as_length(args.d0, "--d0")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", DataWarning)
+        try:
+            data = load_calibration_or_dataset(
+                args.data,
+                kind=args.kind,
+                r0=r0,
+                d0=d0,
+                drop_invalid=args.drop_invalid,
+                duplicates=args.duplicates,
+            )
+        except DataError as exc:  # the loader's advice, in the command's options
+            raise DataError(str(exc).replace("drop_invalid=True", "--drop-invalid")) from None
+    for w in caught:
+        if not issubclass(w.category, DataWarning):  # not the loader's: passed on as it was
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+            continue
+        text = str(w.message).replace("pass duplicates='keep'", "pass --duplicates keep")
+        print(f"ogdenfit {command}: warning: {text}", file=sys.stderr)
+    return data, r0, d0
+
+
+def run(args: argparse.Namespace) -> int:
+    """Fit, print the report, optionally save the model; 0 converged, 1 not converged."""
+    from ogdenfit.fitting.least_squares import fit
+
+    data, r0, d0 = load_data(args, "fit")
+    if (
+        args.out
+        and os.path.exists(args.data)
+        and Path(args.out).resolve() == Path(args.data).resolve()
+    ):
+        raise ValueError(f"--out {args.out!r} is the data file; refusing to overwrite the input")
+    res = fit(
+        args.law,
+        data,
+        weighting=args.weighting,
+        branches=args.branches,
+        starts=args.starts,
+        seed=args.seed,
+        r0=r0,
+        d0=d0,
+        reference=args.reference,
+        asymmetry=False if args.no_asymmetry else "auto",
+        per_chamber_law=args.per_chamber_law,
+        fit_scale=args.fit_scale,
+        fixed=_fixed(args.fix) or None,
+        max_nfev=args.max_nfev,
+    )
+    print(res.report())
+    if args.out:
+        models = res.models
+        flag = "" if res.success else " (NOT converged: the file records success=false)"
+        if len(models) == 1:
+            path = next(iter(models.values())).save(args.out)
+            print(f"\nfitted model written to {path}{flag}")
+        else:
+            out = Path(args.out)
+            for slot, m in models.items():
+                path = m.save(out.with_name(f"{out.stem}_{slot}{out.suffix or '.json'}"))
+                print(f"fitted model of {slot} written to {path}{flag}")
+    return 0 if res.success else 1

@@ -1,0 +1,189 @@
+"""``ogdenfit run [SCENE]``: run a scene's stages and write its self-contained HTML report.
+
+SCENE is a TOML file or the name of a bundled scene (``ogdenfit run --list``); without it the
+bundled default scene runs. The report goes to ``reports/<scene>.html`` under the current
+directory unless ``--out`` says otherwise. Exit status: 0 on success, 2 for a scene or
+argument error, 1 when a stage fails, 130 when interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from ogdenfit.pipeline.scene import Scene
+
+logger = logging.getLogger(__name__)
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    """Register the ``run`` subcommand."""
+    p = sub.add_parser(
+        "run",
+        help="run a scene (the bundled default when none is given) and write its HTML report",
+        description=__doc__.split("\n\n", 1)[1] if __doc__ else None,
+    )
+    p.add_argument("scene", nargs="?", help="scene file (TOML) or bundled scene name")
+    p.add_argument("-o", "--out", help="report file (default: reports/<scene>.html)")
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="TABLE.KEY=VALUE",
+        help="override a scene value before validation, e.g. --set sample.max_steps=200 "
+        "(TOML syntax; repeatable)",
+    )
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="use the scene's smaller budgets ([scene] quick = {...}) for a fast preview",
+    )
+    p.add_argument(
+        "--check",
+        action="store_true",
+        help="validate the scene and list its stages without running them",
+    )
+    p.add_argument("--list", action="store_true", help="list bundled scenes and stages")
+    add_logging_flags(p)
+    p.set_defaults(func=run)
+
+
+def add_logging_flags(p: argparse.ArgumentParser) -> None:
+    """``-v``/``-q`` on a subcommand too (``ogdenfit run -q``), without clobbering the
+    top-level flags (``ogdenfit -q run``)."""
+    p.add_argument(
+        "-v",
+        "--verbose",
+        action="count",
+        default=argparse.SUPPRESS,
+        help="more logging (-vv for debug)",
+    )
+    p.add_argument(
+        "-q",
+        "--quiet",
+        action="store_true",
+        default=argparse.SUPPRESS,
+        help="only errors; no progress bars",
+    )
+
+
+def _configure_logging(args: argparse.Namespace) -> None:
+    quiet = getattr(args, "quiet", False)
+    verbose = getattr(args, "verbose", 0) or 0
+    level = logging.ERROR if quiet else logging.WARNING - 10 * min(verbose, 2)
+    logging.getLogger().setLevel(level)
+    logging.getLogger("ogdenfit").setLevel(level)
+
+
+def _list() -> int:
+    from ogdenfit.pipeline.scene_loader import (
+        DEFAULT_SCENE,
+        bundled_scene_path,
+        bundled_scenes,
+        load_scene,
+    )
+    from ogdenfit.pipeline.stages import STAGE_NAMES, get_stage
+
+    print("bundled scenes (ogdenfit run NAME):")
+    for name in bundled_scenes():
+        try:
+            scene = load_scene(bundled_scene_path(name))
+            stages = ", ".join(scene.stage_names)
+            title = scene.title
+        except ValueError as exc:  # a bundled scene waiting for a stage that is not there
+            stages, title = f"(cannot run here: {exc})", ""
+        mark = " (default)" if name == DEFAULT_SCENE else ""
+        print(f"  {name}{mark}: {title}\n      stages: {stages}")
+    print("stages (a stage runs when its table is in the scene):")
+    for name in STAGE_NAMES:
+        stage = get_stage(name)
+        table = f"[{stage.table}]" if stage.table else "(always)"
+        print(f"  {name:<14} {table:<16} {stage.description}")
+    return 0
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the scene named on the command line; returns the exit status."""
+    _configure_logging(args)
+    quiet = getattr(args, "quiet", False)
+    if args.list:
+        return _list()
+
+    from ogdenfit.pipeline.scene_loader import load_scene, parse_overrides, resolve_scene_argument
+    from ogdenfit.pipeline.scene_reader import SceneError
+
+    try:
+        path = resolve_scene_argument(args.scene)
+        scene = load_scene(path, overrides=parse_overrides(args.overrides), quick=args.quick)
+        out = Path(args.out) if args.out else Path("reports") / f"{scene.name}.html"
+        if out.expanduser().resolve() in scene.inputs():
+            raise SceneError(f"--out {out}: refusing to overwrite an input of the scene")
+    except SceneError as exc:
+        print(f"ogdenfit run: error: {exc}", file=sys.stderr)
+        return 2
+    except Exception as exc:  # a bug while validating: still one clear line
+        logger.debug("internal error", exc_info=True)
+        print(
+            f"ogdenfit run: internal error while reading the scene: {type(exc).__name__}: "
+            f"{exc} (run with -vv for the traceback)",
+            file=sys.stderr,
+        )
+        return 1
+
+    if args.check:
+        print(f"{path}: valid; stages: {', '.join(scene.stage_names)}")
+        return 0
+    if not quiet:
+        print(f"scene {scene.name} ({path}): {', '.join(scene.stage_names)}", file=sys.stderr)
+    return run_loaded(scene, out, quiet=quiet)
+
+
+def run_loaded(scene: Scene, out: Path, *, quiet: bool = False, command: str = "run") -> int:
+    """Run a validated scene, write its report to ``out``; returns the exit status.
+
+    0: report written; 2: a problem with the scene or the output path; 1: a stage failed
+    (or an internal error; ``-vv`` logs the traceback); 130: interrupted. Errors are one
+    line on stderr.
+    """
+    from ogdenfit.pipeline.runner import run_scene
+    from ogdenfit.pipeline.scene_reader import SceneError
+    from ogdenfit.pipeline.stage import StageError
+    from ogdenfit.report.builder import OutputError, check_output, render, write_report
+
+    progress = not quiet and sys.stderr.isatty()
+    t0 = time.perf_counter()
+    try:
+        inputs = scene.inputs()
+        check_output(out, inputs)  # before any work: a bad --out fails at once
+        result = run_scene(scene, progress=progress)
+        html = render(result)
+        written = write_report(html, out, protect=inputs)
+    except (SceneError, OutputError) as exc:
+        print(f"ogdenfit {command}: error: {exc}", file=sys.stderr)
+        return 2
+    except StageError as exc:
+        logger.debug("stage failure", exc_info=True)
+        print(f"ogdenfit {command}: error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"ogdenfit {command}: interrupted; no report written", file=sys.stderr)
+        return 130
+    except Exception as exc:  # a bug: still one clear line (traceback with -vv)
+        logger.debug("internal error", exc_info=True)
+        print(
+            f"ogdenfit {command}: internal error: {type(exc).__name__}: {exc} "
+            "(run with -vv for the traceback)",
+            file=sys.stderr,
+        )
+        return 1
+    if not quiet:
+        print(
+            f"report: {written} ({len(result.sections)} sections, {time.perf_counter() - t0:.1f} s)"
+        )
+    return 0

@@ -1,0 +1,157 @@
+"""``ogdenfit sample MODEL.json DATA [--out posterior.npz]``: Bayesian calibration with emcee.
+
+``MODEL.json`` is a fitted model written by ``ogdenfit fit --out`` (or
+``FitResult.model.save``); ``DATA`` the calibration file it was fitted to, or the name of a
+bundled dataset, read with the same options (``--r0``, ``--d0``, ``--kind``,
+``--drop-invalid``, ``--duplicates``) as for the fit; branches, weights and geometry come
+from the model. The posterior starts around the model's least-squares optimum, runs until
+converged (chain longer than 50 autocorrelation times, tau stable) or the step budget, and
+its report is printed. Exit status: 0 converged, 1 not converged (the report says so),
+2 for bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import sys
+import warnings
+from pathlib import Path
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    """Register the ``sample`` subcommand."""
+    p = sub.add_parser(
+        "sample",
+        help="sample the Bayesian posterior of a fitted model (emcee) and print its report",
+        description=__doc__.split("\n\n", 1)[1] if __doc__ else None,
+    )
+    p.add_argument("model", help="fitted model JSON (ogdenfit fit --out model.json)")
+    p.add_argument("data", help="calibration file or bundled dataset name the model was fitted to")
+    p.add_argument("-o", "--out", help="write the posterior here (.npz or .json)")
+    p.add_argument(
+        "--noise",
+        default="auto",
+        help="'fit' (sample one level per group), 'fixed' (the data's sigma), a number "
+        "(fixed level; Pa for absolute weights) or 'auto' (default)",
+    )
+    p.add_argument(
+        "--noise-groups",
+        default="chamber",
+        choices=("chamber", "block", "kind", "all"),
+        help="one noise level per chamber/data set (default), chamber/kind block, kind, or one",
+    )
+    p.add_argument(
+        "--prior",
+        action="append",
+        default=[],
+        metavar="NAME=PRIOR",
+        help="prior of a parameter (repeatable), e.g. --prior 'jm=lognormal(80, 0.5)'; "
+        "others are uniform within bounds",
+    )
+    p.add_argument("--walkers", type=int, help="ensemble size (default max(32, 4 x dims))")
+    p.add_argument("--max-steps", type=int, default=50_000, help="step budget (default 50000)")
+    p.add_argument("--min-steps", type=int, default=1_000, help="never stop before (default 1000)")
+    p.add_argument("--check-every", type=int, default=250, help="steps between convergence checks")
+    p.add_argument("--moves", default="de", choices=("de", "stretch"), help="emcee moves")
+    p.add_argument("--seed", type=int, default=0, help="seed of the whole run (default 0)")
+    p.add_argument("--backend", help="HDF5 file keeping every step (needs h5py)")
+    p.add_argument("--resume", action="store_true", help="continue the chain in --backend")
+    p.add_argument(
+        "--branches",
+        choices=("both", "loading", "unloading"),
+        help="branches the model was fitted to (default: as the model file records; give it "
+        "for files written before ogdenfit recorded it)",
+    )
+    from ogdenfit.cli.fit_command import add_data_options
+
+    add_data_options(p)  # --r0, --d0, --kind, --drop-invalid, --duplicates: as for the fit
+    p.add_argument("--corner", help="write a corner plot (PNG/PDF/SVG) here")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def _priors(items: list[str]) -> dict[str, str]:
+    out = {}
+    for item in items:
+        name, sep, text = item.partition("=")
+        if not sep or not name.strip() or not text.strip():
+            raise ValueError(f"--prior needs NAME=PRIOR, e.g. 'mu=normal(5e5, 1e5)'; got {item!r}")
+        out[name.strip()] = text.strip()
+    return out
+
+
+def _noise(text: str) -> object:
+    if text in ("auto", "fit", "fixed"):
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(f"--noise must be auto, fit, fixed or a number; got {text!r}") from None
+
+
+def _check_out(path: str | None, inputs: list[str]) -> None:
+    if not path:
+        return
+    out = Path(path).resolve()
+    for p in inputs:
+        if os.path.exists(p) and Path(p).resolve() == out:
+            raise ValueError(f"output {path!r} is an input file; refusing to overwrite it")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Sample, print the report, optionally save; 0 converged, 1 not converged, 2 bad input."""
+    from ogdenfit.cli.fit_command import load_data
+    from ogdenfit.model import load_model
+    from ogdenfit.sampling.sampler import ConvergenceWarning, sample
+
+    _check_out(args.out, [args.model, args.data])
+    _check_out(args.corner, [args.model, args.data])
+    if args.out and Path(args.out).suffix.lower() not in (".npz", ".json"):
+        raise ValueError(f"--out must end in .npz or .json; got {args.out!r}")
+    model = load_model(args.model)
+    data, _, _ = load_data(args, "sample")
+    if args.branches is not None:  # else the branches the model records
+        model = dataclasses.replace(model, settings={**model.settings, "branches": args.branches})
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ConvergenceWarning)
+        try:
+            post = sample(
+                model,
+                data,
+                noise=_noise(args.noise),
+                noise_groups=args.noise_groups,
+                priors=_priors(args.prior) or None,
+                n_walkers=args.walkers,
+                max_steps=args.max_steps,
+                min_steps=min(args.min_steps, args.max_steps),
+                check_every=args.check_every,
+                moves=args.moves,
+                seed=args.seed,
+                progress=False if args.no_progress else "auto",
+                backend=args.backend,
+                resume=args.resume,
+            )
+        except ImportError as exc:
+            print(f"ogdenfit sample: error: {exc}", file=sys.stderr)
+            return 2
+    for w in caught:
+        if not issubclass(w.category, ConvergenceWarning):
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    print(post.report())
+    if args.out:
+        path = post.save(args.out)
+        print(f"\nposterior written to {path}")
+    if args.corner:
+        from matplotlib.figure import Figure
+
+        fig = Figure(
+            figsize=(2.0 * len(post.parameter_names) + 1, 2.0 * len(post.parameter_names) + 1)
+        )
+        post.plot_corner(fig)
+        fig.subplots_adjust(left=0.1, bottom=0.1, right=0.98, top=0.98, wspace=0.07, hspace=0.07)
+        Path(args.corner).parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(args.corner, dpi=110)
+        print(f"corner plot written to {args.corner}")
+    return 0 if post.converged else 1

@@ -1,0 +1,292 @@
+"""``ogdenfit simulate``: simulate a chain of chambers driven by one pump.
+
+Examples::
+
+    ogdenfit simulate --n 3                                  # paper chain, paper protocol
+    ogdenfit simulate --model model.json --n 5 --rate 1e-9 --out traj.csv
+    ogdenfit simulate --law gent --steps 1e-8:6e5,0:2e4,-1e-8:6e5 --tube-radius '0.5 mm'
+    ogdenfit simulate --recording data/recordings/chain2_slow.csv
+
+The chambers are N copies of one chamber (a law from the registry with its default
+parameters, or a fitted model; ``--chambers A,B`` takes a model's fitted chambers instead),
+each with its asymmetry factor (``--c``); the protocol is the paper's family (inflate at
+``--rate`` past the last snap, hold, deflate), explicit ``--steps``, or the inflow of a
+recording. Prints the tolerance used and why, the state sequence (chamber 1 rightmost), the
+transitions, the volume invariant and the plausibility check; ``--out`` writes the trajectory
+frame as CSV (units in the headers; written atomically, never over an input).
+
+Exit status: 0 simulated (a documented stop at the deflation floor included); 1 the
+integration failed or the plausibility check warned; 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import warnings
+from pathlib import Path
+from typing import Any
+
+PROG = "ogdenfit simulate"
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    """Register the ``simulate`` subcommand."""
+    p = sub.add_parser(
+        "simulate",
+        help="simulate a chain of chambers under a pump protocol",
+        description=(
+            "Simulate N chambers in series joined by viscous tubes and driven by one pump; "
+            "print the state sequence and transitions, optionally write the trajectory."
+        ),
+    )
+    law = p.add_mutually_exclusive_group()
+    law.add_argument("--model", help="fitted-model JSON (from 'ogdenfit fit --out')")
+    law.add_argument("--law", default="ogden3", help="registry law, default parameters (ogden3)")
+    p.add_argument(
+        "--chambers",
+        help="with --model: its fitted chambers by id, comma separated, in chain order "
+        "(sets N; each keeps its r0, d0 and asymmetry)",
+    )
+    p.add_argument("--n", type=int, default=2, help="number of chambers (default 2)")
+    p.add_argument("--r0", help="stress-free radius: metres or e.g. '10 mm' (default 10 mm)")
+    p.add_argument("--d0", help="wall thickness: metres or e.g. '0.3 mm' (default 0.3 mm)")
+    p.add_argument("--c", help="asymmetry factor: one value or N comma-separated values")
+    p.add_argument("--tube-length", default="0.4", help="tube length, m or '40 cm' (0.4)")
+    p.add_argument("--tube-radius", default="1.5e-3", help="tube radius, m or '1.5 mm' (1.5e-3)")
+    p.add_argument("--viscosity", type=float, default=1.2, help="fluid viscosity, Pa s (1.2)")
+    p.add_argument("--density", type=float, default=1260.0, help="fluid density, kg/m^3 (1260)")
+    proto = p.add_mutually_exclusive_group()
+    proto.add_argument(
+        "--rate",
+        help="the paper's protocol family at this pump flow, m^3/s or e.g. '3.6 uL/h' (1e-9)",
+    )
+    proto.add_argument(
+        "--steps",
+        help="piecewise-constant inflow RATE:DURATION,... in m^3/s and s "
+        "(e.g. 1e-8:6e5,0:2e4,-1e-8:6e5)",
+    )
+    proto.add_argument("--recording", help="inflow taken from a recording (CSV)")
+    p.add_argument("--hold", type=float, default=2e4, help="hold of the protocol family, s")
+    p.add_argument("--initial-stretch", help="stretch at t = 0: one value or N values (1)")
+    p.add_argument("--method", default="rodas4", help="integrator (default rodas4)")
+    p.add_argument("--rtol", type=float, help="relative tolerance (default: from the lag)")
+    p.add_argument(
+        "--on-empty",
+        default="stop",
+        choices=("stop", "raise"),
+        help="a chamber deflated to its stress-free size: stop there (default) or fail",
+    )
+    p.add_argument("--out", help="write the trajectory frame here (CSV)")
+    p.set_defaults(func=run)
+
+
+# ---------------------------------------------------------------------------- parsing
+def _quantity(text: str, family: str, option: str) -> float:
+    """A number in SI units or a quantity string such as ``"12 mm"``."""
+    try:
+        return float(text)
+    except ValueError:
+        from ogdenfit.data.units import quantity_to_si
+
+        return quantity_to_si(text, family, option)
+
+
+def _positive(text: str, family: str, option: str) -> float:
+    value = _quantity(text, family, option)
+    if not value > 0:
+        raise ValueError(f"{option} must be > 0; got {text!r}")
+    return value
+
+
+def _numbers(text: str | None, n: int, option: str) -> list[float] | None:
+    """One number or ``n`` comma-separated numbers."""
+    if text is None:
+        return None
+    try:
+        values = [float(x) for x in text.split(",")]
+    except ValueError:
+        raise ValueError(f"{option} must be numbers separated by commas; got {text!r}") from None
+    if len(values) == 1:
+        return values * n
+    if len(values) != n:
+        raise ValueError(f"{option} needs 1 or N = {n} values; got {len(values)} in {text!r}")
+    return values
+
+
+def _steps(text: str) -> list[tuple[float, float]]:
+    out = []
+    for i, item in enumerate(text.split(",")):
+        rate, sep, dur = item.partition(":")
+        if not sep:
+            raise ValueError(f"--steps item {i + 1} must be RATE:DURATION; got {item!r}")
+        try:
+            out.append((float(rate), float(dur)))
+        except ValueError:
+            raise ValueError(f"--steps item {i + 1} ({item!r}) is not two numbers") from None
+    return out
+
+
+def _chambers(args: argparse.Namespace) -> tuple[list[Any], str]:
+    """The chain's chambers and a one-line description of them."""
+    import dataclasses
+
+    import ogdenfit as of
+
+    r0 = None if args.r0 is None else _positive(args.r0, "length", "--r0")
+    d0 = None if args.d0 is None else _positive(args.d0, "length", "--d0")
+    if args.model:
+        from ogdenfit.model import load_model
+
+        law: Any = load_model(args.model)
+        name = f"fitted {law.name} from {args.model}"
+    else:
+        law = of.laws.get(args.law)
+        name = f"{law.name} (registry defaults)"
+    if args.chambers:
+        if not args.model:
+            raise ValueError("--chambers needs --model (the fitted chambers of a model)")
+        if r0 is not None or d0 is not None:
+            raise ValueError("--chambers takes r0 and d0 from the model; drop --r0/--d0")
+        chambers = [law.chamber(cid.strip()) for cid in args.chambers.split(",")]
+    else:
+        if args.n < 1:
+            raise ValueError(f"--n must be >= 1; got {args.n}")
+        if args.model and r0 is None and d0 is None and law.geometry:
+            base = law.chamber()  # the model's reference chamber
+        elif args.model:
+            base = law.chamber(r0=0.01 if r0 is None else r0, d0=3e-4 if d0 is None else d0)
+        else:
+            base = of.Chamber(law, r0=0.01 if r0 is None else r0, d0=3e-4 if d0 is None else d0)
+        chambers = [base] * args.n
+    cs = _numbers(args.c, len(chambers), "--c")
+    if cs is not None:
+        chambers = [dataclasses.replace(ch, c=c) for ch, c in zip(chambers, cs, strict=True)]
+    geo = "; ".join(
+        sorted({f"r0 {ch.r0 * 1e3:.4g} mm, d0 {ch.d0 * 1e3:.4g} mm" for ch in chambers})
+    )
+    asym = " ".join(f"{ch.c:+.3g}" for ch in chambers)
+    return chambers, f"{len(chambers)} chambers of {name}; {geo}; c = {asym}"
+
+
+def _protocol(args: argparse.Namespace, chain: Any) -> tuple[Any, str, Path | None]:
+    import ogdenfit as of
+
+    if args.steps:
+        steps = _steps(args.steps)
+        text = ", ".join(f"{q:g} m^3/s for {d:g} s" for q, d in steps)
+        return of.Protocol.steps(steps), text, None
+    if args.recording:
+        from ogdenfit.data import load_recording
+
+        rec = load_recording(args.recording)
+        if rec.n_chambers != chain.n:
+            print(
+                f"{PROG}: note: the recording has {rec.n_chambers} chambers, the chain "
+                f"{chain.n}; only its inflow is used",
+                file=sys.stderr,
+            )
+        text = f"inflow of {args.recording} ({len(rec)} samples, linear between them)"
+        return of.Protocol.from_recording(rec), text, Path(args.recording)
+    rate = _positive(args.rate or "1e-9", "volume_rate", "--rate")
+    proto = of.Protocol.inflate_hold_deflate(chain, rate=rate, hold=args.hold)
+    text = (
+        f"paper's family: inflate at {rate:g} m^3/s past the last snap, hold {args.hold:g} s, "
+        f"deflate at {-rate:g} m^3/s"
+    )
+    return proto, text, None
+
+
+# ---------------------------------------------------------------------------- output
+def _write_frame(traj: Any, path: Path, inputs: list[Path]) -> Path:
+    """The trajectory frame as CSV with SI units in the headers, written atomically."""
+    from ogdenfit.core.atomic import write_text_atomic
+
+    target = path.resolve()
+    for src in inputs:
+        if src.exists() and src.resolve() == target:
+            raise ValueError(f"--out {str(path)!r} is an input file; refusing to overwrite it")
+    frame = traj.frame
+    units = {"time": "s", "inflow": "m^3/s", "volume": "m^3", "pressure": "Pa", "flow": "m^3/s"}
+    header = []
+    for col in frame.columns:
+        unit = units.get(col.split("_")[0])
+        header.append(f"{col} [{unit}]" if unit else col)
+    out = frame.copy()
+    out.columns = header
+    text = (
+        f"# ogdenfit simulate: {traj.n} chambers, states {' -> '.join(traj.states())}\n"
+        f"# tolerance: rtol {traj.tolerance.rtol:.3g} ({traj.tolerance.reason})\n"
+        + out.to_csv(index=False, float_format="%.10g", lineterminator="\n")
+    )
+    return write_text_atomic(path, text)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Build the chain and the protocol, simulate, print; 0 ok, 1 failed or implausible."""
+    import ogdenfit as of
+    from ogdenfit.integrate.rodas4 import IntegrationError
+    from ogdenfit.simulation.driver import METHODS, simulate
+
+    if args.method not in METHODS:
+        raise ValueError(f"--method must be one of {', '.join(METHODS)}; got {args.method!r}")
+    chambers, chamber_text = _chambers(args)
+    tube = of.Tube(
+        _positive(args.tube_length, "length", "--tube-length"),
+        _positive(args.tube_radius, "length", "--tube-radius"),
+    )
+    fluid = of.Fluid(viscosity=args.viscosity, density=args.density)
+    chain = of.Chain(chambers, tubes=tube if len(chambers) > 1 else None, fluid=fluid)
+    proto, proto_text, rec_path = _protocol(args, chain)
+    lam0 = _numbers(args.initial_stretch, chain.n, "--initial-stretch")
+    inputs = [Path(p) for p in (args.model, rec_path) if p]
+
+    print(f"chain: {chamber_text}")
+    if chain.n > 1:
+        print(
+            f"tubes: {tube.length:g} m x {tube.radius * 1e3:.4g} mm radius, "
+            f"R = {chain.resistances[0]:.4g} Pa s/m^3; fluid {fluid.viscosity:g} Pa s, "
+            f"{fluid.density:g} kg/m^3"
+        )
+    print(f"protocol: {proto_text}")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", RuntimeWarning)
+        try:
+            traj = simulate(
+                chain,
+                proto,
+                initial_stretch=lam0,
+                method=args.method,
+                rtol=args.rtol,
+                on_empty=args.on_empty,
+            )
+        except IntegrationError as exc:
+            print(f"{PROG}: integration failed: {exc}", file=sys.stderr)
+            return 1
+    tol = traj.tolerance
+    print(f"tolerance: rtol {tol.rtol:.3g} ({tol.reason})")
+    print(f"states: {' -> '.join(traj.states())}   (chamber 1 rightmost)")
+    trans = traj.transitions()
+    if len(trans):
+        print("transitions:")
+        for row in trans.itertuples(index=False):
+            print(
+                f"  t = {row.time:12.6g} s  {row[1]} -> {row[2]}  chamber {row.chamber}  "
+                f"{row.kind:10s} ({row.crossing}, stretch {row.stretch:.5g})"
+            )
+    else:
+        print("transitions: none")
+    print(
+        f"volume invariant: {traj.volume_error:.2g} of the initial volume; "
+        f"plausibility: {'passed' if traj.plausible else 'WARNINGS'}"
+    )
+    print(
+        f"solver: {traj.solver.method}, {traj.solver.n_steps} steps, "
+        f"{traj.solver.wall_time * 1e3:.3g} ms; simulated to t = {traj.t_end:.6g} s"
+    )
+    for w in caught:
+        print(f"{PROG}: warning: {w.message}", file=sys.stderr)
+    if args.out:
+        path = _write_frame(traj, Path(args.out), inputs)
+        print(f"trajectory ({len(traj.frame)} rows) written to {path}")
+    return 0 if traj.plausible else 1

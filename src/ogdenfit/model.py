@@ -1,0 +1,341 @@
+"""Results of a calibration: :class:`FitResult`, :class:`FittedModel`, :func:`load_model`.
+
+Both are immutable and self-describing. A :class:`FittedModel` is a law with its fitted
+parameters, their covariance and provenance; it offers the whole law interface (``tension``,
+``nominal_stress``, ``param_specs``, ...), so ``of.Chamber(model, r0, d0)`` works. It saves as
+versioned JSON (data only, never pickled code) and :func:`load_model` reads it back.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import types
+import warnings
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ogdenfit._version import __version__
+from ogdenfit.chamber import Chamber
+from ogdenfit.core.atomic import write_text_atomic
+from ogdenfit.core.formatting import json_number as _num
+from ogdenfit.core.formatting import jsonable as _jsonable
+from ogdenfit.core.formatting import readonly
+from ogdenfit.laws.base import HyperelasticLaw
+from ogdenfit.laws.registry import from_dict as law_from_dict
+
+Array = NDArray[np.float64]
+
+#: identifies fitted-model files
+SCHEMA = "ogdenfit.fitted-model"
+#: version of the fitted-model JSON layout written by this ogdenfit. Additions that older
+#: readers may ignore keep the version: ``"settings"`` (how the residual was set up, for
+#: :func:`ogdenfit.fitting.model_problem.model_problem`) is optional, and files without it
+#: load with the defaults.
+SCHEMA_VERSION = 1
+
+
+def _ro(arr: ArrayLike) -> Array:
+    return readonly(arr, float)
+
+
+# =========================================================================== fitted model
+@dataclass(frozen=True, eq=False)
+class FittedModel:
+    """A fitted law with covariance and provenance; usable anywhere a law is.
+
+    Attributes
+    ----------
+    law : HyperelasticLaw
+        The law with its fitted parameters.
+    names : tuple of str
+        Names of the fitted (free) parameters: law parameters, asymmetry factors ``c[id]``,
+        ``scale``.
+    values : ndarray
+        Their values (SI).
+    covariance : ndarray
+        Their covariance, (p, p) (read-only).
+    asymmetry : mapping
+        ``{chamber: c}`` of every inflation chamber (0 for the reference chamber).
+    geometry : mapping
+        ``{chamber: (r0, d0)}``, m, as given with the data (the scale is not folded in).
+    scale : float
+        Fitted overall geometry scale (1 when not fitted).
+    reference : str or None
+        Reference chamber (c = 0).
+    fixed : mapping
+        Parameters held fixed in the fit.
+    fit : mapping
+        Fit statistics (chi2, redchi, rmse_Pa, n_data, n_params, success, message, weighting,
+        covariance_scaled).
+    provenance : mapping
+        ``data_sha256``, ``data_name``, ``sources``, ``ogdenfit_version``, ``created_utc``.
+    settings : mapping
+        How the fit's residual was set up, so that
+        :func:`~ogdenfit.fitting.model_problem.model_problem` rebuilds it:
+        ``branches``, ``relative_floor``, ``per_chamber_law``, ``slot`` (``"*"`` for a shared
+        law, else the chamber of this model), ``asymmetry`` and ``fit_scale`` (bool). Empty
+        for files written before ogdenfit recorded it (then ``model_problem`` assumes the
+        defaults and says so when the data do not match).
+    """
+
+    law: HyperelasticLaw
+    names: tuple[str, ...]
+    values: Array
+    covariance: Array
+    asymmetry: Mapping[str, float] = field(default_factory=dict)
+    geometry: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+    scale: float = 1.0
+    reference: str | None = None
+    fixed: Mapping[str, float] = field(default_factory=dict)
+    fit: Mapping[str, Any] = field(default_factory=dict)
+    provenance: Mapping[str, Any] = field(default_factory=dict)
+    settings: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "values", _ro(self.values))
+        object.__setattr__(self, "covariance", _ro(self.covariance))
+        for name in ("asymmetry", "geometry", "fixed", "fit", "provenance", "settings"):
+            object.__setattr__(self, name, types.MappingProxyType(dict(getattr(self, name))))
+
+    def __getattr__(self, name: str) -> Any:
+        """The law's own attributes (``mu``, ``alpha``, ``n_terms``, ``jm``, ``c10``, ...)."""
+        if name.startswith("_") or name == "law":
+            raise AttributeError(name)
+        try:
+            return getattr(self.law, name)
+        except AttributeError:
+            raise AttributeError(
+                f"'FittedModel' of {self.law.name} has no attribute {name!r}"
+            ) from None
+
+    @property
+    def converged(self) -> bool:
+        """True when the fit that made this model converged (``fit["success"]``)."""
+        return bool(self.fit.get("success", False))
+
+    # ------------------------------------------------------------------ law interface
+    @property
+    def name(self) -> str:
+        """Registry name of the law (``"ogden3"``, ...)."""
+        return self.law.name
+
+    @property
+    def family(self) -> str:
+        return self.law.family
+
+    @property
+    def param_specs(self) -> tuple:
+        return self.law.param_specs
+
+    @property
+    def param_names(self) -> tuple[str, ...]:
+        return self.law.param_names
+
+    @property
+    def params(self) -> dict[str, float]:
+        """Law parameters ``{name: value}`` (SI)."""
+        return self.law.params
+
+    @property
+    def shear_modulus(self) -> float:
+        return self.law.shear_modulus
+
+    def to_vector(self) -> Array:
+        return self.law.to_vector()
+
+    def from_vector(self, x: ArrayLike) -> HyperelasticLaw:
+        """A plain law of the same family with parameters ``x``."""
+        return self.law.from_vector(x)
+
+    def energy(self, lam: ArrayLike) -> Array:
+        return self.law.energy(lam)
+
+    def path_energy(self, lam: ArrayLike, mode: str, order: int = 0) -> Array:
+        return self.law.path_energy(lam, mode, order)
+
+    def nominal_stress(self, lam: ArrayLike, mode: str) -> Array:
+        return self.law.nominal_stress(lam, mode)
+
+    def nominal_stress_gradient(self, lam: ArrayLike, mode: str) -> Array:
+        return self.law.nominal_stress_gradient(lam, mode)
+
+    def tension(self, lam: ArrayLike, order: int = 0) -> Array:
+        return self.law.tension(lam, order)
+
+    def tension_gradient(self, lam: ArrayLike) -> Array:
+        return self.law.tension_gradient(lam)
+
+    def max_stretch(self, mode: str = "equibiaxial") -> float:
+        return self.law.max_stretch(mode)
+
+    def stability_violations(self) -> list[str]:
+        return self.law.stability_violations()
+
+    def is_stable(self) -> bool:
+        return self.law.is_stable()
+
+    # ------------------------------------------------------------------ fitted extras
+    @property
+    def stderr(self) -> dict[str, float]:
+        """Standard errors of the fitted parameters ``{name: value}``."""
+        d = np.sqrt(np.clip(np.diag(self.covariance), 0, None))
+        d = np.where(np.isfinite(np.diag(self.covariance)), d, np.nan)
+        return dict(zip(self.names, d.tolist(), strict=True))
+
+    def chamber(
+        self, name: str | None = None, *, r0: float | None = None, d0: float | None = None
+    ) -> Chamber:
+        """A :class:`~ogdenfit.Chamber` of this model.
+
+        Parameters
+        ----------
+        name : str, optional
+            A fitted chamber (its r0, d0 times the fitted scale, and its asymmetry factor);
+            default the reference chamber.
+        r0, d0 : float, optional
+            Geometry (m) of a new chamber with ``c = 0``; required when the fit had no
+            inflation chambers.
+        """
+        if r0 is not None or d0 is not None:
+            if r0 is None or d0 is None:
+                raise ValueError("give both r0 and d0 (m) for a new chamber")
+            return Chamber(self, r0=r0, d0=d0 * self.scale)
+        if not self.geometry:
+            raise ValueError(
+                "this model was fitted without inflation chambers; give r0=..., d0=... (m)"
+            )
+        key = self.reference if name is None else str(name)
+        if key not in self.geometry:
+            raise ValueError(
+                f"no fitted chamber {name!r}; fitted chambers: "
+                f"{', '.join(map(repr, self.geometry))}"
+            )
+        r0_, d0_ = self.geometry[key]
+        return Chamber(self, r0=r0_, d0=d0_ * self.scale, c=self.asymmetry.get(key, 0.0))
+
+    def chambers(self) -> dict[str, Chamber]:
+        """Every fitted chamber ``{id: Chamber}``."""
+        return {c: self.chamber(c) for c in self.geometry}
+
+    # ------------------------------------------------------------------ JSON
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-able data; ``"law"`` and ``"params"`` as in ``law.to_dict()``."""
+        cov = [[_num(x) for x in row] for row in self.covariance.tolist()]
+        return {
+            "schema": SCHEMA,
+            "schema_version": SCHEMA_VERSION,
+            **self.law.to_dict(),
+            "fitted": {
+                "names": list(self.names),
+                "values": [float(v) for v in self.values],
+                "stderr": {k: _num(v) for k, v in self.stderr.items()},
+                "covariance": cov,
+            },
+            "asymmetry": {k: float(v) for k, v in self.asymmetry.items()},
+            "reference_chamber": self.reference,
+            "scale": float(self.scale),
+            "geometry": {k: {"r0_m": v[0], "d0_m": v[1]} for k, v in self.geometry.items()},
+            "fixed": {k: float(v) for k, v in self.fixed.items()},
+            "fit": _jsonable(dict(self.fit)),
+            "provenance": _jsonable(dict(self.provenance)),
+            "settings": _jsonable(dict(self.settings)),
+        }
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], source: str = "<dict>") -> FittedModel:
+        """Rebuild from :meth:`to_dict` output (checks schema and version).
+
+        Raises
+        ------
+        ValueError
+            Not a fitted-model document, another schema version, or malformed content.
+        """
+        if not isinstance(data, Mapping) or data.get("schema") != SCHEMA:
+            raise ValueError(
+                f'{source} is not an ogdenfit fitted-model file (expected "schema": '
+                f"{SCHEMA!r}; got {data.get('schema') if isinstance(data, Mapping) else data!r})"
+            )
+        version = data.get("schema_version")
+        if version != SCHEMA_VERSION:
+            raise ValueError(
+                f"{source} has fitted-model schema version {version!r}, but ogdenfit "
+                f"{__version__} reads version {SCHEMA_VERSION} only; load it with the ogdenfit "
+                f"version that wrote it (written by ogdenfit "
+                f"{data.get('provenance', {}).get('ogdenfit_version', '?')}) or refit"
+            )
+        try:
+            law = law_from_dict(data)
+            fitted = data["fitted"]
+            names = tuple(fitted["names"])
+            values = np.array(fitted["values"], dtype=float)
+            cov = np.array(
+                [[np.nan if x is None else x for x in row] for row in fitted["covariance"]],
+                dtype=float,
+            ).reshape(len(names), len(names))
+            geometry = {
+                k: (float(v["r0_m"]), float(v["d0_m"])) for k, v in data.get("geometry", {}).items()
+            }
+            return cls(
+                law=law,
+                names=names,
+                values=values,
+                covariance=cov,
+                asymmetry={k: float(v) for k, v in data.get("asymmetry", {}).items()},
+                geometry=geometry,
+                scale=float(data.get("scale", 1.0)),
+                reference=data.get("reference_chamber"),
+                fixed={k: float(v) for k, v in data.get("fixed", {}).items()},
+                fit=dict(data.get("fit", {})),
+                provenance=dict(data.get("provenance", {})),
+                settings=dict(data.get("settings", {})),
+            )
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError(f"{source}: malformed fitted-model file: {exc}") from None
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write the model as JSON, atomically (temporary file + rename). Returns the path."""
+        text = json.dumps(self.to_dict(), indent=2, allow_nan=False)
+        return write_text_atomic(path, text + "\n", mkdir=True)
+
+    def __repr__(self) -> str:
+        ps = ", ".join(f"{k}={v:.6g}" for k, v in self.params.items())
+        extra = f", asymmetry={dict(self.asymmetry)}" if len(self.asymmetry) > 1 else ""
+        state = "" if self.converged else " NOT converged"
+        return f"FittedModel({self.name}{state}: {ps}{extra})"
+
+
+def load_model(path: str | os.PathLike[str]) -> FittedModel:
+    """Read a :class:`FittedModel` saved with :meth:`FittedModel.save`.
+
+    A model whose fit did not converge loads (it is what the file holds) with a
+    ``UserWarning`` saying so; ``model.converged`` is then False.
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    ValueError
+        Not JSON, not a fitted-model file, or another schema version (the message says which).
+    """
+    p = Path(path)
+    if not p.exists():
+        raise FileNotFoundError(f"no fitted-model file {str(p)!r}")
+    try:
+        data = json.loads(p.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{p} is not valid JSON: {exc}") from None
+    model = FittedModel.from_dict(data, source=str(p))
+    if not model.converged:
+        warnings.warn(
+            f"{p}: this model comes from a fit that did NOT converge "
+            f"({model.fit.get('message', 'no message')}); its parameters are not a solution",
+            UserWarning,
+            stacklevel=2,
+        )
+    return model

@@ -1,0 +1,126 @@
+"""Run a validated scene's stages in order and collect their sections."""
+
+from __future__ import annotations
+
+import datetime as _dt
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from types import MappingProxyType
+
+from ogdenfit.pipeline.scene import Scene
+from ogdenfit.pipeline.scene_reader import SceneError
+from ogdenfit.pipeline.stage import StageContext, StageError
+from ogdenfit.pipeline.stages import stages_of
+from ogdenfit.report.sections import Section
+
+__all__ = ["RunResult", "run_scene"]
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """Sections of a scene run, in run order, with the start time and total wall time."""
+
+    scene: Scene
+    sections: tuple[Section, ...]
+    started: _dt.datetime
+    elapsed: float
+
+    def section(self, stage: str) -> Section:
+        """The section of ``stage`` (KeyError when it did not run)."""
+        for s in self.sections:
+            if s.stage == stage:
+                return s
+        raise KeyError(stage)
+
+    @property
+    def stage_names(self) -> tuple[str, ...]:
+        """Stages that ran, in order."""
+        return tuple(s.stage for s in self.sections)
+
+
+def run_scene(
+    scene: Scene,
+    *,
+    progress: bool = False,
+    on_stage: Callable[[str], None] | None = None,
+) -> RunResult:
+    """Run every stage of ``scene`` (and nothing else) in order.
+
+    Parameters
+    ----------
+    scene : Scene
+        A validated scene (:func:`ogdenfit.pipeline.scene.load_scene`).
+    progress : bool
+        Show progress bars (tqdm) for the stages and inside long stages.
+    on_stage : callable, optional
+        Called with each stage's name before it runs.
+
+    Returns
+    -------
+    RunResult
+
+    Raises
+    ------
+    SceneError
+        When a stage finds a problem with the scene only while running (e.g. a calibrated
+        law that has no bistable window for a chain).
+    StageError
+        When a stage fails; the message names the stage and the cause.
+    """
+    started = _dt.datetime.now(_dt.UTC)
+    t_start = time.perf_counter()
+    results: dict[str, Section] = {}
+    stages = stages_of(scene)
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(stages), desc=scene.name, unit="stage", leave=False)
+    try:
+        for stage in stages:
+            if on_stage is not None:
+                on_stage(stage.name)
+            if bar is not None:
+                bar.set_postfix_str(stage.name)
+            ctx = StageContext(
+                scene=scene,
+                stage=stage.name,
+                config=scene.configs[stage.name],
+                results=MappingProxyType(dict(results)),
+                progress=progress,
+            )
+            t0 = time.perf_counter()
+            logger.info("stage %s: running", stage.name)
+            try:
+                section = stage.run(ctx)
+            except SceneError as exc:  # found while running: name the scene file too
+                file = scene.source.name if scene.source is not None else scene.name
+                msg = str(exc)
+                if not msg.startswith(file):
+                    raise SceneError(f"{file}: {msg}") from exc
+                raise
+            except StageError:
+                raise
+            except Exception as exc:
+                logger.debug("stage %s failed", stage.name, exc_info=True)
+                raise StageError(stage.name, f"{type(exc).__name__}: {exc}") from exc
+            elapsed = time.perf_counter() - t0
+            if section.stage != stage.name:
+                raise StageError(stage.name, f"returned a section of stage {section.stage!r}")
+            results[stage.name] = replace(section, elapsed=elapsed)
+            logger.info("stage %s: done in %.2f s", stage.name, elapsed)
+            if bar is not None:
+                bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+    return RunResult(
+        scene=scene,
+        sections=tuple(results.values()),
+        started=started,
+        elapsed=time.perf_counter() - t_start,
+    )

@@ -1,0 +1,518 @@
+"""Stage ``calibrate``: least-squares fits of one or more laws to the ``[data]``, compared.
+
+Scene table::
+
+    [calibrate]
+    laws = ["ogden3", "gent", "mooney-rivlin"]   # one or more registered laws
+    weighting = "auto"        # "auto" | "absolute" | "relative" | "sigma"
+    asymmetry = "auto"        # per-chamber c_i (p_i = (1 + c_i) F): true | false | "auto"
+    reference = "A"           # the reference chamber (c = 0); default: the first
+    branches = "both"         # "both" | "loading" | "unloading"
+    fit_scale = false         # fit an overall d0/r0 scale (needs stress data as well)
+    per_chamber_law = false   # one law per chamber instead of a shared one
+    fixed = { alpha_1 = 1.3 } # parameters held fixed (or a list of names kept at the start)
+    starts = 10               # local fits of the seeded multi-start
+    criterion = "aic"         # ranking of the comparison: "aic" | "bic"
+
+Each law is fitted with :func:`ogdenfit.fit` (seeded from the scene seed); with several laws
+the report ranks them (:func:`ogdenfit.compare_laws`). The best one (or ``[chamber] fit``) is
+what ``[chamber] law = "calibrated"`` uses.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from ogdenfit.pipeline.scene import SceneInfo
+from ogdenfit.pipeline.scene_reader import SceneError, TableReader, close_matches
+from ogdenfit.pipeline.stage import Stage, StageContext, recorded_warnings
+from ogdenfit.report.sections import Section, Table, fmt, fmt_pm
+
+__all__ = ["STAGE", "CalibrateConfig", "CalibrateValue"]
+
+WEIGHTINGS = ("auto", "absolute", "relative", "sigma")
+BRANCHES = ("both", "loading", "unloading")
+
+
+@dataclass(frozen=True)
+class CalibrateConfig:
+    """Validated ``[calibrate]`` table."""
+
+    laws: tuple[str, ...]
+    options: tuple[tuple[str, Any], ...] = ()
+    criterion: str = "aic"
+
+
+@dataclass(frozen=True)
+class CalibrateValue:
+    """Result of the calibrate stage: every fit, the ranking and the best law."""
+
+    results: dict[str, Any]  # law name -> FitResult
+    ranking: tuple[str, ...]  # law names, best first (failed fits last)
+    failures: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def best(self) -> str:
+        """The best-ranked law that converged (else the best-ranked one)."""
+        ok = [n for n in self.ranking if n in self.results and self.results[n].success]
+        return (ok or [n for n in self.ranking if n in self.results])[0]
+
+    def chosen(self, fit: str | None) -> str:
+        """The law ``fit`` names (``None``: the best)."""
+        if fit is None:
+            return self.best
+        key = _law_key(fit)
+        if key not in self.results:
+            raise SceneError(
+                f"[chamber] fit = {fit!r}: no such fit{close_matches(key, self.results)} "
+                f"(fitted: {', '.join(self.results)})"
+            )
+        return key
+
+    def model(self, fit: str | None) -> Any:
+        """The FittedModel of the chosen fit (shared law; else the reference chamber's)."""
+        res = self.results[self.chosen(fit)]
+        return res.models.get("*") or next(iter(res.models.values()))
+
+    def chamber(
+        self, fit: str | None, *, r0: float | None, d0: float | None, c: float | None
+    ) -> Any:
+        """A chamber of the chosen fit: the fitted reference chamber, or new geometry."""
+        model = self.model(fit)
+        if r0 is not None and d0 is not None:
+            ch = model.chamber(r0=r0, d0=d0)
+        elif r0 is not None or d0 is not None:
+            raise SceneError(
+                "[chamber]: give both r0 and d0, or neither (the fitted "
+                "reference chamber's geometry)"
+            )
+        elif model.geometry:
+            ch = model.chamber()
+        else:
+            raise SceneError(
+                "[chamber]: the calibration had no inflation data, so there is "
+                "no fitted chamber geometry; give r0 and d0"
+            )
+        return ch if c is None else replace(ch, c=c)
+
+    def reference_estimate(self, fit: str | None) -> Any:
+        """The fit's limit points (with standard errors) of its reference chamber, or None."""
+        res = self.results[self.chosen(fit)]
+        if not res.limit_points:
+            return None
+        reference = self.model(fit).reference
+        return next((e for e in res.limit_points if e.chamber == reference), res.limit_points[0])
+
+    def limit_point_errors(self, fit: str | None, chamber: Any) -> dict[str, float]:
+        """Standard errors of lam_a, p_a, lam_b, p_b for ``chamber`` (a chamber of the fit).
+
+        The fit propagates them for its own chambers; pressures scale with ``(1 + c) d0/r0``
+        and stretches do not depend on it, so they carry over to any geometry.
+        """
+        est = self.reference_estimate(fit)
+        if est is None:
+            return {}
+        ratio = chamber.scale / ((1.0 + est.c) * est.d0 / est.r0)
+        out = {}
+        for key in ("lam_a", "p_a", "lam_b", "p_b"):
+            err = getattr(est, f"{key}_err")
+            if err is not None and math.isfinite(err):
+                out[key] = err * (ratio if key.startswith("p") else 1.0)
+        return out
+
+
+def _law_key(name: str) -> str:
+    from ogdenfit import laws
+
+    try:
+        return laws.get(name).name
+    except ValueError:
+        return name
+
+
+class CalibrateStage(Stage):
+    """Fits with residuals, parameter tables with uncertainties, and the model comparison."""
+
+    name = "calibrate"
+    table = "calibrate"
+    title = "Calibration"
+    description = "least-squares fits of the laws to [data], residuals, uncertainties, ranking"
+    requires = ("data",)
+    requires_reason = " (the calibration data)"
+
+    def configure(self, reader: TableReader | None, info: SceneInfo) -> CalibrateConfig:
+        assert reader is not None
+        from ogdenfit import laws
+
+        names = reader.strings("laws")
+        canonical = []
+        for name in names:
+            try:
+                canonical.append(laws.get(name).name)
+            except ValueError as exc:
+                msg = str(exc).replace(f"unknown law {name!r}", f"unknown law {name!r} in the list")
+                raise reader.where.at("laws").error(msg, list(names)) from None
+        if len(set(canonical)) != len(canonical):
+            raise reader.where.at("laws").error("a law is listed twice", list(names))
+        opts: list[tuple[str, Any]] = []
+        for key, choices in (("weighting", WEIGHTINGS), ("branches", BRANCHES)):
+            v = reader.string(key, default=None, choices=choices)
+            if v is not None:
+                opts.append((key, v))
+        if reader.has("asymmetry"):
+            v = reader.raw("asymmetry")
+            if v not in (True, False, "auto"):
+                raise reader.where.at("asymmetry").error('must be true, false or "auto"', v)
+            opts.append(("asymmetry", v))
+        ref = reader.string("reference", default=None)
+        if ref is not None:
+            opts.append(("reference", ref))
+        for key in ("fit_scale", "per_chamber_law"):
+            v = reader.boolean(key, default=None)
+            if v is not None:
+                opts.append((key, v))
+        starts = reader.integer("starts", default=None, minimum=1, maximum=1000)
+        if starts is not None:
+            opts.append(("starts", starts))
+        if reader.has("fixed"):
+            raw = reader.raw("fixed")
+            if isinstance(raw, list):
+                opts.append(("fixed", tuple(reader.strings("fixed"))))
+            elif isinstance(raw, dict):
+                sub = reader.table("fixed")
+                fixed = {k: sub.number(k) for k in raw}
+                sub.finish()
+                opts.append(("fixed", tuple(fixed.items())))
+            else:
+                raise reader.where.at("fixed").error(
+                    "expected a table {name = value} or a list of names", raw
+                )
+        criterion = reader.string("criterion", default="aic", choices=("aic", "bic"))
+        return CalibrateConfig(tuple(canonical), tuple(opts), criterion)
+
+    def run(self, ctx: StageContext) -> Section:
+        from ogdenfit.fitting.least_squares import compare_laws
+
+        cfg: CalibrateConfig = ctx.config
+        data = ctx.value("data").data
+        options = dict(cfg.options)
+        if "fixed" in options and options["fixed"] and isinstance(options["fixed"][0], tuple):
+            options["fixed"] = dict(options["fixed"])
+        elif "fixed" in options:
+            options["fixed"] = list(options["fixed"])
+        seed = ctx.seed_for("fit")
+        with recorded_warnings() as caught:
+            try:
+                table, results = compare_laws(
+                    data,
+                    list(cfg.laws),
+                    criterion=cfg.criterion,
+                    return_results=True,
+                    seed=seed,
+                    **options,
+                )
+            except ValueError as exc:
+                raise SceneError(f"[calibrate]: {exc}") from None
+        failures = {}
+        if "error" in table:
+            failures = {row.law: row.error for row in table.itertuples() if row.error}
+        if not results:
+            raise SceneError(
+                "[calibrate]: every fit failed: "
+                + "; ".join(f"{k}: {v}" for k, v in failures.items())
+            )
+        ranking = tuple(str(x) for x in table["law"])
+        value = CalibrateValue(dict(results), ranking, failures)
+        notes = list(caught)
+        notes += [f"{law}: the fit failed: {msg}" for law, msg in failures.items()]
+        return self._section(ctx, value, table, notes, seed)
+
+    # ------------------------------------------------------------------ report
+    def _section(
+        self, ctx: StageContext, value: CalibrateValue, table: Any, notes: list[str], seed: int
+    ) -> Section:
+        cfg: CalibrateConfig = ctx.config
+        groups = []
+        figures = []
+        tables = []
+        for law in value.ranking:
+            if law not in value.results:
+                continue
+            res = value.results[law]
+            fig = self._fit_figure(ctx, res)
+            figures.append(fig)
+            ptable = self._param_table(res)
+            tables.append(ptable)
+            facts = [
+                (
+                    "status",
+                    ("converged" if res.success else "NOT CONVERGED: do not use these parameters")
+                    + f" ({res.message})",
+                ),
+                (
+                    "goodness of fit",
+                    f"RMSE {_pressure(res.rmse)}, R² {res.r2:.5f}, "
+                    f"χ² {res.chi2:.4g}, reduced χ² {res.redchi:.4g} "
+                    f"(n = {res.n_data}, p = {res.n_params}, dof = {res.dof}"
+                    + (f", {res.n_reference} reference points" if res.n_reference else "")
+                    + ")",
+                ),
+                ("weighting", res.weighting),
+                ("covariance", res.covariance_note),
+                ("criteria", f"AIC {res.aic:.5g}, BIC {res.bic:.5g}"),
+                ("method", res.method),
+            ]
+            groups.append(
+                {
+                    "law": law,
+                    "title": f"{law}"
+                    + (" (best)" if law == value.best and len(value.results) > 1 else ""),
+                    "facts": facts,
+                    "notes": list(res.warnings),
+                    "figures": [fig],
+                    "tables": [ptable],
+                }
+            )
+        if len(cfg.laws) > 1:
+            tables.insert(0, self._comparison(value, table, cfg.criterion))
+        best = value.results[value.best]
+        summary = (
+            f"{len(value.results)} law{'s' if len(value.results) > 1 else ''} fitted "
+            f"by weighted least squares (seed {seed}). "
+        )
+        if len(value.results) > 1:
+            summary += (
+                f"Ranked by {cfg.criterion.upper()}, {value.best} fits best "
+                f"(RMSE {_pressure(best.rmse)})."
+            )
+        # the fit's hash is of the points it fitted (after selection and units), unlike the
+        # file hashes of the data section: say so, so the two are not taken for one
+        facts = [
+            ("fitted points", best.data_summary.replace("; sha256 ", "; SHA-256 of the values "))
+        ]
+        return self.section(
+            summary=summary,
+            figures=figures,
+            tables=tables,
+            notes=notes,
+            facts=facts,
+            value=value,
+            extra={"groups": groups, "comparison": len(cfg.laws) > 1},
+            provenance={
+                "seed": seed,
+                "laws": list(cfg.laws),
+                "best": value.best,
+                **{f"{k}": v for k, v in cfg.options},
+            },
+        )
+
+    def _comparison(self, value: CalibrateValue, table: Any, criterion: str) -> Table:
+        rows = []
+        stress_only = all(
+            not r.limit_points or r.limit_points[0].chamber.startswith("tension")
+            for r in value.results.values()
+        )
+        records = table.to_dict("records")
+        rmse_max = max((r["rmse_Pa"] for r in records if r["law"] in value.results), default=1.0)
+        r_unit, r_scale = _pressure_unit(rmse_max)
+        p_scale, p_head = (1e-6, "T_A [MPa]") if stress_only else (1e-3, "p_A [kPa]")
+        for i, row in enumerate(records):
+            law = row["law"]
+            if law not in value.results:
+                rows.append((str(i + 1), f"{law} (failed)", *("–",) * 8))
+                continue
+            rows.append(
+                (
+                    str(i + 1),
+                    law if row["success"] else f"{law} (NOT converged)",
+                    str(row["n_params"]),
+                    fmt(row["rmse_Pa"] * r_scale, 4),
+                    fmt(row["r2"], 5),
+                    fmt(row["delta_aic"], 3),
+                    fmt(row["delta_bic"], 3),
+                    _pm(row.get("lam_a"), row.get("lam_a_err")),
+                    _pm(row.get("p_a_Pa"), row.get("p_a_err_Pa"), p_scale),
+                    _pm(row.get("lam_b"), _lam_b_err(value.reference_estimate(law))),
+                )
+            )
+        note = (
+            f"Ranked by {criterion.upper()} (smaller is better); Δ against the best; "
+            "each fit below lists its AIC and BIC. λ_A, p_A and λ_B ± one standard error, "
+            "propagated from the fit. "
+        )
+        if stress_only:
+            note += (
+                "Nominal-stress data only: T_A is the thin-sphere tension at A "
+                "(p_A = (1 + c) (d0/r0) T_A for a chamber). "
+            )
+        note += "λ_B '–': p(λ) falls for ever after A (no second stable branch)."
+        return Table(
+            "comparison",
+            "Model comparison",
+            (
+                "rank",
+                "law",
+                "params",
+                f"RMSE [{r_unit}]",
+                "R²",
+                "ΔAIC",
+                "ΔBIC",
+                "λ_A",
+                p_head,
+                "λ_B",
+            ),
+            rows,
+            note=note,
+        )
+
+    def _param_table(self, res: Any) -> Table:
+        err = res.stderr
+        rows = []
+        for name, val in res.params.items():
+            e = err.get(name)
+            unit = res.units.get(name, "")
+            fixed = name in res.fixed
+            rel = abs(e / val) if e is not None and val and math.isfinite(e) else math.nan
+            note = (
+                "fixed"
+                if fixed
+                else next((w.split(";")[0] for w in res.warnings if w.startswith(f"{name} ")), "")
+            )
+            scale, shown = (1e-3, "kPa") if unit == "Pa" else (1.0, unit)
+            rows.append(
+                (
+                    name,
+                    fmt_pm(val * scale, None if fixed or e is None else e * scale),
+                    shown,
+                    "–" if not math.isfinite(rel) else f"{100 * rel:.2g} %",
+                    note,
+                )
+            )
+        return Table(
+            f"params-{res.law_name}",
+            f"Parameters of {res.law_name}",
+            ("parameter", "value ± standard error", "unit", "relative error", "note"),
+            rows,
+            note=res.covariance_note,
+        )
+
+    def _fit_figure(self, ctx: StageContext, res: Any) -> Any:
+        from ogdenfit import plots
+        from ogdenfit.report.figures import new_figure
+
+        frame = res.table()
+        chambers = list(dict.fromkeys(frame["chamber"]))
+        kinds = list(dict.fromkeys(frame["kind"]))
+        if len(chambers) > 1 and len(kinds) > 1:
+            groups = [f"{c}/{k}" for c, k in zip(frame["chamber"], frame["kind"], strict=True)]
+        elif len(chambers) > 1:
+            groups = list(frame["chamber"])
+        else:
+            groups = list(frame["kind"])
+        curves = {}
+        for g, (cid, kind) in zip(
+            groups, zip(frame["chamber"], frame["kind"], strict=True), strict=True
+        ):
+            if g in curves:
+                continue
+            sel = (frame["chamber"] == cid) & (frame["kind"] == kind)
+            lam = np.linspace(
+                max(1.0, float(frame.loc[sel, "stretch"].min())),
+                float(frame.loc[sel, "stretch"].max()),
+                300,
+            )
+            curves[g] = (lam, _model_curve(res, cid, kind, lam, frame.loc[sel]))
+        inflation_only = kinds == ["inflation"]
+        scale = 1e-3 if inflation_only else 1e-6
+        fig, (ax, rax) = new_figure(6.6, 5.0, nrows=2, sharex=True, height_ratios=[2.6, 1.0])
+        plots.data_and_fit(
+            frame["stretch"],
+            frame["value_Pa"],
+            ax,
+            groups=groups,
+            curves=curves,
+            scale=scale,
+            ylabel="pressure [kPa]" if inflation_only else "nominal stress [MPa]",
+        )
+        ax.set_xlabel("")
+        ax.set_title(f"{res.law_name}: data (circles) and fit (lines)", fontsize=9)
+        if res.weighting == "absolute":  # residuals in the units of the data panel
+            plots.residuals(
+                frame["stretch"],
+                frame["residual_Pa"],
+                rax,
+                groups=groups,
+                scale=scale,
+                ylabel="residual [kPa]" if inflation_only else "residual [MPa]",
+            )
+        else:
+            plots.residuals(
+                frame["stretch"],
+                frame["weighted_residual"],
+                rax,
+                groups=groups,
+                ylabel=_residual_label(res.weighting),
+            )
+        return ctx.embed(
+            fig,
+            f"fit-{res.law_name}",
+            f"{res.law_name}: measured points and the fitted model (top), and the "
+            f"residuals model − data ({res.weighting} weighting) that were "
+            "minimised (bottom).",
+            alt=f"fit of {res.law_name} with residuals",
+        )
+
+
+def _model_curve(res: Any, chamber: str, kind: str, lam: Any, block: Any) -> Any:
+    """The fitted model along ``lam`` for one block (falls back to the fitted points)."""
+    model = res.models.get("*") or res.models.get(chamber)
+    try:
+        if kind == "inflation":
+            return np.asarray(model.chamber(chamber).pressure(lam))
+        return np.asarray(model.nominal_stress(lam, kind))
+    except (ValueError, KeyError, AttributeError):
+        order = np.argsort(block["stretch"].to_numpy())
+        return np.interp(
+            lam, block["stretch"].to_numpy()[order], block["fitted_Pa"].to_numpy()[order]
+        )
+
+
+def _lam_b_err(estimate: Any) -> float | None:
+    return None if estimate is None else estimate.lam_b_err
+
+
+def _pressure_unit(value: float) -> tuple[str, float]:
+    """A readable unit for pressures of about ``value`` Pa: (name, factor from Pa)."""
+    v = abs(float(value))
+    if v < 1e3:
+        return "Pa", 1.0
+    if v < 1e6:
+        return "kPa", 1e-3
+    return "MPa", 1e-6
+
+
+def _pressure(value: float) -> str:
+    unit, scale = _pressure_unit(value)
+    return f"{value * scale:.4g} {unit}"
+
+
+def _residual_label(weighting: str) -> str:
+    return {
+        "sigma": "(model − data)/σ",
+        "relative": "relative residual",
+        "absolute": "residual [Pa]",
+    }.get(weighting, "weighted residual")
+
+
+def _pm(value: Any, err: Any, scale: float = 1.0) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "–"
+    e = None if err is None or not math.isfinite(float(err)) else float(err) * scale
+    return fmt_pm(float(value) * scale, e)
+
+
+STAGE = CalibrateStage()

@@ -1,0 +1,572 @@
+"""Stage ``simulate``: a chain of copies of the ``[chamber]`` driven by one pump.
+
+Scene table::
+
+    [simulate]
+    chambers = 3                       # N copies of the [chamber]
+    asymmetry = [0.0, 0.0, 0.3]        # optional: c of each chamber (default: [chamber] c)
+    tube = { length = "0.4 m", radius = "1.5 mm" }   # every joint (or tubes = [...], N-1)
+    fluid = "glycerol"                 # or { viscosity = "1.2 Pa*s", density = "1260 kg/m^3" }
+    protocol = [                       # pump segments, in order:
+      { inflow = "0.6 mL/min", until_stretch = 4.0 },   # until the chambers hold N V0 λ³
+      { hold = "10 min" },                              # zero inflow
+      { inflow = "-0.6 mL/min", until_stretch = 1.05 },
+      # { inflow = "1 mL/min", duration = "2 h" }       # a step (mass flows too: "1 g/min")
+      # { ramp = ["0 mL/min", "1 mL/min"], duration = "1 h" }
+      # { inflow = "1 mL/min", until_volume = "300 mL" } # total chain volume
+    ]
+    # or the paper's protocol family (ogdenfit.Protocol.inflate_hold_deflate):
+    # protocol = { family = "inflate-hold-deflate", rate = "0.06 mL/min", hold = "5 h",
+    #              overshoot = 1.1, floor_stretch = 1.25 }     # all but family optional
+    initial_stretch = 1.0              # optional (default: stress-free)
+    method = "rodas4"                  # optional: any of ogdenfit.simulation.driver.METHODS
+    rtol = 1e-6                        # optional (default: derived from the pressure lag)
+
+The chamber comes from the ``[chamber]`` stage (a registered law or the calibrated one).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ogdenfit.pipeline.scene import SceneInfo
+from ogdenfit.pipeline.scene_reader import SceneError, TableReader, to_si
+from ogdenfit.pipeline.stage import Stage, StageContext, recorded_warnings
+from ogdenfit.report.sections import Section, Table, fmt
+
+__all__ = ["STAGE", "SimulateConfig", "SimulateValue", "SegmentSpec"]
+
+MAX_CHAMBERS = 1000
+
+
+@dataclass(frozen=True)
+class SegmentSpec:
+    """One validated protocol segment (SI)."""
+
+    kind: str  # "step" | "hold" | "ramp" | "until_volume" | "until_stretch"
+    rate: float = 0.0
+    end_rate: float = 0.0
+    duration: float | None = None
+    target: float | None = None  # m^3 (until_volume) or stretch (until_stretch)
+    basis: str = "volume"
+
+
+@dataclass(frozen=True)
+class FamilySpec:
+    """A protocol family of :class:`ogdenfit.Protocol` (today: ``inflate-hold-deflate``)."""
+
+    family: str
+    options: tuple[tuple[str, float], ...]
+
+
+FAMILIES = ("inflate-hold-deflate",)
+
+
+@dataclass(frozen=True)
+class SimulateConfig:
+    """Validated ``[simulate]`` table (SI)."""
+
+    n: int
+    asymmetry: tuple[float, ...] | None
+    tubes: tuple[tuple[float, float], ...]  # (length, radius): one for all joints, or N-1
+    viscosity: float
+    density: float
+    protocol: tuple[SegmentSpec, ...] | FamilySpec
+    initial_stretch: float | tuple[float, ...] | None
+    method: str
+    rtol: float | None
+    n_grid: int
+
+
+@dataclass(frozen=True)
+class SimulateValue:
+    """Result of the simulate stage: the chain, the protocol and the trajectory."""
+
+    chain: Any
+    protocol: Any
+    trajectory: Any
+    initial_stretch: Any
+
+
+def _duration(seconds: float | None) -> str:
+    if seconds is None:
+        return "–"
+    if seconds >= 7200:
+        return f"{seconds / 3600:.4g} h"
+    if seconds >= 120:
+        return f"{seconds / 60:.4g} min"
+    return f"{seconds:.4g} s"
+
+
+def _rate(reader: TableReader, key: str) -> tuple[float, str]:
+    """An inflow: a volume flow (m^3/s, mL/min, ...) or a mass flow (kg/s, g/min)."""
+    value = reader.raw(key)
+    where = reader.where.at(key)
+    if isinstance(value, str):
+        try:
+            return to_si(value, "volume_rate", where), "volume"
+        except SceneError:
+            try:
+                return to_si(value, "mass_rate", where), "mass"
+            except SceneError:
+                raise where.error(
+                    "expected a volume flow (m^3/s, mL/min, uL/s) or a mass flow (kg/s, g/min)",
+                    value,
+                ) from None
+    return to_si(value, "volume_rate", where), "volume"
+
+
+def _segment(seg: TableReader) -> SegmentSpec:
+    forms = [
+        k
+        for k in ("hold", "ramp", "until_volume", "until_stretch", "inflow", "duration")
+        if seg.has(k)
+    ]
+    if seg.has("hold"):
+        d = seg.number("hold", unit="time", positive=True)
+        spec = SegmentSpec("hold", duration=d)
+    elif seg.has("ramp"):
+        raw = seg.raw("ramp")
+        if not isinstance(raw, list) or len(raw) != 2:
+            raise seg.where.at("ramp").error("expected [start inflow, end inflow]", raw)
+        sub = TableReader({"start": raw[0], "end": raw[1]}, seg.where.sub("ramp"), seg.base_dir)
+        r0, b0 = _rate(sub, "start")
+        r1, b1 = _rate(sub, "end")
+        if b0 != b1:
+            raise seg.where.at("ramp").error("both ends must be volume flows or mass flows", raw)
+        spec = SegmentSpec(
+            "ramp", r0, r1, seg.number("duration", unit="time", positive=True), basis=b0
+        )
+    else:
+        if not seg.has("inflow"):
+            raise seg.missing("inflow", " (or hold, or ramp)")
+        rate, basis = _rate(seg, "inflow")
+        if seg.has("until_volume"):
+            target = seg.number("until_volume", unit="volume", positive=True)
+            kind = "until_volume"
+        elif seg.has("until_stretch"):
+            target = seg.number("until_stretch", positive=True)
+            kind = "until_stretch"
+        else:
+            target = None
+            kind = "step"
+        if target is not None:
+            if rate == 0:
+                raise seg.where.at("inflow").error(
+                    f"must be non-zero with {kind} (a hold never reaches a target)",
+                    seg.raw("inflow"),
+                )
+            spec = SegmentSpec(kind, rate, rate, None, target, basis)
+        else:
+            if not seg.has("duration"):
+                raise seg.missing("duration", " (or until_volume, or until_stretch)")
+            d = seg.number("duration", unit="time", positive=True)
+            spec = SegmentSpec("step", rate, rate, d, basis=basis)
+    exclusive = {"hold", "ramp", "until_volume", "until_stretch"}
+    clash = [k for k in forms if k in exclusive]
+    if len(clash) > 1:
+        raise seg.where.error(f"give only one of {', '.join(clash)}")
+    seg.finish()
+    return spec
+
+
+class SimulateStage(Stage):
+    """The chain's response to the pump: stretches, pressures, flows, states, transitions."""
+
+    name = "simulate"
+    table = "simulate"
+    title = "Chain simulation"
+    description = "a chain of [chamber] copies under a pump protocol: trajectories and states"
+    requires = ("chamber",)
+    requires_reason = " (the chain is made of copies of that chamber)"
+
+    def configure(self, reader: TableReader | None, info: SceneInfo) -> SimulateConfig:
+        assert reader is not None
+        from ogdenfit.simulation.driver import METHODS
+
+        n = reader.integer("chambers", minimum=1, maximum=MAX_CHAMBERS)
+        asym = reader.numbers("asymmetry", default=None, length=n)
+        if asym is not None:
+            for i, c in enumerate(asym):
+                if c <= -1:
+                    raise reader.where.at(f"asymmetry[{i}]").error("must be > -1", c)
+        tubes: list[tuple[float, float]] = []
+        if reader.has("tube") and reader.has("tubes"):
+            raise reader.where.error(
+                "give 'tube' (every joint) or 'tubes' (one per joint), not both"
+            )
+        readers = []
+        if reader.has("tube"):
+            readers = [reader.table("tube")]
+        elif reader.has("tubes"):
+            readers = reader.tables("tubes")
+            if len(readers) != n - 1:
+                raise reader.where.at("tubes").error(
+                    f"expected N - 1 = {n - 1} tubes for {n} chambers, got {len(readers)}"
+                )
+        elif n > 1:
+            raise reader.missing("tube", " (the tube joining neighbouring chambers)")
+        for t in readers:
+            tubes.append(
+                (
+                    t.number("length", unit="length", positive=True),
+                    t.number("radius", unit="length", positive=True),
+                )
+            )
+            t.finish()
+        fluid_raw = reader.raw("fluid", default="glycerol" if n == 1 else None)
+        if fluid_raw is None:
+            raise reader.missing("fluid", ' ("glycerol" or {viscosity, density})')
+        if isinstance(fluid_raw, str):
+            if fluid_raw != "glycerol":
+                raise reader.where.at("fluid").error(
+                    'expected "glycerol" or a table {viscosity = ..., density = ...}', fluid_raw
+                )
+            viscosity, density = 1.2, 1260.0
+        else:
+            f = reader.table("fluid")
+            viscosity = f.number("viscosity", unit="viscosity", positive=True)
+            density = f.number("density", default=1000.0, unit="density", positive=True)
+            f.finish()
+        if isinstance(reader.raw("protocol"), dict):
+            segs: tuple[SegmentSpec, ...] | FamilySpec = _family(reader.table("protocol"))
+        else:
+            segs = tuple(_segment(s) for s in reader.tables("protocol"))
+        init = reader.raw("initial_stretch", default=None)
+        if init is not None:
+            if isinstance(init, list):
+                init = reader.numbers("initial_stretch", length=n, positive=True)
+            else:
+                init = reader.number("initial_stretch", positive=True)
+        method = reader.string("method", default="rodas4", choices=METHODS)
+        rtol = reader.number("rtol", default=None, positive=True, maximum=0.1)
+        n_grid = reader.integer("grid", default=1001, minimum=2, maximum=100_000)
+        return SimulateConfig(
+            n, asym, tuple(tubes), viscosity, density, segs, init, method, rtol, n_grid
+        )
+
+    # ------------------------------------------------------------------ building
+    def build(self, ctx: StageContext) -> tuple[Any, Any]:
+        """The chain and protocol of this scene."""
+        import dataclasses
+
+        from ogdenfit.simulation.chain import Chain, Fluid, Tube
+        from ogdenfit.simulation.protocol import Protocol
+
+        cfg: SimulateConfig = ctx.config
+        chamber = ctx.value("chamber").chamber
+        cs = cfg.asymmetry or (chamber.c,) * cfg.n
+        chambers = [dataclasses.replace(chamber, c=c) for c in cs]
+        tubes = [Tube(length=a, radius=b) for a, b in cfg.tubes]
+        fluid = Fluid(viscosity=cfg.viscosity, density=cfg.density)
+        chain = Chain(chambers, tubes=tubes[0] if len(tubes) == 1 else (tubes or None), fluid=fluid)
+        if isinstance(cfg.protocol, FamilySpec):
+            return chain, Protocol.inflate_hold_deflate(chain, **dict(cfg.protocol.options))
+        v0 = float(np.sum(chain.volume0))
+        parts = []
+        for seg in cfg.protocol:
+            if seg.kind == "hold":
+                parts.append(Protocol.hold(seg.duration))
+            elif seg.kind == "step":
+                parts.append(Protocol.steps([(seg.rate, seg.duration)], basis=seg.basis))
+            elif seg.kind == "ramp":
+                parts.append(Protocol.ramp(seg.rate, seg.end_rate, seg.duration, basis=seg.basis))
+            elif seg.kind == "until_volume":
+                parts.append(Protocol.until_volume(seg.rate, seg.target, basis=seg.basis))
+            else:
+                parts.append(Protocol.until_volume(seg.rate, v0 * seg.target**3, basis=seg.basis))
+        protocol = parts[0]
+        for p in parts[1:]:
+            protocol = protocol + p
+        return chain, protocol
+
+    def run(self, ctx: StageContext) -> Section:
+        from ogdenfit.simulation.driver import simulate
+
+        cfg: SimulateConfig = ctx.config
+        try:
+            chain, protocol = self.build(ctx)
+        except ValueError as exc:
+            raise SceneError(f"[simulate]: {exc}") from None
+        if all(lp is None or lp.lam_b is None for lp in chain.limit_points):
+            note = [
+                "the chambers have no bistable window (p(λ) has no maximum followed by a "
+                "minimum): the chain inflates without switching"
+            ]
+        else:
+            note = []
+        kwargs: dict[str, Any] = {"method": cfg.method, "n_grid": cfg.n_grid}
+        if cfg.rtol is not None:
+            kwargs["rtol"] = cfg.rtol
+        if cfg.initial_stretch is not None:
+            kwargs["initial_stretch"] = cfg.initial_stretch
+        with recorded_warnings() as caught:
+            try:
+                traj = simulate(chain, protocol, **kwargs)
+            except ValueError as exc:  # e.g. an until_volume target on the wrong side
+                raise SceneError(f"[simulate] protocol: {exc}") from None
+        note += caught
+        for w in traj.warnings:
+            if w not in note:
+                note.append(w)
+        return self._section(ctx, chain, protocol, traj, note)
+
+    # ------------------------------------------------------------------ report
+    def _section(
+        self, ctx: StageContext, chain: Any, protocol: Any, traj: Any, notes: list[str]
+    ) -> Section:
+        from ogdenfit import plots
+        from ogdenfit.report.figures import new_figure
+
+        cfg: SimulateConfig = ctx.config
+        frame = traj.frame
+        n = chain.n
+        t = frame["time"].to_numpy()
+        t_unit = "h" if traj.t_end > 3 * 3600 else ("min" if traj.t_end > 180 else "s")
+        trans = traj.transitions()
+        events = trans["time"].to_numpy() if len(trans) else None
+        labels = [f"chamber {i + 1}" for i in range(n)]
+        height = 7.8 if n <= 5 else 8.6
+        fig, axes = new_figure(
+            7.2,
+            height,
+            nrows=4,
+            sharex=True,
+            height_ratios=[1.0, 1.6, 1.6, 0.35 + 0.12 * min(n, 20)],
+        )
+        plots.trajectories(
+            t,
+            frame["inflow"].to_numpy(),
+            axes[0],
+            scale=6e7,
+            step=True,
+            ylabel="inflow [mL/min]",
+            time_unit=t_unit,
+            events=events,
+        )
+        lam = frame[[f"stretch_{i + 1}" for i in range(n)]].to_numpy()
+        plots.trajectories(
+            t,
+            lam,
+            axes[1],
+            labels=labels if n <= 10 else None,
+            ylabel="stretch λ",
+            time_unit=t_unit,
+            events=events,
+        )
+        lp0 = chain.limit_points[0]
+        if lp0 is not None:
+            axes[1].axhline(lp0.lam_a, color="#777777", lw=0.8, ls="--")
+            if lp0.lam_b is not None:
+                axes[1].axhline(lp0.lam_b, color="#777777", lw=0.8, ls="--")
+        p = frame[[f"pressure_{i + 1}" for i in range(n)]].to_numpy()
+        plots.trajectories(
+            t, p, axes[2], scale=1e-3, ylabel="pressure [kPa]", time_unit=t_unit, events=events
+        )
+        if lp0 is not None and lp0.lam_b is not None:
+            axes[2].axhspan(lp0.p_b * 1e-3, lp0.p_a * 1e-3, color="#999999", alpha=0.15, lw=0)
+        plots.state_raster(t, list(frame["state"]), axes[3], time_unit=t_unit)
+        for ax in axes[:-1]:
+            ax.set_xlabel("")
+        figures = [
+            ctx.embed(
+                fig,
+                "trajectories",
+                "Pump inflow, stretches λᵢ (dashed: λ_A and λ_B of chamber 1), pressures "
+                "(shaded: its bistable window) and the binary states (dark = big, '1'), against "
+                "time; dotted lines mark the transitions.",
+                alt=f"trajectories of the {n}-chamber chain",
+            )
+        ]
+        if n > 1:
+            fig, ax = new_figure(7.2, 2.4)
+            flows = frame[[f"flow_{i + 1}" for i in range(n - 1)]].to_numpy()
+            plots.trajectories(
+                t,
+                flows,
+                ax,
+                scale=6e7,
+                time_unit=t_unit,
+                labels=[f"tube {i + 1}→{i + 2}" for i in range(n - 1)] if n <= 10 else None,
+                ylabel="tube flow [mL/min]",
+            )
+            figures.append(
+                ctx.embed(
+                    fig,
+                    "flows",
+                    "Volume flow in each tube, from chamber i to i + 1.",
+                    alt="tube flows against time",
+                )
+            )
+        if n == 2:
+            fig, ax = new_figure(4.6, 4.3)
+            ax.plot(lam[:, 0], lam[:, 1], color=plots.COLORS[0], lw=1.4)
+            ax.plot(lam[0, 0], lam[0, 1], "o", color="k", ms=4)
+            if lp0 is not None and lp0.lam_b is not None:
+                for v in (lp0.lam_a, lp0.lam_b):
+                    ax.axvline(v, color="#999999", lw=0.7, ls="--")
+                    ax.axhline(v, color="#999999", lw=0.7, ls="--")
+            ax.set_xlabel("λ₁")
+            ax.set_ylabel("λ₂")
+            ax.set_aspect("equal", adjustable="datalim")
+            ax.grid(True, alpha=0.3)
+            figures.append(
+                ctx.embed(
+                    fig,
+                    "plane",
+                    "The trajectory in the (λ₁, λ₂) plane "
+                    "(dashed: λ_A and λ_B); it starts at the dot.",
+                    alt="trajectory in the stretch plane",
+                )
+            )
+        rows = [
+            (
+                fmt(r.time / {"s": 1, "min": 60, "h": 3600}[t_unit], 5),
+                r[1],
+                r[2],
+                str(r.chamber),
+                r.kind,
+                fmt(r.stretch, 4),
+            )
+            for r in trans.itertuples(index=False)
+        ]
+        tables = [
+            Table(
+                "transitions",
+                "Transitions (found by event location)",
+                (f"time [{t_unit}]", "from", "to", "chamber", "kind", "stretch"),
+                rows,
+                note="states are written with chamber 1 rightmost",
+            )
+        ]
+        div = {"s": 1, "min": 60, "h": 3600}[t_unit]
+        proto_rows = []
+        for i, seg in enumerate(protocol.segments):
+            pieces = [pc for pc in traj.pieces if pc.segment == i]
+            start = fmt(pieces[0].t0 / div, 5) if pieces else "–"
+            end = fmt(min(pieces[-1].t1, traj.t_end) / div, 5) if pieces else "–"
+            proto_rows.append((str(i + 1), _describe(seg), start, end))
+        caption = "Pump protocol" + (
+            f" ({cfg.protocol.family})" if isinstance(cfg.protocol, FamilySpec) else ""
+        )
+        tables.append(
+            Table(
+                "protocol",
+                caption,
+                ("segment", "inflow", f"start [{t_unit}]", f"end [{t_unit}]"),
+                proto_rows,
+            )
+        )
+        tube_rows = [
+            (str(i + 1), fmt(tb.length, 4, "m"), fmt(tb.radius * 1e3, 4, "mm"), fmt(r, 4))
+            for i, (tb, r) in enumerate(zip(chain.tubes, chain.resistances, strict=True))
+        ]
+        if tube_rows:
+            tables.append(
+                Table(
+                    "tubes",
+                    "Tubes",
+                    ("tube", "length", "radius", "resistance [Pa s/m³]"),
+                    tube_rows,
+                )
+            )
+        states = traj.states()
+        stats = traj.solver
+        facts = [
+            ("chambers", f"{n} (c = {', '.join(f'{ch.c:g}' for ch in chain.chambers)})"),
+            (
+                "fluid",
+                f"viscosity {chain.fluid.viscosity:g} Pa s, density {chain.fluid.density:g} kg/m³",
+            ),
+            ("simulated time", _duration(traj.t_end)),
+            (
+                "solver",
+                f"{stats.method}: {stats.n_steps} steps ({stats.n_rejected} rejected), "
+                f"{stats.wall_time:.3g} s"
+                + (
+                    " (on a first run after installing, this includes compiling the kernel)"
+                    if "numba" in str(stats.method)
+                    else ""
+                ),
+            ),
+            ("tolerance", f"rtol = {traj.tolerance.rtol:.3g}: {traj.tolerance.reason}"),
+            ("volume invariant", f"max relative error {traj.volume_error:.2g}"),
+            ("plausibility", "passed" if traj.plausible else "WARNINGS (see notes)"),
+        ]
+        if traj.stopped is not None:
+            facts.append(
+                (
+                    "stopped",
+                    f"at {_duration(traj.stopped.time)}: chamber "
+                    f"{traj.stopped.chamber}, {traj.stopped.reason}",
+                )
+            )
+        summary = (
+            f"{n} chamber{'s' if n > 1 else ''} in series, driven by one pump; "
+            f"{len(trans)} transition{'s' if len(trans) != 1 else ''} through "
+            f"{len(states)} states."
+        )
+        prov = {
+            "method": stats.method,
+            "rtol": traj.tolerance.rtol,
+            "chain": f"{n} chambers (c = {', '.join(f'{ch.c:g}' for ch in chain.chambers)}), "
+            f"tubes {', '.join(f'{t.length:g} m x {t.radius:g} m' for t in chain.tubes) or '-'}"
+            f", viscosity {chain.fluid.viscosity:g} Pa s, density {chain.fluid.density:g} kg/m^3",
+            "protocol": " + ".join(_describe(seg) for seg in protocol.segments),
+        }
+        return self.section(
+            summary=summary,
+            figures=figures,
+            tables=tables,
+            facts=facts,
+            notes=notes,
+            provenance=prov,
+            value=SimulateValue(chain, protocol, traj, cfg.initial_stretch),
+            extra={"states": states},
+        )
+
+
+def _family(table: TableReader) -> FamilySpec:
+    family = table.string("family", choices=FAMILIES)
+    opts: list[tuple[str, float]] = []
+    if table.has("rate"):
+        rate, basis = _rate(table, "rate")
+        if basis != "volume" or rate <= 0:
+            raise table.where.at("rate").error(
+                "must be a positive volume flow (e.g. '0.06 mL/min')", table.raw("rate")
+            )
+        opts.append(("rate", rate))
+    hold = table.number("hold", default=None, unit="time", positive=True)
+    if hold is not None:
+        opts.append(("hold", hold))
+    over = table.number("overshoot", default=None, minimum=1.0)
+    if over is not None:
+        opts.append(("overshoot", over))
+    floor = table.number("floor_stretch", default=None, minimum=1.0)
+    if floor is not None:
+        opts.append(("floor_stretch", floor))
+    table.finish()
+    return FamilySpec(family, tuple(opts))
+
+
+def _describe(seg: Any) -> str:
+    """One line for a :class:`ogdenfit.simulation.chain.Segment`."""
+    unit, scale = ("mL/min", 6e7) if seg.basis == "volume" else ("g/min", 6e4)
+    if seg.kind == "until_volume":
+        return (
+            f"{seg.rate * scale:.4g} {unit} until the chain holds {seg.target_volume * 1e6:.4g} mL"
+        )
+    if seg.rate == seg.end_rate == 0.0:
+        return f"hold for {_duration(seg.duration)}"
+    if seg.rate == seg.end_rate:
+        return f"{seg.rate * scale:.4g} {unit} for {_duration(seg.duration)}"
+    return (
+        f"ramp {seg.rate * scale:.4g} → {seg.end_rate * scale:.4g} {unit} over "
+        f"{_duration(seg.duration)}"
+    )
+
+
+STAGE = SimulateStage()

@@ -1,0 +1,398 @@
+"""The chain's ODE in chamber volumes: right-hand side and analytic tridiagonal Jacobian.
+
+State: the chamber volumes ``V = (V_1 .. V_N)`` in m^3. With ``lam_i = (V_i / V0_i)**(1/3)``,
+``p_i = F_i(V_i)`` the chamber pressure and ``G_i = 1 / R_i`` the tube conductances::
+
+    q_i    = G_i (p_i - p_(i+1)),          i = 1 .. N-1   (tube flows, m^3/s)
+    dV_i/dt = q_(i-1) - q_i,               q_0 = pump inflow, q_N = 0
+
+The Jacobian is tridiagonal. With ``k_i = dF_i/dV_i = p_i'(lam_i) lam_i / (3 V_i)`` (Pa/m^3)::
+
+    J[i, i]   = -k_i (G_(i-1) + G_i)        (G_0 = G_N = 0)
+    J[i, i+1] =  G_i k_(i+1)
+    J[i+1, i] =  G_i k_i
+
+Its columns sum to zero (the pump does not depend on the state), so every method that is
+exact for linear invariants keeps the total volume equal to the initial volume plus the
+integrated inflow.
+
+Why volumes and not log-stretches: the total volume is then a *linear* invariant that the
+integrator conserves to round-off, and positivity is guarded separately (a stage value with
+``V_i <= 0`` or beyond a Gent lock-up is rejected, see :mod:`ogdenfit.integrate.rodas4`).
+
+This module is the documented low-level entry point for other solvers (benchmarks): build a
+:class:`ChainODE` from a :class:`~ogdenfit.simulation.chain.Chain` and call :meth:`ChainODE.rhs`,
+:meth:`ChainODE.jacobian_banded` (the ``(3, N)`` layout of ``scipy.linalg.solve_banded``, of
+``solve_ivp(method="LSODA", lband=1, uband=1)`` and of ``odeint(ml=1, mu=1)``), or
+:meth:`ChainODE.jacobian` (dense).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ogdenfit.chamber import Chamber
+from ogdenfit.laws import MooneyRivlin, NeoHookean, Ogden
+from ogdenfit.simulation.chain import Chain
+
+logger = logging.getLogger(__name__)
+
+Array = NDArray[np.float64]
+
+_VERIFY_RTOL = 1e-9
+
+
+def _power_sum(law: Any) -> tuple[list[float], list[float]] | None:
+    """Tension ``T(lam) = sum_k c_k lam**e_k`` of a law that is a power sum, else None.
+
+    Ogden: ``T = 2 sum mu_k (lam**(alpha_k - 3) - lam**(-2 alpha_k - 3))`` (the paper's
+    eq. 2 without d0/r0); Mooney-Rivlin and neo-Hookean are Ogden laws with alpha = +-2.
+    The result is only used after :class:`TensionKernel` has checked it against
+    ``law.tension`` (so a law whose convention differs falls back to the generic path).
+    """
+    base = law
+    if not isinstance(base, Ogden | MooneyRivlin | NeoHookean):
+        base = getattr(law, "law", None)  # a fitted model wrapping a law
+    if isinstance(base, Ogden):
+        coef: list[float] = []
+        exps: list[float] = []
+        for mu, a in zip(base.mu, base.alpha, strict=True):
+            coef += [2.0 * mu, -2.0 * mu]
+            exps += [a - 3.0, -2.0 * a - 3.0]
+        return coef, exps
+    if isinstance(base, MooneyRivlin):
+        return [4 * base.c10, -4 * base.c10, 4 * base.c01, -4 * base.c01], [-1.0, -7.0, 1.0, -5.0]
+    if isinstance(base, NeoHookean):
+        return [2 * base.mu, -2 * base.mu], [-1.0, -7.0]
+    return None
+
+
+def _lock_stretch(ch: Chamber) -> float:
+    fn = getattr(ch.law, "max_stretch", None)
+    if fn is None:
+        return math.inf
+    try:
+        return float(fn("equibiaxial"))
+    except TypeError:
+        return float(fn())
+
+
+class TensionKernel:
+    """Pressures ``p_i(lam_i)`` and slopes ``dp_i/dlam_i`` of all chambers at once.
+
+    Chambers whose law is a power sum of the stretch (Ogden, Mooney-Rivlin, neo-Hookean)
+    are evaluated together as ``sum_k C[k, i] lam_i**E[k, i]`` (one array power for the
+    whole chain, verified against the law's own ``tension`` at construction); any other
+    law (Gent, Yeoh, anything with a ``tension`` method) is evaluated through
+    ``Chamber.pressure``/``dpressure``, one call per distinct chamber.
+    """
+
+    def __init__(self, chambers: tuple[Chamber, ...]):
+        n = len(chambers)
+        self.n = n
+        power: list[int] = []
+        sums: dict[int, tuple[list[float], list[float]]] = {}
+        generic: dict[Any, list[int]] = {}
+        generic_ch: dict[Any, Chamber] = {}
+        verified: dict[Any, bool] = {}
+        for i, ch in enumerate(chambers):
+            key: Any = ch
+            try:
+                hash(ch)
+            except TypeError:
+                key = ("id", id(ch))
+            ps = _power_sum(ch.law)
+            if ps is not None:
+                if key not in verified:
+                    verified[key] = _verify(ch, ps)
+                if verified[key]:
+                    power.append(i)
+                    sums[i] = ps
+                    continue
+                logger.debug("chamber %d: power-sum tension does not match the law; generic", i)
+            generic.setdefault(key, []).append(i)
+            generic_ch[key] = ch
+        self.power_idx = np.array(power, dtype=int)
+        self.all_power = len(power) == n
+        kmax = max((len(sums[i][0]) for i in power), default=0)
+        C = np.zeros((kmax, len(power)))
+        E = np.zeros((kmax, len(power)))
+        for j, i in enumerate(power):
+            c, e = sums[i]
+            C[: len(c), j] = np.asarray(c) * chambers[i].scale
+            E[: len(e), j] = e
+        self._C = C[:, None, :] if len(power) else C  # broadcast over a leading sample axis
+        self._E = E[:, None, :] if len(power) else E
+        self._CE = self._C * self._E
+        self._C1 = C
+        self._E1 = E
+        self._CE1 = C * E
+        self.generic = [(np.array(idx, dtype=int), generic_ch[k]) for k, idx in generic.items()]
+        self.lam_max = np.array([_lock_stretch(ch) for ch in chambers], dtype=float)
+
+    def pressure(self, lam: Array) -> Array:
+        """Pressures (Pa) for stretches ``lam`` of shape ``(N,)`` or ``(M, N)``."""
+        if self.all_power:
+            if lam.ndim == 1:
+                return np.einsum("kn,kn->n", self._C1, lam**self._E1)
+            return np.sum(self._C * lam[None] ** self._E, axis=0)
+        out = np.empty_like(lam)
+        if self.power_idx.size:
+            sub = lam[..., self.power_idx]
+            C, E = (self._C1, self._E1) if lam.ndim == 1 else (self._C, self._E)
+            out[..., self.power_idx] = np.sum(C * sub[None] ** E, axis=0)
+        for idx, ch in self.generic:
+            out[..., idx] = ch.pressure(lam[..., idx])
+        return out
+
+    def pressure_slope(self, lam: Array) -> tuple[Array, Array]:
+        """Pressures (Pa) and ``dp/dlam`` (Pa) for stretches of shape ``(N,)`` or ``(M, N)``."""
+        if self.all_power and lam.ndim == 1:
+            P = lam**self._E1
+            p = np.einsum("kn,kn->n", self._C1, P)
+            dp = np.einsum("kn,kn->n", self._CE1, P) / lam
+            return p, dp
+        p = np.empty_like(lam)
+        dp = np.empty_like(lam)
+        if self.power_idx.size:
+            sub = lam[..., self.power_idx]
+            if lam.ndim == 1:
+                C, E, CE = self._C1, self._E1, self._CE1
+            else:
+                C, E, CE = self._C, self._E, self._CE
+            P = sub[None] ** E
+            p[..., self.power_idx] = np.sum(C * P, axis=0)
+            dp[..., self.power_idx] = np.sum(CE * P, axis=0) / sub
+        for idx, ch in self.generic:
+            p[..., idx] = ch.pressure(lam[..., idx])
+            dp[..., idx] = ch.dpressure(lam[..., idx])
+        return p, dp
+
+
+def _verify(ch: Chamber, ps: tuple[list[float], list[float]]) -> bool:
+    lam = np.geomspace(0.6, 20.0, 41)
+    c = np.asarray(ps[0])[:, None] * ch.scale
+    e = np.asarray(ps[1])[:, None]
+    P = lam[None, :] ** e
+    p = np.sum(c * P, axis=0)
+    dp = np.sum(c * e * P, axis=0) / lam
+    ref_p = ch.pressure(lam)
+    ref_dp = ch.dpressure(lam)
+    scale_p = max(float(np.max(np.abs(ref_p))), 1e-300)
+    scale_dp = max(float(np.max(np.abs(ref_dp))), 1e-300)
+    return bool(
+        np.all(np.abs(p - ref_p) <= _VERIFY_RTOL * scale_p)
+        and np.all(np.abs(dp - ref_dp) <= _VERIFY_RTOL * scale_dp)
+    )
+
+
+class ChainODE:
+    """Right-hand side and analytic tridiagonal Jacobian of a chain, in chamber volumes.
+
+    Parameters
+    ----------
+    chain : Chain
+
+    Attributes
+    ----------
+    n : int
+        Number of chambers N.
+    volume0 : ndarray, shape (N,)
+        Stress-free volumes, m^3.
+    resistances : ndarray, shape (N-1,)
+        Tube resistances (volume flow), Pa s/m^3.
+    conductances : ndarray, shape (N-1,)
+        ``1 / resistances``, m^3/(Pa s).
+    lam_max : ndarray, shape (N,)
+        Largest admissible stretch of each chamber (Gent lock-up; ``inf`` otherwise).
+
+    Examples
+    --------
+    Use it with any solver (here ``solve_ivp`` with LSODA and the banded Jacobian)::
+
+        ode = ChainODE(chain)
+        sol = solve_ivp(lambda t, v: ode.rhs(t, v, 1e-8), (0, 1e5), v0, method="LSODA",
+                        jac=lambda t, v: ode.jacobian_banded(v), lband=1, uband=1)
+    """
+
+    def __init__(self, chain: Chain):
+        if not isinstance(chain, Chain):
+            raise ValueError(f"chain must be a Chain; got {chain!r}")
+        self.chain = chain
+        self.n = chain.n
+        self.volume0 = chain.volume0.copy()
+        self._inv_v0 = 1.0 / self.volume0
+        self.resistances = chain.resistances.copy()
+        self.conductances = 1.0 / self.resistances
+        g = self.conductances
+        gsum = np.zeros(self.n)
+        gsum[:-1] += g
+        gsum[1:] += g
+        self._gsum = gsum
+        self.kernel = TensionKernel(chain.chambers)
+        self.lam_max = self.kernel.lam_max
+        self.volume_max = np.where(
+            np.isfinite(self.lam_max), self.volume0 * self.lam_max**3, np.inf
+        )
+
+    # ------------------------------------------------------------------ state -> physics
+    def stretch(self, volumes: ArrayLike) -> Array:
+        """Stretches ``(V / V0)**(1/3)`` for volumes (m^3) of shape ``(N,)`` or ``(M, N)``."""
+        return np.cbrt(np.asarray(volumes, dtype=float) * self._inv_v0)
+
+    def pressures(self, volumes: ArrayLike) -> Array:
+        """Chamber pressures (Pa)."""
+        return self.kernel.pressure(self.stretch(volumes))
+
+    def tube_flows(self, volumes: ArrayLike) -> Array:
+        """Volume flow in each tube, ``q_i = (p_i - p_(i+1)) / R_i`` (m^3/s), shape (..., N-1)."""
+        p = self.pressures(volumes)
+        return (p[..., :-1] - p[..., 1:]) * self.conductances
+
+    def stiffness(self, volumes: ArrayLike) -> Array:
+        """``k_i = dF_i/dV_i`` (Pa/m^3): negative on the falling branch of p(lam)."""
+        v = np.asarray(volumes, dtype=float)
+        lam = self.stretch(v)
+        _, dp = self.kernel.pressure_slope(lam)
+        return dp * lam / (3.0 * v)
+
+    # ------------------------------------------------------------------ the ODE
+    def rhs(self, t: float, volumes: Array, inflow: float) -> Array:
+        """``dV/dt`` (m^3/s) at volumes ``V`` (m^3, shape (N,)) with pump inflow ``inflow``.
+
+        Parameters
+        ----------
+        t : float
+            Time, s (unused: the chain is autonomous; kept for solver signatures).
+        volumes : ndarray, shape (N,)
+            Chamber volumes, m^3.
+        inflow : float
+            Pump inflow ``q_0`` into chamber 1 at ``t``, m^3/s.
+
+        Notes
+        -----
+        No domain check (speed): a volume <= 0 gives NaN (power-sum laws) or raises
+        ``ValueError`` (laws that validate their stretch).
+        """
+        lam = np.cbrt(volumes * self._inv_v0)
+        p = self.kernel.pressure(lam)
+        out = np.zeros(self.n)
+        if self.n > 1:
+            q = (p[:-1] - p[1:]) * self.conductances
+            out[:-1] -= q
+            out[1:] += q
+        out[0] += inflow
+        return out
+
+    def rhs_jacobian(
+        self, t: float, volumes: Array, inflow: float
+    ) -> tuple[Array, Array, Array, Array, Array]:
+        """``dV/dt``, the Jacobian's sub-, main and super-diagonal, and ``k = dF/dV``.
+
+        One pressure evaluation serves both (the integrator's first stage).
+        """
+        lam = np.cbrt(volumes * self._inv_v0)
+        p, dp = self.kernel.pressure_slope(lam)
+        k = dp * lam / (3.0 * volumes)
+        out = np.zeros(self.n)
+        g = self.conductances
+        if self.n > 1:
+            q = (p[:-1] - p[1:]) * g
+            out[:-1] -= q
+            out[1:] += q
+            lower = g * k[:-1]
+            upper = g * k[1:]
+        else:
+            lower = upper = np.zeros(0)
+        out[0] += inflow
+        diag = -k * self._gsum
+        return out, lower, diag, upper, k
+
+    def jacobian_tridiagonal(self, volumes: Array) -> tuple[Array, Array, Array]:
+        """``(lower, diag, upper)`` of ``J = d(dV/dt)/dV`` (1/s), shapes (N-1,), (N,), (N-1,)."""
+        v = np.asarray(volumes, dtype=float)
+        _, lo, di, up, _ = self.rhs_jacobian(0.0, v, 0.0)
+        return lo, di, up
+
+    def jacobian_banded(self, volumes: Array) -> Array:
+        """Jacobian in banded storage ``ab[1 + i - j, j] = J[i, j]``, shape (3, N).
+
+        The layout of ``scipy.linalg.solve_banded((1, 1), ab, b)``, of ``solve_ivp``'s LSODA
+        with ``lband=1, uband=1`` and of ``odeint(..., ml=1, mu=1)``.
+        """
+        lo, di, up = self.jacobian_tridiagonal(volumes)
+        ab = np.zeros((3, self.n))
+        ab[0, 1:] = up
+        ab[1] = di
+        ab[2, :-1] = lo
+        return ab
+
+    def jacobian(self, volumes: Array) -> Array:
+        """Dense Jacobian ``J[i, j] = d(dV_i/dt)/dV_j``, shape (N, N), 1/s."""
+        lo, di, up = self.jacobian_tridiagonal(volumes)
+        return np.diag(di) + np.diag(up, 1) + np.diag(lo, -1)
+
+    def jacobian_sparse(self, volumes: Array) -> Any:
+        """The Jacobian as a ``scipy.sparse`` CSC matrix (for BDF/Radau on long chains)."""
+        from scipy.sparse import diags
+
+        lo, di, up = self.jacobian_tridiagonal(volumes)
+        if self.n == 1:
+            return diags([di], [0], format="csc")
+        return diags([lo, di, up], [-1, 0, 1], format="csc")
+
+
+def stability_indicator(k: Array) -> Array:
+    """Sign of the chain's stability at given ``k = dF/dV`` (shape (..., N)).
+
+    The Jacobian is ``-L diag(k)`` with ``L`` the tubes' weighted graph Laplacian, so its
+    non-zero eigenvalues are real and it has a growing mode exactly when ``diag(k)``
+    restricted to volume exchanges (``sum dV_i = 0``) is not positive definite (the paper's
+    eqs. 7-8 and their N-chamber extension; the tube resistances do not enter). That form
+    is positive definite iff no ``k_i`` is negative, or exactly one is (``k_m``) and
+    ``sum_i 1/k_i < 0``. Returned: ``1`` when all ``k_i >= 0``; ``1 - |k_m| sum_(i != m)
+    1/k_i`` with one negative (positive iff stable, continuous through ``k_m = 0``);
+    ``-1`` with two or more.
+    """
+    k = np.asarray(k, dtype=float)
+    neg = k < 0
+    nneg = np.count_nonzero(neg, axis=-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv_pos = np.where(neg, 0.0, 1.0 / np.where(k == 0, np.inf, k))
+        s1 = 1.0 - np.sum(np.where(neg, -k, 0.0), axis=-1) * np.sum(inv_pos, axis=-1)
+    out = np.where(nneg == 0, 1.0, np.where(nneg == 1, s1, -1.0))
+    return out
+
+
+def growth_rate_bound(k: Array, gsum: Array) -> float:
+    """Upper bound (1/s) on the largest growth rate of the chain's Jacobian at ``k``.
+
+    Column Gershgorin discs of ``J``: column ``j`` has centre ``-k_j g_j`` and radius
+    ``|k_j| g_j`` (``g_j`` the conductance sum at chamber ``j``), so every eigenvalue is at
+    most ``max_j 2 |k_j| g_j`` over the chambers with ``k_j < 0`` (0 when there is none).
+    """
+    neg = k < 0
+    if not neg.any():
+        return 0.0
+    return float(np.max(-2.0 * k[neg] * gsum[neg]))
+
+
+def growth_rate(lower: Array, diag: Array, upper: Array) -> float:
+    """Largest growth rate (1/s) of the chain's tridiagonal Jacobian, 0 when stable.
+
+    The eigenvalues of ``J = -L diag(k)`` are real (those of the symmetric
+    ``-L^(1/2) diag(k) L^(1/2)``); one is the zero of the conserved total volume, which is
+    left out. Dense eigenvalues, O(N^3): for checks, not for the integrator.
+    """
+    n = diag.size
+    if n < 2:
+        return 0.0
+    jac = np.diag(diag) + np.diag(upper, 1) + np.diag(lower, -1)
+    ev = np.linalg.eigvals(jac).real
+    ev = np.delete(ev, int(np.argmin(np.abs(ev))))
+    return float(max(np.max(ev), 0.0))

@@ -1,0 +1,443 @@
+"""Forward simulation of a chamber chain driven by one pump.
+
+:func:`simulate` integrates the chain's volume ODE (:mod:`ogdenfit.simulation.chain_ode`) over a
+:class:`~ogdenfit.simulation.protocol.Protocol`, piece by piece (integration restarts at every
+breakpoint), and returns a :class:`Trajectory`: a pandas frame of the solution, the chambers' binary
+states and their transitions found by event location, the volume invariant, the tolerance
+used and why, and a plausibility check.
+
+Default solver: ``method="rodas4"``, a six-stage, order-4, L-stable Rosenbrock method with
+the analytic tridiagonal Jacobian (:mod:`ogdenfit.integrate.rodas4`), chosen by measurement (see
+``benchmarks/README.md``). Any ``scipy.integrate.solve_ivp`` method ("RK45", "DOP853",
+"Radau", "BDF", "LSODA", ...) and ``"odeint"`` can be asked for instead, with or without the
+analytic Jacobian (``jacobian=False``), e.g. for benchmarks.
+
+Low-level access for other solvers: :class:`ChainODE` (``rhs``, ``jacobian_banded``, ...),
+:func:`default_tolerance`.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import time as _time
+import weakref
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ogdenfit.core.warn import warn_caller
+from ogdenfit.integrate.dense_output import RosenbrockDense
+from ogdenfit.integrate.rodas4 import IntegrationError, OutOfDomain, StepLog, rodas4
+from ogdenfit.simulation.chain import Chain
+from ogdenfit.simulation.chain_ode import (
+    ChainODE,
+    growth_rate_bound,
+    stability_indicator,
+)
+from ogdenfit.simulation.protocol import Piece, Protocol
+from ogdenfit.simulation.scipy_methods import run_scipy
+from ogdenfit.simulation.tolerance import Tolerance, resolve_tolerance
+from ogdenfit.simulation.trajectory import SolverStats, StopInfo, Trajectory
+from ogdenfit.simulation.trajectory_analysis import analyse
+
+logger = logging.getLogger(__name__)
+
+Array = NDArray[np.float64]
+
+__all__ = ["ChamberEmptied", "METHODS", "simulate"]
+
+#: methods :func:`simulate` accepts
+METHODS = ("rodas4", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA", "odeint")
+
+#: smallest relative slack of the deflation floor (round-off at rest on the floor is not a
+#: crossing); the slack in use is ``max(FLOOR_SLACK, FLOOR_SLACK_RTOL * rtol)`` so that the
+#: integration error a chamber resting at the floor may carry (a few rtol) does not stop a run
+FLOOR_SLACK = 1e-9
+#: slack of the deflation floor per unit of the relative tolerance in use
+FLOOR_SLACK_RTOL = 10.0
+#: an unstable chain must not be stepped faster than this many e-folds of its growth bound
+UNSTABLE_STEP = 1.0
+
+
+class ChamberEmptied(IntegrationError):
+    """A chamber was deflated below ``min_stretch`` (raised with ``on_empty="raise"``)."""
+
+
+# ---------------------------------------------------------------------------- problem
+class _PieceProblem:
+    """The chain on one protocol piece, in the interface of
+    :func:`ogdenfit.integrate.rodas4.rodas4`."""
+
+    def __init__(self, ode: ChainODE, piece: Piece):
+        self.ode = ode
+        self.t0 = piece.t0
+        self.q0 = piece.q0
+        self.slope = piece.slope
+        self.vmax = ode.volume_max
+        self.bounded = bool(np.any(np.isfinite(ode.volume_max)))
+        gsum = np.zeros(ode.n)
+        if ode.n > 1:
+            gsum[:-1] += ode.conductances
+            gsum[1:] += ode.conductances
+        self.gsum = gsum
+        if self.slope != 0.0:
+            d = np.zeros(ode.n)
+            d[0] = self.slope
+            self._dfdt: Array | None = d
+        else:
+            self._dfdt = None
+
+    def _check(self, y: Array) -> None:
+        if not (y > 0.0).all():
+            raise OutOfDomain("volume <= 0")
+        if self.bounded and not (y < self.vmax).all():
+            raise OutOfDomain("beyond lock-up")
+
+    def rhs(self, t: float, y: Array) -> Array:
+        self._check(y)
+        return self.ode.rhs(t, y, self.q0 + self.slope * (t - self.t0))
+
+    def rhs_jac(self, t: float, y: Array) -> tuple[Array, Array, Array, Array, float]:
+        self._check(y)
+        f, lo, di, up, k = self.ode.rhs_jacobian(t, y, self.q0 + self.slope * (t - self.t0))
+        cap = math.inf
+        if (k < 0).any() and float(stability_indicator(k)) < 0:
+            mu = growth_rate_bound(k, self.gsum)
+            if mu > 0:
+                cap = UNSTABLE_STEP / mu
+        return f, lo, di, up, cap
+
+    def dfdt(self, t: float) -> Array | None:
+        return self._dfdt
+
+
+# ---------------------------------------------------------------------------- dense solution
+# ---------------------------------------------------------------------------- driver
+_ODE_CACHE: weakref.WeakKeyDictionary[Chain, ChainODE] = weakref.WeakKeyDictionary()
+
+
+def _ode_for(chain: Chain) -> ChainODE:
+    try:
+        ode = _ODE_CACHE.get(chain)
+    except TypeError:  # unhashable chamber law
+        return ChainODE(chain)
+    if ode is None:
+        ode = ChainODE(chain)
+        try:
+            _ODE_CACHE[chain] = ode
+        except TypeError:
+            pass
+    return ode
+
+
+def _initial_volumes(chain: Chain, initial_stretch: Any, ode: ChainODE) -> Array:
+    if initial_stretch is None:
+        lam = np.ones(chain.n)
+    else:
+        lam = np.asarray(initial_stretch, dtype=float)
+        if lam.ndim == 0:
+            lam = np.full(chain.n, float(lam))
+        if lam.shape != (chain.n,):
+            raise ValueError(
+                f"initial_stretch must be a number or {chain.n} numbers; got shape {lam.shape}"
+            )
+        bad = ~np.isfinite(lam) | (lam <= 0)
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            raise ValueError(f"initial_stretch must be finite and > 0; got {lam[i]!r} at index {i}")
+        over = lam >= ode.lam_max
+        if np.any(over):
+            i = int(np.argmax(over))
+            raise ValueError(
+                f"initial_stretch[{i}] = {lam[i]!r} is at or beyond the lock-up stretch "
+                f"{ode.lam_max[i]:.6g} of chamber {i + 1}"
+            )
+    return chain.volume0 * lam**3
+
+
+def simulate(
+    chain: Chain,
+    protocol: Protocol,
+    *,
+    initial_stretch: ArrayLike | float | None = None,
+    method: str = "rodas4",
+    rtol: float | None = None,
+    atol: float | ArrayLike | None = None,
+    jacobian: bool = True,
+    min_stretch: float = 1.0,
+    on_empty: str = "stop",
+    max_step: float | None = None,
+    n_grid: int = 1001,
+    jit: bool | None = None,
+) -> Trajectory:
+    """Simulate a chain of chambers under a pump protocol.
+
+    Parameters
+    ----------
+    chain : Chain
+        Chambers, tubes and fluid.
+    protocol : Protocol
+        The pump's inflow.
+    initial_stretch : float or array_like, optional
+        Stretch of each chamber at t = 0 (default 1, the stress-free state, p = 0).
+    method : str, default "rodas4"
+        ``"rodas4"`` (ogdenfit's integrator), a ``solve_ivp`` method (``"RK45"``,
+        ``"RK23"``, ``"DOP853"``, ``"Radau"``, ``"BDF"``, ``"LSODA"``) or ``"odeint"``.
+    rtol : float, optional
+        Relative tolerance. Default: derived from the chain's pressure lag, see
+        :func:`default_tolerance`; the trajectory records which and why.
+    atol : float or array_like, optional
+        Absolute tolerance on the volumes, m^3 (scalar or one per chamber). Default
+        ``1e-3 * rtol * V0_i``.
+    jacobian : bool, default True
+        Give the analytic Jacobian to the implicit solve_ivp/odeint methods (banded for
+        LSODA/odeint, sparse for BDF/Radau on long chains). ``rodas4`` always uses it.
+    min_stretch : float, default 1.0
+        Deflation floor. Below its stress-free size a thin membrane would be in compression
+        and buckle, outside this model; when a chamber reaches ``min_stretch`` (its volume
+        less a relative 1e-9; ``rodas4`` detects it with a slack ``max(1e-9, 10 rtol)`` so
+        that the integration error of a chamber at rest on the floor does not count, then
+        locates the crossing of the floor itself) the run stops there
+        (``on_empty="stop"``: a warning, ``Trajectory.stopped`` says when and which
+        chamber) or raises :class:`ChamberEmptied` (``on_empty="raise"``). Volumes never
+        become negative.
+    on_empty : {"stop", "raise"}
+    max_step : float, optional
+        Largest step, s.
+    n_grid : int, default 1001
+        Uniform samples added to the step nodes in :attr:`Trajectory.frame`.
+    jit : bool, optional
+        ``rodas4`` only: run the numba-compiled kernel (``True``), the numpy one
+        (``False``), or the compiled one whenever numba is installed and every chamber's
+        law is a power sum (Ogden, Mooney-Rivlin, neo-Hookean) (``None``, default; the
+        environment variable ``OGDENFIT_JIT=0`` turns the automatic choice off). Both
+        implement the same method and agree to round-off.
+
+    Returns
+    -------
+    Trajectory
+
+    Raises
+    ------
+    ValueError
+        Bad arguments (the message names the argument and value).
+    IntegrationError
+        The solver failed or returned a state outside the physical domain; carries the
+        time, the state and the solver's message.
+    """
+    if not isinstance(chain, Chain):
+        raise ValueError(f"chain must be a Chain; got {chain!r}")
+    if not isinstance(protocol, Protocol):
+        raise ValueError(f"protocol must be a Protocol; got {protocol!r}")
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}; got {method!r}")
+    if on_empty not in ("stop", "raise"):
+        raise ValueError(f"on_empty must be 'stop' or 'raise'; got {on_empty!r}")
+    try:
+        min_stretch = float(min_stretch)
+    except (TypeError, ValueError):
+        raise ValueError(f"min_stretch must be a number > 0; got {min_stretch!r}") from None
+    if not (np.isfinite(min_stretch) and min_stretch > 0):
+        raise ValueError(f"min_stretch must be finite and > 0; got {min_stretch!r}")
+    if int(n_grid) != n_grid or n_grid < 2:
+        raise ValueError(f"n_grid must be an integer >= 2; got {n_grid!r}")
+    if max_step is not None and not (np.isfinite(max_step) and max_step > 0):
+        raise ValueError(f"max_step must be finite and > 0 (s); got {max_step!r}")
+
+    ode = _ode_for(chain)
+    v0 = _initial_volumes(chain, initial_stretch, ode)
+    lam0 = ode.stretch(v0)
+    low = lam0 < min_stretch * (1 - 1e-12)
+    if np.any(low):
+        i = int(np.argmax(low))
+        raise ValueError(
+            f"initial_stretch of chamber {i + 1} ({lam0[i]:.6g}) is below min_stretch "
+            f"({min_stretch:g})"
+        )
+    v_total0 = float(np.sum(v0))
+    pieces = protocol.resolve(chain.fluid, v_total0)
+    tol = resolve_tolerance(chain, protocol, v_total0, rtol, atol)
+    # the floor, less a relative 1e-9: round-off must not stop a chamber that rests at it
+    vmin = chain.volume0 * min_stretch**3 * (1.0 - FLOOR_SLACK)
+    # rodas4 detects the floor with a slack scaled by rtol (the integration error of a
+    # chamber at rest on the floor is not a crossing) and then locates the crossing of vmin
+    slack = max(FLOOR_SLACK, FLOOR_SLACK_RTOL * tol.rtol)
+    v_detect = chain.volume0 * min_stretch**3 * (1.0 - slack)
+
+    t_start = _time.perf_counter()
+    if method == "rodas4":
+        use_jit = _use_jit(jit, ode)
+        dense, stats, stop = _run_rodas(ode, pieces, v0, tol, vmin, v_detect, max_step, use_jit)
+    else:
+        dense, stats, stop = run_scipy(ode, pieces, v0, tol, vmin, max_step, method, jacobian)
+    wall = _time.perf_counter() - t_start
+    stats = SolverStats(
+        stats.method, stats.n_steps, stats.n_rejected, stats.n_rhs, stats.n_jac, wall, stats.message
+    )
+    t_end = pieces[-1].t1 if stop is None else stop.time
+    if stop is not None:
+        msg = (
+            f"simulation stopped at t = {stop.time:.6g} s: chamber {stop.chamber} reached "
+            f"min_stretch = {min_stretch:g} ({stop.reason}); the rest of the protocol "
+            f"(until t = {pieces[-1].t1:.6g} s) was not simulated"
+        )
+        if on_empty == "raise":
+            vs = dense(np.array([stop.time]))[0]
+            raise ChamberEmptied(msg, stop.time, vs, "chamber reached min_stretch")
+        warn_caller(msg)
+        logger.info(msg)
+    return analyse(chain, protocol, pieces, tol, stats, dense, ode, v0, t_end, stop, int(n_grid))
+
+
+def _use_jit(jit: bool | None, ode: ChainODE) -> bool:
+    if jit is False or (jit is None and os.environ.get("OGDENFIT_JIT") == "0"):
+        return False
+    from ogdenfit.integrate import rodas4_compiled as _ode_jit
+
+    ok = _ode_jit.AVAILABLE and ode.kernel.all_power
+    if jit and not ok:
+        raise ValueError(
+            "jit=True needs numba installed and power-sum laws (Ogden, Mooney-Rivlin, "
+            "neo-Hookean) in every chamber; use jit=None or False"
+        )
+    return bool(ok)
+
+
+def _rodas_failure(ode: ChainODE, piece: Piece, t: float, y: Array, why: str) -> IntegrationError:
+    """The error of a failed rodas4 step: time, protocol segment, stretches, solver message."""
+    lam = ode.stretch(y)
+    return IntegrationError(
+        f"rodas4 failed at t = {t:.9g} s (protocol segment {piece.segment}, "
+        f"stretches {np.array2string(lam, precision=6)}): {why}",
+        t,
+        y,
+        why,
+    )
+
+
+def _locate_floor(dense: RosenbrockDense, vmin: Array, v_detect: Array) -> tuple[float, int]:
+    """Time and chamber of the last fall below ``vmin`` of the chambers that ended below
+    ``v_detect`` (the earliest of them): the floor's crossing, not the detection's."""
+    from scipy.optimize import brentq
+
+    best_t, best_j = math.inf, -1
+    for j in np.nonzero(dense.y[-1] < v_detect)[0]:
+        above = np.nonzero(dense.y[:, j] >= vmin[j])[0]
+        if above.size == 0:
+            tj = float(dense.t[0])
+        else:
+            i = int(above[-1])  # y[i] >= vmin > y[i + 1]: this chamber's own crossing
+            ta, tb = float(dense.t[i]), float(dense.t[i + 1])
+            tj = float(
+                brentq(
+                    lambda t, j=int(j): dense.scalar(t, j) - vmin[j],
+                    ta,
+                    tb,
+                    xtol=1e-12 * max(1.0, tb),
+                )
+            )
+        if tj < best_t:
+            best_t, best_j = tj, int(j)
+    return best_t, best_j
+
+
+def _run_rodas(
+    ode: ChainODE,
+    pieces: tuple[Piece, ...],
+    v0: Array,
+    tol: Tolerance,
+    vmin: Array,
+    v_detect: Array,
+    max_step: float | None,
+    use_jit: bool,
+) -> tuple[RosenbrockDense, SolverStats, StopInfo | None]:
+    atol = np.asarray(tol.atol)
+    hmax = math.inf if max_step is None else float(max_step)
+    stop_info = None
+    if use_jit:
+        from ogdenfit.integrate import rodas4_compiled as _ode_jit
+
+        c_pair, e_pair = _ode_jit.pair_form(ode.kernel._C1, ode.kernel._E1)  # once per run
+        kern = (c_pair, e_pair, ode._inv_v0, ode.conductances, ode._gsum)
+        ts, ys, h1s, h2s = [np.array([0.0])], [v0[None, :].copy()], [], []
+        y = v0.copy()
+        h = 0.0
+        counters = np.zeros(5, dtype=np.int64)
+        for piece in pieces:
+            out = _ode_jit.run_piece(
+                piece.t0,
+                piece.t1,
+                y,
+                tol.rtol,
+                atol,
+                h,
+                hmax,
+                1_000_000,
+                kern,
+                piece.q0,
+                piece.slope,
+                v_detect,
+                ode.volume_max,
+                UNSTABLE_STEP,
+                paired=True,
+            )
+            t_s, y_s, a1, a2, status, h, t_reached, y_reached, cnt = out
+            counters += cnt
+            ts.append(t_s)
+            ys.append(y_s)
+            h1s.append(a1)
+            h2s.append(a2)
+            if status < 0:
+                why = {
+                    _ode_jit.STATUS_UNDERFLOW: "step size too small",
+                    _ode_jit.STATUS_BUDGET: "step budget exhausted",
+                    _ode_jit.STATUS_SINGULAR: "singular iteration matrix",
+                }[int(status)]
+                raise _rodas_failure(ode, piece, float(t_reached), y_reached, why)
+            y = y_reached.copy()
+            if status == _ode_jit.STATUS_STOPPED:
+                break
+        dense = RosenbrockDense(
+            np.concatenate(ts), np.concatenate(ys), np.concatenate(h1s), np.concatenate(h2s)
+        )
+        n_rej, _, n_rhs, n_jac, _ = (int(c) for c in counters)
+        label = "rodas4 (numba)"
+    else:
+        log = StepLog(t=[0.0], y=[v0.copy()])
+        y = v0.copy()
+        h0 = None
+        status = 0
+        stop_fn = lambda yy: bool((yy < v_detect).any())  # noqa: E731
+        for piece in pieces:
+            prob = _PieceProblem(ode, piece)
+            try:
+                res = rodas4(
+                    prob,
+                    piece.t0,
+                    piece.t1,
+                    y,
+                    rtol=tol.rtol,
+                    atol=atol,
+                    log=log,
+                    h0=h0,
+                    max_step=hmax,
+                    stop=stop_fn,
+                )
+            except IntegrationError as err:
+                raise _rodas_failure(ode, piece, err.t, err.y, err.solver_message) from err
+            y = res.y_end
+            h0 = res.h_next
+            if res.stopped:
+                status = 1
+                break
+        dense = RosenbrockDense.from_log(log)
+        n_rej, n_rhs, n_jac = log.n_rejected, log.n_rhs, log.n_jac
+        label = "rodas4 (numpy)"
+    if dense.t.size >= 2 and bool((dense.y[-1] < v_detect).any()):
+        t_stop, j = _locate_floor(dense, vmin, v_detect)
+        stop_info = StopInfo(t_stop, j + 1, "deflation would shrink it below its floor")
+    stats = SolverStats(label, dense.t.size - 1, n_rej, n_rhs, n_jac, 0.0)
+    return dense, stats, stop_info

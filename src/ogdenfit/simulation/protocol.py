@@ -1,0 +1,394 @@
+"""The pump protocol: the single inflow ``q_0(t)`` that drives a chain.
+
+A :class:`Protocol` is a list of :class:`Segment` s (constant steps, holds, linear ramps,
+"inflate until the chain holds this volume", a recording's pump); :meth:`Protocol.resolve`
+turns it into :class:`Piece` s of linear volume inflow on fixed time intervals, which the
+integrator takes one at a time. Rates are volume flows (m^3/s) or mass flows (kg/s,
+``basis="mass"``, converted with the fluid's density).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ogdenfit.core.arguments import finite_scalar, positive_scalar
+from ogdenfit.simulation.chain import Chain, Fluid
+
+logger = logging.getLogger(__name__)
+Array = NDArray[np.float64]
+Basis = Literal["volume", "mass"]
+
+
+# ---------------------------------------------------------------------------- protocol
+@dataclass(frozen=True)
+class Segment:
+    """One piece of a pump protocol.
+
+    Attributes
+    ----------
+    kind : {"ramp", "until_volume"}
+        ``"ramp"``: inflow goes linearly from ``rate`` to ``end_rate`` over ``duration``
+        (a constant step or a hold when they are equal). ``"until_volume"``: constant
+        ``rate`` until the chain's total volume reaches ``target_volume``.
+    rate, end_rate : float
+        Inflow at the start and end of the segment, in m^3/s (``basis="volume"``) or kg/s
+        (``basis="mass"``); positive inflates.
+    duration : float or None
+        Length in s (None for ``until_volume``, whose length follows from the volumes).
+    target_volume : float or None
+        Total chain volume (m^3) that ends an ``until_volume`` segment.
+    basis : {"volume", "mass"}
+        Unit of the rates.
+    """
+
+    kind: Literal["ramp", "until_volume"]
+    rate: float
+    end_rate: float
+    duration: float | None
+    target_volume: float | None = None
+    basis: Basis = "volume"
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-able data."""
+        return {
+            "kind": self.kind,
+            "rate": self.rate,
+            "end_rate": self.end_rate,
+            "duration": self.duration,
+            "target_volume": self.target_volume,
+            "basis": self.basis,
+        }
+
+
+@dataclass(frozen=True)
+class Piece:
+    """A resolved protocol piece in volume flow: ``q(t)`` linear on ``[t0, t1]``."""
+
+    t0: float
+    t1: float
+    q0: float  # m^3/s at t0
+    q1: float  # m^3/s at t1
+    segment: int  # index of the protocol segment it came from
+
+    @property
+    def slope(self) -> float:
+        """dq/dt, m^3/s^2."""
+        return (self.q1 - self.q0) / (self.t1 - self.t0)
+
+    def inflow(self, t: ArrayLike) -> Array:
+        """Inflow (m^3/s) at times ``t`` inside the piece."""
+        return self.q0 + self.slope * (np.asarray(t, dtype=float) - self.t0)
+
+    def volume_in(self, t: ArrayLike) -> Array:
+        """Volume pumped in (m^3) from ``t0`` to ``t``."""
+        dt = np.asarray(t, dtype=float) - self.t0
+        return self.q0 * dt + 0.5 * self.slope * dt**2
+
+
+def _check_basis(basis: str) -> Basis:
+    if basis not in ("volume", "mass"):
+        raise ValueError(f"basis must be 'volume' (m^3/s) or 'mass' (kg/s); got {basis!r}")
+    return basis  # type: ignore[return-value]
+
+
+def _duration(value: Any, name: str) -> float:
+    return positive_scalar(value, name, "s")
+
+
+@dataclass(frozen=True, init=False)
+class Protocol:
+    """The pump's inflow ``q_0(t)``: a sequence of segments, integrated one at a time.
+
+    Build with the class methods and join with ``+``::
+
+        Protocol.steps([(1e-8, 6e5), (0.0, 2e4), (-1e-8, 6e5)])   # (m^3/s, s)
+        Protocol.until_volume(1e-8, 7e-3) + Protocol.hold(2e4) + Protocol.until_volume(-1e-8, 2e-5)
+
+    Integration restarts at every segment boundary (and at every sample of a recording),
+    so a jump in the inflow is never smeared by the step-size control.
+
+    Parameters
+    ----------
+    segments : sequence of Segment
+    """
+
+    segments: tuple[Segment, ...]
+
+    def __init__(self, segments: Iterable[Segment]):
+        segs = tuple(segments)
+        for i, s in enumerate(segs):
+            if not isinstance(s, Segment):
+                raise ValueError(f"segments[{i}] must be a Segment; got {s!r}")
+        if not segs:
+            raise ValueError("a Protocol needs at least one segment")
+        object.__setattr__(self, "segments", segs)
+
+    # ------------------------------------------------------------------ builders
+    @classmethod
+    def steps(cls, steps: Iterable[tuple[float, float]], basis: Basis = "volume") -> Protocol:
+        """Piecewise-constant inflow from ``(rate, duration)`` pairs.
+
+        Parameters
+        ----------
+        steps : iterable of (float, float)
+            ``(rate, duration)``: inflow in m^3/s (or kg/s with ``basis="mass"``), and
+            duration in s (> 0). A rate of 0 is a hold.
+        basis : {"volume", "mass"}
+        """
+        basis = _check_basis(basis)
+        segs = []
+        for i, item in enumerate(steps):
+            try:
+                rate, dur = item
+            except (TypeError, ValueError):
+                raise ValueError(
+                    f"steps[{i}] must be a (rate, duration) pair; got {item!r}"
+                ) from None
+            r = finite_scalar(rate, f"steps[{i}] rate", "m^3/s" if basis == "volume" else "kg/s")
+            d = _duration(dur, f"steps[{i}] duration")
+            segs.append(Segment("ramp", r, r, d, None, basis))
+        if not segs:
+            raise ValueError("steps must hold at least one (rate, duration) pair")
+        return cls(segs)
+
+    @classmethod
+    def hold(cls, duration: float) -> Protocol:
+        """Zero inflow for ``duration`` s."""
+        d = _duration(duration, "duration")
+        return cls([Segment("ramp", 0.0, 0.0, d, None, "volume")])
+
+    @classmethod
+    def ramp(
+        cls, start_rate: float, end_rate: float, duration: float, basis: Basis = "volume"
+    ) -> Protocol:
+        """Inflow changing linearly from ``start_rate`` to ``end_rate`` over ``duration`` s."""
+        basis = _check_basis(basis)
+        unit = "m^3/s" if basis == "volume" else "kg/s"
+        r0 = finite_scalar(start_rate, "start_rate", unit)
+        r1 = finite_scalar(end_rate, "end_rate", unit)
+        d = _duration(duration, "duration")
+        return cls([Segment("ramp", r0, r1, d, None, basis)])
+
+    @classmethod
+    def until_volume(cls, rate: float, volume: float, basis: Basis = "volume") -> Protocol:
+        """Constant ``rate`` until the chain's total volume reaches ``volume`` (m^3).
+
+        Positive ``rate`` inflates, negative deflates; the segment's length follows from
+        the total volume at its start (initial volume plus everything pumped so far), which
+        must lie on the right side of ``volume``.
+        """
+        basis = _check_basis(basis)
+        r = finite_scalar(rate, "rate", "m^3/s" if basis == "volume" else "kg/s")
+        if r == 0.0:
+            raise ValueError(
+                "rate must be non-zero for until_volume (a hold never reaches a volume)"
+            )
+        v = positive_scalar(volume, "volume", "m^3")
+        return cls([Segment("until_volume", r, r, None, v, basis)])
+
+    @classmethod
+    def from_recording(
+        cls, time: Any, inflow: ArrayLike | None = None, basis: Basis = "volume"
+    ) -> Protocol:
+        """Inflow taken from a recording, linearly interpolated between samples.
+
+        ``Protocol.from_recording(of.load_recording(path))`` takes a
+        :class:`~ogdenfit.data.Recording` directly; ``Protocol.from_recording(time, inflow)``
+        takes the two arrays.
+
+        Parameters
+        ----------
+        time : array_like or Recording
+            Sample times, s, strictly increasing (the protocol starts at ``time[0]``: time 0
+            of the simulation is the recording's first sample). Or a Recording, whose
+            ``time`` (s) and ``inflow`` (volume flow, m^3/s: the loader has already converted
+            mass rates and differentiated cumulative pump volumes) are used.
+        inflow : array_like, optional
+            Inflow at those times, m^3/s (or kg/s with ``basis="mass"``); required with
+            arrays, not allowed with a Recording.
+        basis : {"volume", "mass"}
+            Unit of ``inflow``; a Recording's inflow is always a volume flow.
+
+        Notes
+        -----
+        Each interval between two samples becomes a ramp segment, so integration restarts
+        at every sample (the interpolant has a kink there). A step of the pump between two
+        samples is spread over that interval by the interpolation; the volume pumped is the
+        trapezoid rule on the samples.
+        """
+        if hasattr(time, "time") and hasattr(time, "inflow") and not isinstance(time, np.ndarray):
+            rec = time
+            if inflow is not None:
+                raise ValueError(
+                    "inflow must not be given with a Recording (its inflow column is used); "
+                    f"got inflow={inflow!r}"
+                )
+            if basis != "volume":
+                raise ValueError(
+                    f"a Recording's inflow is a volume flow (m^3/s); basis must be 'volume', "
+                    f"got {basis!r}"
+                )
+            time, inflow = rec.time, rec.inflow
+        elif inflow is None:
+            raise ValueError(
+                "from_recording needs a Recording, or time and inflow arrays; got time "
+                f"{type(time).__name__} and no inflow"
+            )
+        basis = _check_basis(basis)
+        t = np.asarray(time, dtype=float)
+        q = np.asarray(inflow, dtype=float)
+        if t.ndim != 1 or t.size < 2:
+            raise ValueError(f"time must be a 1-D array of at least 2 samples; got shape {t.shape}")
+        if q.shape != t.shape:
+            raise ValueError(f"inflow must have the shape of time {t.shape}; got {q.shape}")
+        for name, arr in (("time", t), ("inflow", q)):
+            bad = ~np.isfinite(arr)
+            if np.any(bad):
+                i = int(np.argmax(bad))
+                raise ValueError(f"{name} must be finite; got {arr[i]!r} at index {i}")
+        dt = np.diff(t)
+        if np.any(dt <= 0):
+            i = int(np.argmax(dt <= 0))
+            raise ValueError(
+                f"time must be strictly increasing; time[{i + 1}] = {t[i + 1]!r} "
+                f"follows time[{i}] = {t[i]!r}"
+            )
+        segs = [
+            Segment("ramp", float(q[i]), float(q[i + 1]), float(dt[i]), None, basis)
+            for i in range(t.size - 1)
+        ]
+        return cls(segs)
+
+    @classmethod
+    def inflate_hold_deflate(
+        cls,
+        chain: Chain,
+        rate: float = 1e-9,
+        hold: float = 2e4,
+        overshoot: float = 1.1,
+        floor_stretch: float = 1.25,
+    ) -> Protocol:
+        """The paper's protocol family: slow inflation, a hold, slow deflation.
+
+        Inflate at ``rate`` until the total volume is ``overshoot`` times the volume at
+        which the last chamber snaps (N - 1 chambers on the big branch at ``p_A`` plus one
+        at ``lam_A``), hold for ``hold`` s, deflate at ``-rate`` until every chamber could
+        sit at ``floor_stretch`` (total ``sum V0_i floor_stretch**3``).
+
+        Parameters
+        ----------
+        chain : Chain
+            Its chambers must be bistable (p(lam) with a maximum and a minimum).
+        rate : float, default 1e-9
+            Pump flow, m^3/s. "Slow" means a lag ``rate * R`` well below ``p_A``: for the
+            paper's chamber (r0 = 0.01 m, d0 = 3e-4 m) and tubes, 1e-9 m^3/s gives a lag of
+            1.5 % of ``p_A``.
+        hold : float, default 2e4
+            Hold at zero inflow, s.
+        overshoot : float, default 1.1
+            Margin on the inflation target (the lag delays the last snap).
+        floor_stretch : float, default 1.25
+            Stretch that sets the deflation target.
+        """
+        from scipy.optimize import brentq
+
+        r = positive_scalar(rate, "rate", "m^3/s")
+        big = []
+        small = []
+        for i, (ch, lp) in enumerate(zip(chain.chambers, chain.limit_points, strict=True)):
+            if lp is None or lp.lam_b is None:
+                raise ValueError(
+                    f"chamber {i + 1} is not bistable (its p(lam) has no maximum and minimum)"
+                )
+            hi = lp.lam_b * 2.0
+            while float(ch.pressure(hi)) < lp.p_a:
+                hi *= 1.5
+                if hi > 1e3:
+                    raise ValueError(f"chamber {i + 1}: p(lam) never returns to p_A")
+            lam_big = float(
+                brentq(lambda x, ch=ch, pa=lp.p_a: float(ch.pressure(x)) - pa, lp.lam_b, hi)
+            )
+            big.append(ch.volume0 * lam_big**3)
+            small.append(ch.volume0 * lp.lam_a**3)
+        v_last = sum(big) - max(big) + small[int(np.argmax(big))]
+        v_hi = positive_scalar(overshoot, "overshoot") * v_last
+        v_lo = float(np.sum(chain.volume0)) * positive_scalar(floor_stretch, "floor_stretch") ** 3
+        return (
+            cls.until_volume(r, v_hi)
+            + cls.hold(positive_scalar(hold, "hold", "s"))
+            + cls.until_volume(-r, v_lo)
+        )
+
+    def __add__(self, other: Protocol) -> Protocol:
+        if not isinstance(other, Protocol):
+            return NotImplemented
+        return Protocol(self.segments + other.segments)
+
+    def __len__(self) -> int:
+        return len(self.segments)
+
+    # ------------------------------------------------------------------ resolution
+    def resolve(self, fluid: Fluid, initial_volume: float) -> tuple[Piece, ...]:
+        """Pieces in volume flow (m^3/s) with absolute times, starting at t = 0.
+
+        Parameters
+        ----------
+        fluid : Fluid
+            Converts mass-flow segments (kg/s) with its density.
+        initial_volume : float
+            Total chain volume at t = 0, m^3 (fixes the length of ``until_volume``
+            segments).
+
+        Raises
+        ------
+        ValueError
+            When an ``until_volume`` target is already passed, or would need the pump to
+            run the other way; the message names the segment and the volumes.
+        """
+        t = 0.0
+        vol = float(initial_volume)
+        pieces = []
+        for i, s in enumerate(self.segments):
+            scale = 1.0 if s.basis == "volume" else 1.0 / fluid.density
+            q0 = s.rate * scale
+            q1 = s.end_rate * scale
+            if s.kind == "until_volume":
+                assert s.target_volume is not None
+                need = s.target_volume - vol
+                dur = need / q0
+                if not dur > 0:
+                    raise ValueError(
+                        f"segment {i} (until_volume, rate {s.rate!r}): the total volume at its "
+                        f"start is {vol:.6g} m^3, so rate {s.rate!r} never reaches "
+                        f"target_volume {s.target_volume:.6g} m^3"
+                    )
+            else:
+                assert s.duration is not None
+                dur = s.duration
+            piece = Piece(t, t + dur, q0, q1, i)
+            vol += float(piece.volume_in(t + dur))
+            t += dur
+            pieces.append(piece)
+        return tuple(pieces)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-able data: the list of segments."""
+        return {"segments": [s.to_dict() for s in self.segments]}
+
+
+def pumped_volume(pieces: tuple[Piece, ...], t: Array) -> Array:
+    """Volume pumped in (m^3) from t = 0 to each time ``t`` (s) over resolved ``pieces``."""
+    starts = np.array([p.t0 for p in pieces])
+    before = np.concatenate(([0.0], np.cumsum([float(p.volume_in(p.t1)) for p in pieces])))
+    idx = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(pieces) - 1)
+    out = np.empty(t.size)
+    for k in np.unique(idx):
+        sel = idx == k
+        out[sel] = before[k] + pieces[k].volume_in(t[sel])
+    return out

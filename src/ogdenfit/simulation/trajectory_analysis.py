@@ -1,0 +1,295 @@
+"""Analysis of an integrated run: state labels, transitions, stability along the solution,
+the volume invariant and the plausibility checks that make a :class:`Trajectory`.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ogdenfit.core.warn import warn_caller
+from ogdenfit.integrate import jit
+from ogdenfit.integrate.dense_output import RosenbrockDense
+from ogdenfit.integrate.rodas4 import IntegrationError
+from ogdenfit.simulation.chain import Chain
+from ogdenfit.simulation.chain_ode import (
+    ChainODE,
+    growth_rate,
+    stability_indicator,
+)
+from ogdenfit.simulation.events import (
+    Crossing,
+    Thresholds,
+    episodes,
+    label_transitions,
+    locate_crossings,
+    window_overlaps,
+)
+from ogdenfit.simulation.protocol import Piece, Protocol, pumped_volume
+from ogdenfit.simulation.tolerance import Tolerance
+from ogdenfit.simulation.trajectory import SolverStats, StopInfo, Trajectory
+
+logger = logging.getLogger(__name__)
+Array = NDArray[np.float64]
+
+
+# ---------------------------------------------------------------------------- analysis
+#: e-folds beyond ln(1/initial difference) that identical chambers started together on
+#: the falling branch may take to part (see :func:`_overlap_warning`)
+EFOLD_MARGIN = 5.0
+
+
+def analyse(
+    chain: Chain,
+    protocol: Protocol,
+    pieces: tuple[Piece, ...],
+    tol: Tolerance,
+    stats: SolverStats,
+    dense: Any,
+    ode: ChainODE,
+    v0: Array,
+    t_end: float,
+    stop: StopInfo | None,
+    n_grid: int,
+) -> Trajectory:
+    lps = chain.limit_points
+    lam_a = np.array([lp.lam_a if lp is not None else np.nan for lp in lps])
+    lam_b = np.array(
+        [lp.lam_b if (lp is not None and lp.lam_b is not None) else np.nan for lp in lps]
+    )
+    thr = Thresholds(lam_a, lam_b)
+    xtol = 1e-10 * max(t_end, 1.0)
+    inv_v0 = 1.0 / chain.volume0
+
+    def lam_scalar(t: float, j: int) -> float:
+        return math.cbrt(dense.scalar(t, j) * inv_v0[j])
+
+    if isinstance(dense, RosenbrockDense) and jit.enabled():
+        t_fine, s_fine, lam_first, crossings = _events_compiled(
+            ode, dense, t_end, lam_a, lam_b, xtol
+        )
+    else:
+        t_fine, s_fine, lam_first, crossings = _events_numpy(
+            ode, dense, t_end, lam_a, lam_b, xtol, lam_scalar
+        )
+    t_nodes, y_nodes = _nodes_until(dense, t_end)
+
+    s_cross = locate_crossings(t_fine, s_fine[:, None], None, "stability", xtol)
+    unstable = episodes(0.0, t_end, bool(s_fine[0] < 0), s_cross)
+
+    transitions, labels0, windows = label_transitions(
+        thr, lam_first, crossings, unstable, t_end, lam_scalar
+    )
+
+    # volume invariant on the nodes
+    traj_tmp_pieces = pieces
+    expected = float(np.sum(v0)) + pumped_volume(traj_tmp_pieces, t_nodes)
+    total = np.sum(y_nodes, axis=1)
+    vol_err = float(np.max(np.abs(total - expected)) / np.sum(v0))
+
+    warns: list[str] = []
+    lam0 = lam_first
+    for a, b, chs in window_overlaps(windows, chain.identical_groups):
+        w = _overlap_warning(ode, dense, lam0, a, b, chs)
+        if w:
+            warns.append(w)
+    if vol_err > max(1e-9, 100 * tol.rtol):
+        warns.append(
+            f"total volume drifted by {vol_err:.3g} of the initial volume from the integrated "
+            f"inflow"
+        )
+    for w in warns:
+        warn_caller(w)
+        logger.info(w)
+
+    return Trajectory(
+        chain=chain,
+        protocol=protocol,
+        pieces=pieces,
+        tolerance=tol,
+        solver=stats,
+        t_end=float(t_end),
+        stopped=stop,
+        volume_error=vol_err,
+        warnings=tuple(warns),
+        _dense=dense,
+        _ode=ode,
+        _transitions=tuple(transitions),
+        _labels0=tuple(labels0),
+        _unstable=tuple(unstable),
+        _windows=tuple(tuple(w) for w in windows),
+        _n_grid=n_grid,
+    )
+
+
+def _nodes_until(dense: Any, t_end: float) -> tuple[Array, Array]:
+    """Step nodes up to ``t_end`` (views) and ``t_end`` itself when it falls inside a step."""
+    n_keep = int(np.searchsorted(dense.t, t_end, side="right"))
+    t_nodes = dense.t[:n_keep]
+    y_nodes = dense.y[:n_keep]
+    if t_nodes[-1] < t_end:
+        t_nodes = np.append(t_nodes, t_end)
+        y_nodes = np.vstack([y_nodes, dense(np.array([t_end]))])
+    return t_nodes, y_nodes
+
+
+def _domain_error(t: float, y: Array) -> IntegrationError:
+    return IntegrationError(
+        f"the dense solution left the physical domain at t = {t:.9g} s",
+        float(t),
+        y,
+        "non-finite or non-positive interpolated volume",
+    )
+
+
+def _check_domain(t_fine: Array, y_fine: Array) -> None:
+    """Raise at the first sample with a non-finite or non-positive volume."""
+    bad = ~np.isfinite(y_fine) | (y_fine <= 0)
+    if np.any(bad):
+        i = int(np.argmax(bad.any(axis=1)))
+        raise _domain_error(t_fine[i], y_fine[i])
+
+
+def _events_numpy(
+    ode: ChainODE,
+    dense: Any,
+    t_end: float,
+    lam_a: Array,
+    lam_b: Array,
+    xtol: float,
+    lam_scalar: Any,
+) -> tuple[Array, Array, Array, list[Crossing]]:
+    """Fine samples (nodes + step midpoints up to ``t_end``), the stability indicator on
+    them, the stretches at t = 0 and the threshold crossings, with numpy and ``brentq``."""
+    t_nodes, y_nodes = _nodes_until(dense, t_end)
+    tm, ym = dense.midpoints()
+    mkeep = tm < t_end
+    t_fine = np.concatenate([t_nodes, tm[mkeep]])
+    y_fine = np.concatenate([y_nodes, ym[mkeep]])
+    order = np.argsort(t_fine, kind="stable")
+    t_fine, y_fine = t_fine[order], y_fine[order]
+    _check_domain(t_fine, y_fine)
+    lam_fine = ode.stretch(y_fine)
+    s_fine = _stability_on_samples(ode, lam_fine, y_fine)
+    crossings: list[Crossing] = []
+    for name, th in (("lam_a", lam_a), ("lam_b", lam_b)):
+        cols = np.nonzero(np.isfinite(th))[0]
+        if cols.size == 0:
+            continue
+        g = lam_fine[:, cols] - th[cols]
+        sub = locate_crossings(
+            t_fine,
+            g,
+            lambda t, k, cols=cols, th=th: lam_scalar(t, int(cols[k])) - th[cols[k]],
+            name,
+            xtol,
+        )
+        crossings += [Crossing(c.t, int(cols[c.chamber]), c.threshold, c.direction) for c in sub]
+    return t_fine, s_fine, lam_fine[0], crossings
+
+
+def _events_compiled(
+    ode: ChainODE, dense: RosenbrockDense, t_end: float, lam_a: Array, lam_b: Array, xtol: float
+) -> tuple[Array, Array, Array, list[Crossing]]:
+    """:func:`_events_numpy` on the RODAS4 dense output, compiled (:mod:`._analysis_jit`):
+    the same samples, the same crossings (to the root finder's ``xtol``)."""
+    from ogdenfit.simulation import event_kernels as aj
+
+    t, y, h1, h2 = dense.t, dense.y, dense.h1, dense.h2
+    if t.size < 2:  # nothing was integrated (t_end = 0): the start is the only sample
+        t, y = t[:1], y[:1]
+        h1 = h2 = np.zeros((0, y.shape[1]))
+    kern = ode.kernel
+    if kern.all_power:
+        from ogdenfit.integrate.rodas4_compiled import pair_form
+
+        c_pair, e_pair = pair_form(kern._C1, kern._E1)  # the integrator's power sum
+        t_fine, s_fine, bad = aj.stability_samples(
+            t, y, h1, h2, float(t_end), c_pair, e_pair, ode._inv_v0
+        )
+        if bad >= 0:
+            raise _domain_error(t_fine[bad], dense(np.array([t_fine[bad]]))[0])
+    else:
+        t_fine, y_fine = aj.fine_samples(t, y, h1, h2, float(t_end))
+        _check_domain(t_fine, y_fine)
+        s_fine = _stability_on_samples(ode, ode.stretch(y_fine), y_fine)
+    crossings: list[Crossing] = []  # in the order found; label_transitions sorts them by time
+    for name, th in (("lam_a", lam_a), ("lam_b", lam_b)):
+        if not np.any(np.isfinite(th)):
+            continue
+        v_th = ode.volume0 * th**3
+        tc, ch, dr = aj.threshold_crossings(t, y, h1, h2, float(t_end), v_th, float(xtol))
+        crossings += [
+            Crossing(float(a), int(b), name, int(c)) for a, b, c in zip(tc, ch, dr, strict=True)
+        ]
+    return t_fine, s_fine, ode.stretch(y[0]), crossings
+
+
+# Elements (samples x chambers) per block of the analysis' stability evaluation: the
+# pressure kernel builds (terms x samples x chambers) temporaries, so the samples are taken a
+# block at a time to keep memory O(block) instead of O(terms x samples x chambers).
+_ANALYSIS_BLOCK_ELEMENTS = 1 << 18
+
+
+def _stability_on_samples(ode: ChainODE, lam: Array, y: Array) -> Array:
+    """Stability indicator at every fine sample, evaluated in blocks of samples.
+
+    Every operation is row-wise, so the result does not depend on the block size; memory is
+    bounded by ``terms x _ANALYSIS_BLOCK_ELEMENTS`` floats instead of growing with the run.
+    """
+    m, n = lam.shape
+    rows = max(1, _ANALYSIS_BLOCK_ELEMENTS // max(n, 1))
+    out = np.empty(m)
+    for i in range(0, m, rows):
+        lam_b = lam[i : i + rows]
+        _, dp = ode.kernel.pressure_slope(lam_b)
+        out[i : i + rows] = stability_indicator(dp * lam_b / (3.0 * y[i : i + rows]))
+    return out
+
+
+def _overlap_warning(
+    ode: ChainODE, dense: Any, lam0: Array, a: float, b: float, chs: tuple[int, ...]
+) -> str | None:
+    """The plausibility warning for identical chambers ``chs`` (1-based) on the falling
+    branch together from ``a`` to ``b`` (s), or None when that is physically possible.
+
+    Two identical chambers on the falling branch make the chain unstable (two negative
+    ``dF/dV``): the mode that separates them grows, so they cannot stay there together. A
+    run that starts with them apart and later has them there together was held on the
+    unstable branch by its solver: always a warning. A run that *starts* with them there
+    (``initial_stretch``) must let them part within the time the growing mode needs to
+    amplify their initial relative difference ``delta`` (at least round-off, 1e-16) to order
+    one: ``ln(1/delta)`` e-folds, plus a margin of :data:`EFOLD_MARGIN`; an exactly
+    symmetric start is an unstable equilibrium that only round-off could break.
+    """
+    idx = [c - 1 for c in chs]
+    if a > 0.0:
+        return (
+            f"identical chambers {list(chs)} were on the falling branch of p(lam) together "
+            f"from t = {a:.6g} s to {b:.6g} s (a solver holding them on the unstable branch?)"
+        )
+    delta = max(float(np.max(lam0[idx]) / np.min(lam0[idx]) - 1.0), 1e-16)
+    allowed = math.log(1.0 / delta) + EFOLD_MARGIN
+    t = np.linspace(a, b, 257)
+    mu = [growth_rate(*ode.jacobian_tridiagonal(v)) for v in dense(t)]
+    efolds = float(np.trapezoid(mu, t))
+    if efolds <= allowed:
+        logger.info(
+            "identical chambers %s started together on the falling branch and parted after "
+            "%.3g e-folds of the growing mode (initial difference %.2g)",
+            list(chs),
+            efolds,
+            delta,
+        )
+        return None
+    return (
+        f"identical chambers {list(chs)} started together on the falling branch of p(lam) "
+        f"(initial_stretch) and stayed there until t = {b:.6g} s: {efolds:.3g} e-folds of the "
+        f"growing mode, more than the {allowed:.3g} that amplify their initial relative "
+        f"difference {delta:.2g} to order one (an exactly symmetric start is an unstable "
+        f"equilibrium; a solver held them on the unstable branch?)"
+    )

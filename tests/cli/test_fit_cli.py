@@ -1,0 +1,150 @@
+"""``ogdenfit fit DATA --law ... [--out model.json]``."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import ogdenfit as of
+from ogdenfit.cli import main
+from testkit.synthetic import ogden_tension
+
+DATA = Path(__file__).resolve().parents[2] / "data" / "treloar1944.csv"
+
+
+def test_fit_prints_the_report_and_saves_the_model(tmp_path, capsys):
+    out = tmp_path / "gent.json"
+    code = main(["fit", str(DATA), "--law", "gent", "--starts", "3", "--out", str(out)])
+    text = capsys.readouterr().out
+    assert code == 0
+    assert text.startswith("ogdenfit fit: gent") and "covariance" in text
+    assert f"fitted model written to {out}" in text
+    model = of.load_model(out)
+    direct = of.fit("gent", of.load_calibration(DATA), starts=3)
+    assert model.law.params == pytest.approx(direct.law.params, rel=1e-9)
+    # provenance: the file read (its own hash) and the points fitted
+    import hashlib
+
+    (source,) = model.provenance["sources"]
+    assert source["name"] == str(DATA)
+    assert source["sha256"] == hashlib.sha256(DATA.read_bytes()).hexdigest()
+    assert model.provenance["data_sha256"] == direct.problem.observations.sha256
+
+
+def test_bundled_dataset_by_name_with_fixed_exponents(capsys):
+    code = main(
+        [
+            "fit",
+            "synthetic_balloons",
+            "--law",
+            "ogden2",
+            "--starts",
+            "1",
+            "--fix",
+            "alpha_1=1.3",
+            "--fix",
+            "alpha_2=5",
+        ]
+    )
+    text = capsys.readouterr().out
+    assert code == 0
+    assert "alpha_1" in text and "fixed" in text and "c[C]" in text
+
+
+def test_own_file_in_kpa_with_radius_mm_end_to_end(tmp_path, capsys):
+    """The user path: a CSV with radius_mm and kPa columns, r0/d0 on the command line as
+    quantities, --out, load_model, Chamber: the limit points are the fit's, and near the
+    truth the file was made from (closed form, not the library's law)."""
+    r0, d0, mu, alpha = 0.012, 3.2e-4, (4e5, 7e3), (1.3, 5.0)
+    rng = np.random.default_rng(5)
+    lam = np.linspace(1.0, 3.8, 40)
+    p = d0 / r0 * ogden_tension(lam, mu, alpha) + 20.0 * rng.standard_normal(lam.size)
+    csv = tmp_path / "my_balloon.csv"
+    rows = [f"{12.0 * x:.4f},{y / 1e3:.5f}" for x, y in zip(lam, p, strict=True)]
+    csv.write_text("radius_mm,pressure_kPa\n" + "\n".join(rows) + "\n")
+    out = tmp_path / "model.json"
+    argv = ["fit", str(csv), "--law", "ogden2", "--starts", "3", "--out", str(out)]
+    assert main([*argv, "--d0", "0.32 mm"]) == 2  # r0 is needed to read the radius
+    assert "needs the stress-free radius r0" in capsys.readouterr().err
+    assert main([*argv, "--r0", "12 mm", "--d0", "0.32 mm"]) == 0
+    assert "converged" in capsys.readouterr().out
+    model = of.load_model(out)
+    assert model.geometry == {"my_balloon": (pytest.approx(r0), pytest.approx(d0))}
+    direct = of.fit("ogden2", csv, r0=r0, d0=d0, starts=3)  # a path: r0 reaches the loader
+    lp = of.Chamber(model, r0=r0, d0=d0).limit_points()
+    est = direct.limit_points[0]
+    assert lp.lam_a == pytest.approx(est.lam_a, rel=1e-9)
+    assert lp.p_b == pytest.approx(est.p_b, rel=1e-9)
+    truth = of.Chamber(of.Ogden(mu=mu, alpha=alpha), r0=r0, d0=d0).limit_points()
+    assert abs(lp.lam_a - truth.lam_a) < 4 * est.lam_a_err
+    assert abs(lp.p_a - truth.p_a) < 4 * est.p_a_err
+
+
+def test_bad_input_exit_code_and_messages(tmp_path, capsys):
+    (tmp_path / "balloon.csv").write_text("stretch,pressure [kPa]\n1,0\n")
+    assert main(["fit", str(tmp_path / "baloon.csv")]) == 2
+    err = capsys.readouterr().err
+    assert "does not exist; files with similar names" in err and "balloon.csv" in err
+    assert "nor is" in err and "treloar1944" in err
+    assert main(["fit", "chain2_slow"]) == 2
+    assert "recorded trajectory, not calibration data" in capsys.readouterr().err
+    assert main(["fit", str(DATA), "--r0", "12 kPa"]) == 2
+    assert "--r0=12 kilopascal has the wrong dimensions" in capsys.readouterr().err
+    assert main(["fit", str(DATA), "--fix", "alpha_1"]) == 2
+    assert "--fix needs NAME=VALUE" in capsys.readouterr().err
+    copy = tmp_path / "t.csv"
+    shutil.copy(DATA, copy)
+    assert main(["fit", str(copy), "--law", "gent", "--out", str(copy)]) == 2
+    assert "refusing to overwrite the input" in capsys.readouterr().err
+    assert copy.read_bytes() == DATA.read_bytes()
+
+
+def test_a_fit_that_did_not_converge_exits_1(tmp_path, capsys):
+    out = tmp_path / "m.json"
+    argv = ["fit", str(DATA), "--law", "ogden3", "--starts", "1", "--max-nfev", "2"]
+    code = main([*argv, "--out", str(out)])
+    assert code == 1
+    text = capsys.readouterr().out
+    assert "NOT CONVERGED" in text
+    assert f"fitted model written to {out} (NOT converged" in text
+    with pytest.warns(UserWarning, match="did NOT converge"):
+        assert not of.load_model(out).converged
+
+
+def test_a_fit_does_not_import_emcee():
+    """Heavy optional machinery stays out: a fit (lmfit) in a fresh interpreter loads no emcee."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, ogdenfit as of\n"
+        f"r = of.fit('gent', of.load_calibration({str(DATA)!r}), starts=1)\n"
+        "assert r.success\n"
+        "print('emcee' in sys.modules, 'lmfit' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["False", "True"]
+
+
+def test_bad_rows_from_the_command_line(tmp_path, capsys):
+    """The loader's advice is given in the command's own options, and they work."""
+    lines = DATA.read_text().splitlines()
+    h = next(i for i, ln in enumerate(lines) if not ln.startswith("#"))
+    lines[h + 3] = lines[h + 3].rsplit(",", 1)[0] + ",nan"  # file line h + 4
+    lines.insert(h + 6, lines[h + 5])  # file line h + 7 repeats h + 6
+    broken = tmp_path / "treloar_broken.csv"
+    broken.write_text("\n".join(lines) + "\n")
+    argv = ["fit", str(broken), "--law", "gent", "--starts", "1"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert f"at line {h + 4} ('nan')" in err and "pass --drop-invalid to drop" in err
+    assert main([*argv, "--drop-invalid"]) == 0
+    captured = capsys.readouterr()
+    assert f"warning: {broken}: dropped 1 of 57 rows: empty or NaN cell" in captured.err
+    assert f"line {h + 7} repeats line {h + 6}; pass --duplicates keep" in captured.err
+    assert "55 points" in captured.out  # 56 + 1 repeated - 1 NaN - 1 repeat
+    assert main([*argv, "--drop-invalid", "--duplicates", "raise"]) == 2
+    assert "duplicated rows" in capsys.readouterr().err
