@@ -1,9 +1,16 @@
-"""Shared test settings."""
+"""Shared test settings and fixtures: the paper's law, chamber, tube, fluid and chains.
+
+The objects themselves live in :mod:`testkit.paper` (importable from any test module for
+module-level use, e.g. in ``parametrize``); the fixtures hand out the same objects.
+"""
 
 import os
 
 import matplotlib
+import pytest
 from hypothesis import HealthCheck, settings
+
+from testkit import paper
 
 matplotlib.use("Agg")
 
@@ -11,3 +18,33 @@ settings.register_profile(
     "ogdenfit", max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow]
 )
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ogdenfit"))
+
+
+@pytest.fixture
+def paper_law():
+    """The paper's three-term Ogden law."""
+    return paper.PAPER_LAW
+
+
+@pytest.fixture
+def paper_chamber():
+    """A paper chamber: r0 = 10 mm, d0 = 0.3 mm, c = 0."""
+    return paper.PAPER_CHAMBER
+
+
+@pytest.fixture
+def glycerol():
+    """The paper's fluid: glycerol, 1.2 Pa s, 1260 kg/m^3."""
+    return paper.GLYCEROL
+
+
+@pytest.fixture
+def paper_tube():
+    """The paper's tube: 0.4 m long, 1.5 mm radius."""
+    return paper.TUBE
+
+
+@pytest.fixture
+def paper_chain():
+    """``paper_chain(n, ...)``: n identical paper chambers (:func:`testkit.paper.paper_chain`)."""
+    return paper.paper_chain

@@ -13,19 +13,17 @@ import ogdenfit as of
 from ogdenfit.laws.gent import BISTABILITY_JM
 from ogdenfit.laws.mooney_rivlin import BISTABILITY_RATIO
 
-TRELOAR_OGDEN = of.Ogden(mu=[0.63e6, 0.0012e6, -0.01e6], alpha=[1.3, 5.0, -2.0])
 
-
-def test_volume_and_stretch_round_trip():
-    ch = of.Chamber(TRELOAR_OGDEN, r0=0.01, d0=3e-4)
+def test_volume_and_stretch_round_trip(paper_law):
+    ch = of.Chamber(paper_law, r0=0.01, d0=3e-4)
     lam = np.linspace(0.5, 8, 30)
     v = ch.volume(lam)
     np.testing.assert_allclose(v, 4 / 3 * math.pi * (0.01 * lam) ** 3, rtol=1e-14)
     np.testing.assert_allclose(ch.stretch_from_volume(v), lam, rtol=1e-14)
 
 
-def test_dpressure_dvolume_matches_finite_difference_in_volume():
-    ch = of.Chamber(TRELOAR_OGDEN, r0=0.012, d0=2e-4, c=0.2)
+def test_dpressure_dvolume_matches_finite_difference_in_volume(paper_law):
+    ch = of.Chamber(paper_law, r0=0.012, d0=2e-4, c=0.2)
     lam = np.linspace(1.05, 5.0, 25)
     v = ch.volume(lam)
     h = 1e-6 * v
@@ -37,7 +35,7 @@ def test_dpressure_dvolume_matches_finite_difference_in_volume():
 
 @pytest.mark.parametrize(
     "law",
-    [TRELOAR_OGDEN, of.Gent(mu=0.3e6, jm=40.0), of.MooneyRivlin(0.2e6, 0.02e6)],
+    [PAPER_LAW, of.Gent(mu=0.3e6, jm=40.0), of.MooneyRivlin(0.2e6, 0.02e6)],
     ids=["ogden3", "gent", "mooney-rivlin"],
 )
 def test_pressure_derivatives_match_finite_differences(law):
@@ -50,18 +48,18 @@ def test_pressure_derivatives_match_finite_differences(law):
         np.testing.assert_allclose(analytic(lam), numeric, rtol=1e-6, atol=1e-8 * scale)
 
 
-def test_asymmetry_scales_the_pressure():
-    base = of.Chamber(TRELOAR_OGDEN, r0=0.01, d0=3e-4)
+def test_asymmetry_scales_the_pressure(paper_law):
+    base = of.Chamber(paper_law, r0=0.01, d0=3e-4)
     lam = np.linspace(1, 5, 9)
     np.testing.assert_allclose(
-        of.Chamber(TRELOAR_OGDEN, r0=0.01, d0=3e-4, c=0.3).pressure(lam),
+        of.Chamber(paper_law, r0=0.01, d0=3e-4, c=0.3).pressure(lam),
         1.3 * base.pressure(lam),
         rtol=1e-14,
     )
 
 
-def test_treloar_ogden_limit_points_are_roots_of_the_slope():
-    ch = of.Chamber(TRELOAR_OGDEN, r0=1.0, d0=1.0)
+def test_treloar_ogden_limit_points_are_roots_of_the_slope(paper_law):
+    ch = of.Chamber(paper_law, r0=1.0, d0=1.0)
     lp = ch.limit_points()
     assert lp is not None and lp.is_bistable
     assert 1.0 < lp.lam_a < lp.lam_b
@@ -77,9 +75,9 @@ def test_treloar_ogden_limit_points_are_roots_of_the_slope():
     assert ch.pressure(lp.lam_b) < min(ch.pressure(lp.lam_b - h), ch.pressure(lp.lam_b + h))
 
 
-def test_limit_points_scale_with_wall_ratio_and_not_stretch():
-    a = of.Chamber(TRELOAR_OGDEN, r0=1.0, d0=1.0).limit_points()
-    b = of.Chamber(TRELOAR_OGDEN, r0=0.01, d0=3e-4, c=0.1).limit_points()
+def test_limit_points_scale_with_wall_ratio_and_not_stretch(paper_law):
+    a = of.Chamber(paper_law, r0=1.0, d0=1.0).limit_points()
+    b = of.Chamber(paper_law, r0=0.01, d0=3e-4, c=0.1).limit_points()
     assert b.lam_a == pytest.approx(a.lam_a, rel=1e-12)
     assert b.p_a == pytest.approx(a.p_a * 0.03 * 1.1, rel=1e-12)
 

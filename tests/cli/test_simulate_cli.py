@@ -11,10 +11,12 @@ import pytest
 import ogdenfit as of
 from ogdenfit.cli import main
 from ogdenfit.model import FittedModel
+from testkit.paper import GLYCEROL, PAPER_LAW
+from testkit.paper import TUBE as PAPER_TUBE
 
-LAW = of.Ogden(mu=[0.63e6, 0.0012e6, -0.01e6], alpha=[1.3, 5.0, -2.0])
-TUBE = of.Tube(0.4, 1.5e-3)
-GLY = of.Fluid(1.2, 1260.0)
+LAW = PAPER_LAW
+TUBE = PAPER_TUBE
+GLY = GLYCEROL
 
 
 def states_line(out):

@@ -9,6 +9,8 @@ from scipy.linalg import expm
 
 import ogdenfit as of
 from ogdenfit.integrate.rodas4 import IntegrationError, OutOfDomain, StepLog, dense_eval, rodas4
+from testkit.paper import GLYCEROL, PAPER_LAW
+from testkit.paper import TUBE as PAPER_TUBE
 
 A = np.diag([-1.0, -20.0, -0.5]) + np.diag([0.3, 2.0], 1) + np.diag([1.0, -0.7], -1)
 
@@ -126,9 +128,9 @@ def test_domain_guard_rejects_and_then_reports_failure():
 
 
 def paper_chain(n):
-    law = of.Ogden(mu=[0.63e6, 0.0012e6, -0.01e6], alpha=[1.3, 5.0, -2.0])
+    law = PAPER_LAW
     ch = of.Chamber(law, r0=0.01, d0=3e-4)
-    return of.Chain([ch] * n, tubes=of.Tube(0.4, 1.5e-3), fluid=of.Fluid(1.2, 1260.0))
+    return of.Chain([ch] * n, tubes=PAPER_TUBE, fluid=GLYCEROL)
 
 
 def test_compiled_and_numpy_kernels_agree():
@@ -189,13 +191,13 @@ def test_huge_steps_on_a_conserved_volume_reject_instead_of_failing(jit):
     # total volume); such steps are rejected and retried smaller instead of raising
     if jit:
         pytest.importorskip("numba")
-    law = of.Ogden(mu=[0.63e6, 0.0012e6, -0.01e6], alpha=[1.3, 5.0, -2.0])
+    law = PAPER_LAW
     ch = of.Chamber(law, r0=0.01, d0=3e-4)
     v0 = float(ch.volume(1.0))
     tube = of.Tube(length=0.4, radius=1.5e-3 * 1e-8**-0.25)
     q = 1e-9
     steps = [(q, 3 * v0 * (1.15**3 - 1) / q), (0.0, 1e13)]
-    chain = of.Chain([ch] * 3, tubes=tube, fluid=of.Fluid(1.2, 1260.0))
+    chain = of.Chain([ch] * 3, tubes=tube, fluid=GLYCEROL)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         tr = of.simulate(chain, of.Protocol.steps(steps), jit=jit)
@@ -214,14 +216,14 @@ def test_huge_steps_on_a_conserved_volume_reject_instead_of_failing(jit):
 
 def _mixed_chain():
     """Ogden-3, neo-Hookean and Mooney-Rivlin chambers (zero-padded, c01 pair listed reversed)."""
-    fluid = of.Fluid(1.2, 1260.0)
+    fluid = GLYCEROL
     laws = [
-        of.Ogden(mu=[0.63e6, 0.0012e6, -0.01e6], alpha=[1.3, 5.0, -2.0]),
+        PAPER_LAW,
         of.NeoHookean(3e5),
         of.MooneyRivlin(2e5, 3e4),
     ]
     chambers = [of.Chamber(law, r0=0.01, d0=3e-4) for law in laws]
-    return of.Chain(chambers, tubes=of.Tube(0.4, 1.5e-3), fluid=fluid)
+    return of.Chain(chambers, tubes=PAPER_TUBE, fluid=fluid)
 
 
 def test_compiled_power_sum_is_the_power_sum_to_round_off():

@@ -144,11 +144,11 @@ def test_bad_law_parameters_name_the_argument_and_value(make, arg, value):
     assert repr(value) in str(info.value) or str(value) in str(info.value)
 
 
-def test_stability_conditions_say_which_fails():
+def test_stability_conditions_say_which_fails(paper_law):
     assert of.Ogden(mu=[1e5, -1e3], alpha=[2.0, 3.0]).stability_violations() == [
         "mu_2 * alpha_2 = -3000 Pa must be > 0"
     ]
-    assert of.Ogden(mu=[0.63e6, 0.0012e6, -0.01e6], alpha=[1.3, 5.0, -2.0]).is_stable()
+    assert paper_law.is_stable()
     assert any("c01" in v for v in of.MooneyRivlin(1e5, -1e3).stability_violations())
     assert any("c10 + c01" in v for v in of.MooneyRivlin(-1e5, 1e3).stability_violations())
     assert of.Gent(mu=-1.0, jm=10).stability_violations() == ["mu = -1 Pa must be > 0"]

@@ -7,6 +7,7 @@ import pytest
 
 import ogdenfit as of
 from ogdenfit.laws import MODES
+from testkit.paper import PAPER_ALPHA, PAPER_LAW, PAPER_MU
 
 LAM = np.linspace(0.7, 5.0, 40)
 
@@ -80,7 +81,7 @@ def test_mooney_rivlin_uniaxial_textbook():
 
 
 def test_ogden_uniaxial_and_sphere_pressure_textbook():
-    mu, alpha = np.array([0.63e6, 0.0012e6, -0.01e6]), np.array([1.3, 5.0, -2.0])
+    mu, alpha = np.array(PAPER_MU), np.array(PAPER_ALPHA)
     law = of.Ogden(mu=mu, alpha=alpha)
     lam = LAM[:, None]
     uniaxial = np.sum(mu * (lam ** (alpha - 1) - lam ** (-alpha / 2 - 1)), axis=1)
@@ -104,7 +105,7 @@ def test_neo_hookean_sphere_maximum_is_at_seventh_root():
     ("law", "mu0"),
     [
         (
-            of.Ogden(mu=[0.63e6, 0.0012e6, -0.01e6], alpha=[1.3, 5.0, -2.0]),
+            PAPER_LAW,
             0.5 * (0.63e6 * 1.3 + 0.0012e6 * 5 + 0.02e6),
         ),
         (of.MooneyRivlin(0.2e6, 0.05e6), 0.5e6),
@@ -176,7 +177,7 @@ def _mooney_textbook(lam, mode, c10=0.2e6, c01=0.05e6):
     return c10 * (i1 - 3) + c01 * (i2 - 3), _invariant_stress(lam, mode, c10, c01)
 
 
-def _ogden_textbook(lam, mode, mu=(0.63e6, 0.0012e6, -0.01e6), alpha=(1.3, 5.0, -2.0)):
+def _ogden_textbook(lam, mode, mu=PAPER_MU, alpha=PAPER_ALPHA):
     stretches = _principal(lam, mode)
     energy = sum(m / a * (sum(s**a for s in stretches) - 3) for m, a in zip(mu, alpha, strict=True))
     # P = dW/dlam1 - (lam3/lam1) dW/dlam3 (lam3 the free, traction-free direction)
@@ -192,7 +193,7 @@ def _ogden_textbook(lam, mode, mu=(0.63e6, 0.0012e6, -0.01e6), alpha=(1.3, 5.0, 
         (of.Gent(*GENT), _gent_textbook),
         (of.Yeoh(*YEOH), _yeoh_textbook),
         (of.MooneyRivlin(0.2e6, 0.05e6), _mooney_textbook),
-        (of.Ogden(mu=[0.63e6, 0.0012e6, -0.01e6], alpha=[1.3, 5.0, -2.0]), _ogden_textbook),
+        (PAPER_LAW, _ogden_textbook),
     ],
     ids=["gent", "yeoh", "mooney-rivlin", "ogden3"],
 )

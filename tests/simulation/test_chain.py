@@ -8,11 +8,13 @@ import pytest
 
 import ogdenfit as of
 from ogdenfit.simulation.protocol import Piece
+from testkit.paper import GLYCEROL, PAPER_CHAMBER, PAPER_LAW
+from testkit.paper import TUBE as PAPER_TUBE
 
-LAW = of.Ogden(mu=[0.63e6, 0.0012e6, -0.01e6], alpha=[1.3, 5.0, -2.0])
-CH = of.Chamber(LAW, r0=0.01, d0=3e-4)
-TUBE = of.Tube(length=0.4, radius=1.5e-3)
-GLY = of.Fluid(viscosity=1.2, density=1260.0)
+LAW = PAPER_LAW
+CH = PAPER_CHAMBER
+TUBE = PAPER_TUBE
+GLY = GLYCEROL
 
 
 def test_poiseuille_resistance_volume_and_mass():

@@ -18,16 +18,18 @@ from ogdenfit.integrate.dense_output import RosenbrockDense
 from ogdenfit.integrate.rodas4 import IntegrationError
 from ogdenfit.simulation import trajectory_analysis as analysis
 from ogdenfit.simulation.driver import FLOOR_SLACK
+from testkit.paper import GLYCEROL, PAPER_CHAMBER, PAPER_LAW
+from testkit.paper import TUBE as PAPER_TUBE
 
 pytest.importorskip("numba")
 
 from ogdenfit.integrate import dense_compiled  # noqa: E402
 from ogdenfit.simulation import event_kernels as aj  # noqa: E402
 
-LAW = of.Ogden(mu=[0.63e6, 0.0012e6, -0.01e6], alpha=[1.3, 5.0, -2.0])
-CH = of.Chamber(LAW, r0=0.01, d0=3e-4)
-GLY = of.Fluid(viscosity=1.2, density=1260.0)
-TUBE = of.Tube(0.4, 1.5e-3)
+LAW = PAPER_LAW
+CH = PAPER_CHAMBER
+GLY = GLYCEROL
+TUBE = PAPER_TUBE
 
 
 def _run_dense(chain, protocol, **kw):

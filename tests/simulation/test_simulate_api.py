@@ -84,10 +84,8 @@ def test_signature_doc_and_pickle_are_the_functions():
         driver(None, None)  # the module is only a module
 
 
-def test_warnings_point_at_the_callers_line():
-    law = of.Ogden(mu=[0.63e6, 0.0012e6, -0.01e6], alpha=[1.3, 5.0, -2.0])
-    ch = of.Chamber(law, r0=0.01, d0=3e-4)
-    chain = of.Chain([ch, ch], tubes=of.Tube(0.4, 1.5e-3), fluid=of.Fluid(1.2, 1260.0))
+def test_warnings_point_at_the_callers_line(paper_chamber, paper_tube, glycerol):
+    chain = of.Chain([paper_chamber] * 2, tubes=paper_tube, fluid=glycerol)
     with warnings.catch_warnings(record=True) as rec:
         warnings.simplefilter("always")
         of.simulate(chain, of.Protocol.steps([(3e-9, 3e3), (-3e-9, 6e3)]), jit=False)

@@ -16,12 +16,14 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 import ogdenfit as of
+from testkit.paper import D0, PAPER_ALPHA, PAPER_CHAMBER, PAPER_MU, R0
 
-MU = np.array([0.63e6, 0.0012e6, -0.01e6])
-ALPHA = np.array([1.3, 5.0, -2.0])
-R0, D0, ETA, RHO, LENGTH = 0.01, 3e-4, 1.2, 1260.0, 0.4
+# the independent reference below writes the paper's law out from its parameters
+MU = np.array(PAPER_MU)
+ALPHA = np.array(PAPER_ALPHA)
+ETA, RHO, LENGTH = 1.2, 1260.0, 0.4
 V0 = 4.0 / 3.0 * math.pi * R0**3
-CH = of.Chamber(of.Ogden(mu=MU, alpha=ALPHA), r0=R0, d0=D0)
+CH = PAPER_CHAMBER
 
 
 def pressure(lam):

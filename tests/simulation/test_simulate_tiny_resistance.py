@@ -15,10 +15,11 @@ import pytest
 
 import ogdenfit as of
 from ogdenfit.integrate.rodas4 import StepLog, rodas4
+from testkit.paper import GLYCEROL, PAPER_CHAMBER, PAPER_LAW
 
-LAW = of.Ogden(mu=[0.63e6, 0.0012e6, -0.01e6], alpha=[1.3, 5.0, -2.0])
-CH = of.Chamber(LAW, r0=0.01, d0=3e-4)
-FLUID = of.Fluid(1.2, 1260.0)
+LAW = PAPER_LAW
+CH = PAPER_CHAMBER
+FLUID = GLYCEROL
 LP = CH.limit_points()
 
 

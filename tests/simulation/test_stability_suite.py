@@ -20,12 +20,13 @@ from scipy.optimize import brentq
 import ogdenfit as of
 from ogdenfit.integrate.rodas4 import IntegrationError
 from ogdenfit.simulation.driver import ChamberEmptied, simulate
+from testkit.paper import GLYCEROL, PAPER_CHAMBER, PAPER_LAW
 
-LAW = of.Ogden(mu=[0.63e6, 0.0012e6, -0.01e6], alpha=[1.3, 5.0, -2.0])
-CH = of.Chamber(LAW, r0=0.01, d0=3e-4)
+LAW = PAPER_LAW
+CH = PAPER_CHAMBER
 LP = CH.limit_points()
 V0 = CH.volume0
-GLY = of.Fluid(viscosity=1.2, density=1260.0)
+GLY = GLYCEROL
 R_PAPER = 8 * 1.2 * 0.4 / (math.pi * 1.5e-3**4)
 
 
