@@ -12,6 +12,7 @@ from scipy.optimize import brentq
 import ogdenfit as of
 from ogdenfit.laws.gent import BISTABILITY_JM
 from ogdenfit.laws.mooney_rivlin import BISTABILITY_RATIO
+from testkit.paper import PAPER_LAW
 
 
 def test_volume_and_stretch_round_trip(paper_law):
