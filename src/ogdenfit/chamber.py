@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
 from ogdenfit.core.arguments import as_stretch, finite_scalar, positive_scalar, shown
+from ogdenfit.laws.base import HyperelasticLaw, as_law
 
 logger = logging.getLogger(__name__)
 
@@ -81,7 +82,8 @@ class Chamber:
     Parameters
     ----------
     law : HyperelasticLaw or FittedModel
-        Anything with the law interface (``tension``, ``tension_gradient``, ``max_stretch``).
+        The wall's law; a fitted model stands for its law (:func:`ogdenfit.laws.as_law`),
+        which is what the chamber keeps.
     r0 : float
         Stress-free radius, m.
     d0 : float
@@ -90,7 +92,7 @@ class Chamber:
         Asymmetry factor: ``p = (1 + c) (d0/r0) T(lam)``; must exceed -1.
     """
 
-    law: Any
+    law: HyperelasticLaw
     r0: float
     d0: float
     c: float = 0.0
@@ -104,8 +106,10 @@ class Chamber:
                 f"c must be > -1 (the pressure factor 1 + c must be positive); got {c!r}"
             )
         object.__setattr__(self, "c", c)
-        if not hasattr(self.law, "tension"):
-            raise ValueError(f"law must be a hyperelastic law or fitted model; got {self.law!r}")
+        try:
+            object.__setattr__(self, "law", as_law(self.law))
+        except TypeError as exc:
+            raise ValueError(str(exc)) from None
 
     # ------------------------------------------------------------------ scales
     @property

@@ -1,9 +1,12 @@
-"""Results of a calibration: :class:`FitResult`, :class:`FittedModel`, :func:`load_model`.
+"""The fitted model: what a calibration hands over (:class:`FittedModel`, :func:`load_model`).
 
-Both are immutable and self-describing. A :class:`FittedModel` is a law with its fitted
-parameters, their covariance and provenance; it offers the whole law interface (``tension``,
-``nominal_stress``, ``param_specs``, ...), so ``of.Chamber(model, r0, d0)`` works. It saves as
-versioned JSON (data only, never pickled code) and :func:`load_model` reads it back.
+A :class:`FittedModel` is a law with its fitted parameters, their covariance, the chambers'
+asymmetry factors and geometry, and provenance. It *has* a law (``model.law``) and builds
+chambers (``model.chamber("B")``, ``model.chamber(r0=..., d0=...)``); wherever a law is
+expected it may stand for its law (``of.Chamber(model, r0, d0)``). It saves as versioned JSON
+(data only, never pickled code) and :func:`load_model` reads it back. Nothing here depends on
+how the model was fitted: rebuilding the fit's residual is
+:func:`ogdenfit.fitting.model_problem.model_problem`.
 """
 
 from __future__ import annotations
@@ -47,7 +50,11 @@ def _ro(arr: ArrayLike) -> Array:
 # =========================================================================== fitted model
 @dataclass(frozen=True, eq=False)
 class FittedModel:
-    """A fitted law with covariance and provenance; usable anywhere a law is.
+    """A fitted law with its covariance, geometry and provenance: the object to hand over.
+
+    It *has* a law (:attr:`law`, a plain :class:`~ogdenfit.laws.HyperelasticLaw`); wherever a
+    law is expected (:class:`~ogdenfit.Chamber`, :func:`ogdenfit.fit`, plots) the model may
+    be passed and its law is used.
 
     Attributes
     ----------
@@ -103,82 +110,21 @@ class FittedModel:
         for name in ("asymmetry", "geometry", "fixed", "fit", "provenance", "settings"):
             object.__setattr__(self, name, types.MappingProxyType(dict(getattr(self, name))))
 
-    def __getattr__(self, name: str) -> Any:
-        """The law's own attributes (``mu``, ``alpha``, ``n_terms``, ``jm``, ``c10``, ...)."""
-        if name.startswith("_") or name == "law":
-            raise AttributeError(name)
-        try:
-            return getattr(self.law, name)
-        except AttributeError:
-            raise AttributeError(
-                f"'FittedModel' of {self.law.name} has no attribute {name!r}"
-            ) from None
-
     @property
     def converged(self) -> bool:
         """True when the fit that made this model converged (``fit["success"]``)."""
         return bool(self.fit.get("success", False))
 
-    # ------------------------------------------------------------------ law interface
+    # ------------------------------------------------------------------ the law's name
     @property
     def name(self) -> str:
-        """Registry name of the law (``"ogden3"``, ...)."""
+        """Registry name of the fitted law (``"ogden3"``, ...)."""
         return self.law.name
 
     @property
-    def family(self) -> str:
-        return self.law.family
-
-    @property
-    def param_specs(self) -> tuple:
-        return self.law.param_specs
-
-    @property
-    def param_names(self) -> tuple[str, ...]:
-        return self.law.param_names
-
-    @property
     def params(self) -> dict[str, float]:
-        """Law parameters ``{name: value}`` (SI)."""
+        """The fitted law's parameters ``{name: value}`` (SI); ``model.law`` is the law."""
         return self.law.params
-
-    @property
-    def shear_modulus(self) -> float:
-        return self.law.shear_modulus
-
-    def to_vector(self) -> Array:
-        return self.law.to_vector()
-
-    def from_vector(self, x: ArrayLike) -> HyperelasticLaw:
-        """A plain law of the same family with parameters ``x``."""
-        return self.law.from_vector(x)
-
-    def energy(self, lam: ArrayLike) -> Array:
-        return self.law.energy(lam)
-
-    def path_energy(self, lam: ArrayLike, mode: str, order: int = 0) -> Array:
-        return self.law.path_energy(lam, mode, order)
-
-    def nominal_stress(self, lam: ArrayLike, mode: str) -> Array:
-        return self.law.nominal_stress(lam, mode)
-
-    def nominal_stress_gradient(self, lam: ArrayLike, mode: str) -> Array:
-        return self.law.nominal_stress_gradient(lam, mode)
-
-    def tension(self, lam: ArrayLike, order: int = 0) -> Array:
-        return self.law.tension(lam, order)
-
-    def tension_gradient(self, lam: ArrayLike) -> Array:
-        return self.law.tension_gradient(lam)
-
-    def max_stretch(self, mode: str = "equibiaxial") -> float:
-        return self.law.max_stretch(mode)
-
-    def stability_violations(self) -> list[str]:
-        return self.law.stability_violations()
-
-    def is_stable(self) -> bool:
-        return self.law.is_stable()
 
     # ------------------------------------------------------------------ fitted extras
     @property
@@ -205,7 +151,7 @@ class FittedModel:
         if r0 is not None or d0 is not None:
             if r0 is None or d0 is None:
                 raise ValueError("give both r0 and d0 (m) for a new chamber")
-            return Chamber(self, r0=r0, d0=d0 * self.scale)
+            return Chamber(self.law, r0=r0, d0=d0 * self.scale)
         if not self.geometry:
             raise ValueError(
                 "this model was fitted without inflation chambers; give r0=..., d0=... (m)"
@@ -217,7 +163,7 @@ class FittedModel:
                 f"{', '.join(map(repr, self.geometry))}"
             )
         r0_, d0_ = self.geometry[key]
-        return Chamber(self, r0=r0_, d0=d0_ * self.scale, c=self.asymmetry.get(key, 0.0))
+        return Chamber(self.law, r0=r0_, d0=d0_ * self.scale, c=self.asymmetry.get(key, 0.0))
 
     def chambers(self) -> dict[str, Chamber]:
         """Every fitted chamber ``{id: Chamber}``."""

@@ -87,30 +87,25 @@ def test_report_states_policies_and_numbers(result):
     assert html.startswith("<div") and "<table>" in html and "c[B]" in html
 
 
-def test_model_behaves_as_a_law(result):
+def test_model_has_a_law_and_stands_for_it(result):
     model = result.model
     law = model.law
     lam = np.linspace(1.0, 4.0, 9)
-    assert model.name == "ogden2" and model.param_specs == law.param_specs
-    np.testing.assert_array_equal(model.tension(lam), law.tension(lam))
-    np.testing.assert_array_equal(model.tension(lam, 2), law.tension(lam, 2))
-    np.testing.assert_array_equal(model.tension_gradient(lam), law.tension_gradient(lam))
-    np.testing.assert_array_equal(
-        model.nominal_stress(lam, "planar"), law.nominal_stress(lam, "planar")
-    )
-    np.testing.assert_array_equal(model.energy(lam), law.energy(lam))
-    assert model.max_stretch() == math.inf and model.stability_violations() == []
-    ch = of.Chamber(model, r0=0.01, d0=3e-4)
+    assert model.name == "ogden2" == law.name and model.params == law.params
+    ch = of.Chamber(model, r0=0.01, d0=3e-4)  # a model stands for its law
+    assert ch.law is law
     np.testing.assert_array_equal(ch.pressure(lam), of.Chamber(law, 0.01, 3e-4).pressure(lam))
     assert ch.limit_points().lam_a == pytest.approx(result.limit_points[0].lam_a, rel=1e-12)
     c_ch = model.chamber("C")
+    assert c_ch.law is law
     assert c_ch.c == result.params["c[C]"] and c_ch.r0 == pytest.approx(0.0097)
     assert set(model.chambers()) == {"A", "B", "C", "D"}
     assert of.laws.from_dict(model.to_dict()).params == law.params
-    # the family's own attributes too
-    assert model.mu == law.mu and model.alpha == law.alpha and model.n_terms == 2
-    with pytest.raises(AttributeError, match="has no attribute 'jm'"):
-        _ = model.jm
+    # it has a law, it is not one: the law's methods are the law's
+    for name in ("tension", "nominal_stress", "mu", "param_specs"):
+        assert not hasattr(model, name) and hasattr(law, name)
+    with pytest.raises(ValueError, match="hyperelastic law or a fitted model"):
+        of.Chamber(object(), r0=0.01, d0=3e-4)
     assert model.converged and "NOT" not in repr(model)
 
 

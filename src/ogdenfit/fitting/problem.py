@@ -31,7 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 from ogdenfit.core.formatting import readonly as _ro
 from ogdenfit.fitting.observations import Observations, as_observations
 from ogdenfit.fitting.parametrisation import LawTransform, transform_for
-from ogdenfit.laws.base import HyperelasticLaw
+from ogdenfit.laws.base import HyperelasticLaw, as_law
 from ogdenfit.laws.batched import SHARE, PathKernel
 from ogdenfit.laws.registry import get as get_law
 
@@ -789,12 +789,10 @@ def _signs(tr: LawTransform, vec: Array) -> Array:
 def _as_law(law: Any) -> HyperelasticLaw:
     if isinstance(law, str):
         return get_law(law)
-    inner = getattr(law, "law", None)
-    if isinstance(inner, HyperelasticLaw):  # a FittedModel: start from its law
-        return inner
-    if isinstance(law, HyperelasticLaw):
-        return law
-    raise TypeError(f"law must be a law name, a law or a fitted model; got {law!r}")
+    try:
+        return as_law(law)  # a FittedModel: start from its law
+    except TypeError:
+        raise TypeError(f"law must be a law name, a law or a fitted model; got {law!r}") from None
 
 
 def _weights(obs: Observations, weighting: str, floor: float) -> tuple[str, Array, str]:

@@ -4,7 +4,7 @@ Names: ``Ogden`` (any number of terms), ``MooneyRivlin``, ``NeoHookean``, ``Gent
 ``Yeoh``; the registry :func:`get` / :func:`names` / :func:`from_dict`.
 """
 
-from ogdenfit.laws.base import MODES, HyperelasticLaw, ParamSpec
+from ogdenfit.laws.base import MODES, HyperelasticLaw, ParamSpec, as_law
 from ogdenfit.laws.gent import Gent
 from ogdenfit.laws.mooney_rivlin import MooneyRivlin
 from ogdenfit.laws.neo_hookean import NeoHookean
@@ -21,6 +21,7 @@ __all__ = [
     "Ogden",
     "ParamSpec",
     "Yeoh",
+    "as_law",
     "from_dict",
     "get",
     "names",

@@ -283,3 +283,26 @@ class HyperelasticLaw(ABC):
     def __repr__(self) -> str:
         inner = ", ".join(f"{f.name}={getattr(self, f.name)!r}" for f in fields(self))  # type: ignore[arg-type]
         return f"{type(self).__name__}({inner})"
+
+
+def as_law(obj: Any, name: str = "law") -> HyperelasticLaw:
+    """The hyperelastic law of ``obj``: a law itself, or the ``.law`` of what holds one.
+
+    A fitted model (:class:`ogdenfit.model.FittedModel`) *has* a law; wherever a law is
+    expected (a chamber, a fit's start, a plot) it may be passed instead and its law is used.
+    An object that is not a :class:`HyperelasticLaw` but offers the law interface (``tension``
+    and ``max_stretch``, e.g. a test's closed form) is taken as it is.
+
+    Raises
+    ------
+    TypeError
+        Neither a law nor something holding one (the message names ``name``).
+    """
+    if isinstance(obj, HyperelasticLaw):
+        return obj
+    inner = getattr(obj, "law", None)
+    if inner is not None and hasattr(inner, "tension"):
+        return inner
+    if hasattr(obj, "tension") and hasattr(obj, "max_stretch"):
+        return obj
+    raise TypeError(f"{name} must be a hyperelastic law or a fitted model; got {obj!r}")
