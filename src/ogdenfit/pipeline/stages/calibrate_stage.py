@@ -473,7 +473,7 @@ def _model_curve(res: Any, chamber: str, kind: str, lam: Any, block: Any) -> Any
     try:
         if kind == "inflation":
             return np.asarray(model.chamber(chamber).pressure(lam))
-        return np.asarray(model.nominal_stress(lam, kind))
+        return np.asarray(model.law.nominal_stress(lam, kind))
     except (ValueError, KeyError, AttributeError):
         order = np.argsort(block["stretch"].to_numpy())
         return np.interp(
