@@ -186,8 +186,9 @@ def nominal_stress_by_mode(
 
     Parameters
     ----------
-    law : HyperelasticLaw or FittedModel
-        Anything with ``nominal_stress(lam, mode)`` and ``max_stretch(mode)``.
+    law : HyperelasticLaw
+        Anything with ``nominal_stress(lam, mode)`` and ``max_stretch(mode)`` (a fitted
+        model's ``model.law``).
     ax : matplotlib Axes, optional
     modes : sequence of str
         Any of "uniaxial", "equibiaxial", "planar".
