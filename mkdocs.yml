@@ -56,6 +56,7 @@ plugins:
             extensions:
               - docs/_ext/namespace_subpackages.py:NamespaceSubpackages
               - docs/_ext/sphinx_roles.py:SphinxRoles
+              - docs/_ext/reexports.py:DocumentOnce
             docstring_style: numpy
             docstring_section_style: table
             show_source: false
@@ -75,17 +76,38 @@ plugins:
 
 nav:
   - Home: index.md
+  - Install and quickstart: install.md
+  - User guide:
+      - Laws and chambers: guide/laws.md
+      - Data and units: guide/data.md
+      - Fitting: guide/fitting.md
+      - Sampling: guide/sampling.md
+      - Fitted models: guide/models.md
+      - Simulation: guide/simulation.md
+      - Scenes and reports: guide/scenes.md
+      - Command line: guide/cli.md
+  - Numerics and benchmarks:
+      - numerics.md
+      - Benchmarks: repo/benchmarks.md
+      - Work-precision: repo/work_precision.md
+      - Stability suite: repo/stability_suite.md
+      - Cost against N: repo/scaling.md
+      - Tolerance margin: repo/lag_margin.md
+      - Reports: repo/reports.md
+  - Datasets: repo/datasets.md
+  - Architecture: architecture.md
+  - Development: development.md
   - API reference:
       - api/index.md
-      - api/laws.md
-      - api/chamber.md
-      - api/data.md
-      - api/model.md
-      - api/fitting.md
-      - api/sampling.md
-      - api/integrate.md
-      - api/simulation.md
-      - api/pipeline.md
-      - api/report.md
-      - api/cli.md
-      - api/core.md
+      - ogdenfit.laws: api/laws.md
+      - ogdenfit.chamber: api/chamber.md
+      - ogdenfit.data: api/data.md
+      - ogdenfit.model: api/model.md
+      - ogdenfit.fitting: api/fitting.md
+      - ogdenfit.sampling: api/sampling.md
+      - ogdenfit.integrate: api/integrate.md
+      - ogdenfit.simulation: api/simulation.md
+      - ogdenfit.pipeline: api/pipeline.md
+      - ogdenfit.report: api/report.md
+      - ogdenfit.cli: api/cli.md
+      - ogdenfit.core, plots: api/core.md
