@@ -5,6 +5,8 @@ site_description: >-
 docs_dir: docs
 site_dir: site
 strict: true
+hooks:
+  - docs/_ext/api_pages.py
 exclude_docs: |
   /_ext/
 
@@ -57,6 +59,7 @@ plugins:
               - docs/_ext/namespace_subpackages.py:NamespaceSubpackages
               - docs/_ext/sphinx_roles.py:SphinxRoles
               - docs/_ext/reexports.py:DocumentOnce
+              - docs/_ext/rst_tables.py:RstTables
             docstring_style: numpy
             docstring_section_style: table
             show_source: false
@@ -99,15 +102,3 @@ nav:
   - Development: development.md
   - API reference:
       - api/index.md
-      - ogdenfit.laws: api/laws.md
-      - ogdenfit.chamber: api/chamber.md
-      - ogdenfit.data: api/data.md
-      - ogdenfit.model: api/model.md
-      - ogdenfit.fitting: api/fitting.md
-      - ogdenfit.sampling: api/sampling.md
-      - ogdenfit.integrate: api/integrate.md
-      - ogdenfit.simulation: api/simulation.md
-      - ogdenfit.pipeline: api/pipeline.md
-      - ogdenfit.report: api/report.md
-      - ogdenfit.cli: api/cli.md
-      - ogdenfit.core, plots: api/core.md

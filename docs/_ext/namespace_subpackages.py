@@ -28,7 +28,9 @@ class NamespaceSubpackages(griffe.Extension):
         if isinstance(pkg.filepath, Path) and pkg.filepath.name == "__init__.py":
             self._add_folders(pkg, pkg.filepath.parent, loader)
 
-    def _add_folders(self, module: griffe.Module, folder: Path, loader: griffe.GriffeLoader) -> None:
+    def _add_folders(
+        self, module: griffe.Module, folder: Path, loader: griffe.GriffeLoader
+    ) -> None:
         for sub in sorted(p for p in folder.iterdir() if p.is_dir()):
             if sub.name.startswith((".", "_")) or not any(sub.rglob("*.py")):
                 continue

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import ast
 import builtins
+import functools
 import html
 import re
 from typing import Any
@@ -51,7 +52,9 @@ class SphinxRoles(griffe.Extension):
         self.lazy = _lazy_names(pkg)
         for obj in _objects(pkg):
             if obj.docstring is not None:
-                text = ROLE.sub(lambda m: self._replace(m, obj, pkg), obj.docstring.value)
+                text = ROLE.sub(
+                    functools.partial(self._replace, obj=obj, pkg=pkg), obj.docstring.value
+                )
                 obj.docstring.value = LITERAL_MARKER.sub(":", text)
 
     def _replace(self, match: re.Match[str], obj: griffe.Object, pkg: griffe.Module) -> str:
@@ -71,7 +74,9 @@ class SphinxRoles(griffe.Extension):
         if full is None:
             rendered = not any(part.startswith("_") for part in obj.path.split("."))
             if rendered and (target.split(".")[0] == pkg.name or "." not in target):
-                line = (obj.docstring.lineno or 1) + obj.docstring.value.count("\n", 0, match.start())
+                line = (obj.docstring.lineno or 1) + obj.docstring.value.count(
+                    "\n", 0, match.start()
+                )
                 where = f"{obj.relative_filepath}:{line}"
                 logger.warning(
                     "%s: docstring of %s: %s names nothing in %s",

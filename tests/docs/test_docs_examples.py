@@ -180,7 +180,7 @@ def test_the_extractor_reads_blocks(tmp_path):
     page = tmp_path / "page.md"
     page.write_text(
         "text\n\n```python\nx = 1\n```\n\n<!-- skip-test: needs the full budget -->\n"
-        "```bash\nogdenfit run  # comment\n```\n\n```text title=\"a.csv\"\nx,y\n```\n",
+        '```bash\nogdenfit run  # comment\n```\n\n```text title="a.csv"\nx,y\n```\n',
         encoding="utf-8",
     )
     found = [(b.language, b.line, b.title, b.code, b.skip) for b in blocks(page)]
