@@ -9,10 +9,13 @@ exactly ``ogdenfit.__all__``, each linked to where it is defined.
 
 from __future__ import annotations
 
+import importlib
 import importlib.util
 import re
 import sys
 from pathlib import Path
+
+import pytest
 
 import ogdenfit
 
@@ -71,3 +74,38 @@ def test_the_api_index_links_each_name_to_where_it_is_defined():
         else:
             where = f"{obj.__module__}.{obj.__qualname__}"
         assert match["target"] == where, match[0]
+
+
+#: a dotted name in code, ``ogdenfit.fitting.problem.Problem``, in the README or a docs page
+DOTTED = re.compile(r"`(?P<name>ogdenfit(?:\.\w+)+)")
+
+
+def _resolves(name: str) -> bool:
+    parts = name.split(".")
+    for i in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:i]))
+        except ImportError:
+            continue
+        try:
+            for attr in parts[i:]:
+                obj = getattr(obj, attr)
+        except AttributeError:
+            return False
+        return True
+    return False
+
+
+def _dotted_names() -> list[tuple[str, str]]:
+    pages = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
+    found = set()
+    for page in pages:
+        for match in DOTTED.finditer(page.read_text(encoding="utf-8")):
+            found.add((str(page.relative_to(ROOT)), match["name"]))
+    return sorted(found)
+
+
+@pytest.mark.parametrize(("page", "name"), _dotted_names())
+def test_dotted_names_in_the_docs_exist(page, name):
+    """A module, class or function the docs name by its path is there (nothing went stale)."""
+    assert _resolves(name), f"{page} names {name}, which does not exist"

@@ -189,3 +189,16 @@ def test_the_extractor_reads_blocks(tmp_path):
         ("bash", 9, None, "ogdenfit run  # comment", "needs the full budget"),
         ("text", 13, "a.csv", "x,y", None),
     ]
+
+
+def test_ci_runs_the_readme_commands_verbatim():
+    """The README's test and documentation commands are the ones .ci/run runs."""
+    readme = [b.code.strip() for b in blocks(ROOT / "README.md") if b.language == "bash"]
+    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8").splitlines()
+    for command in (
+        'python -m pip install ".[test]" && python -m pytest',
+        'python -m pip install ".[docs]" && mkdocs build --strict',
+    ):
+        assert command in readme
+        assert command in ci
+    assert "python -m pip install . && ogdenfit run" in readme
