@@ -57,6 +57,7 @@ plugins:
           options:
             extensions:
               - docs/_ext/namespace_subpackages.py:NamespaceSubpackages
+              - docs/_ext/attribute_comments.py:AttributeComments
               - docs/_ext/sphinx_roles.py:SphinxRoles
               - docs/_ext/reexports.py:DocumentOnce
               - docs/_ext/rst_tables.py:RstTables
