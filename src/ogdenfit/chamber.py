@@ -15,18 +15,18 @@ from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import brentq
 
 from ogdenfit.core.arguments import as_stretch, finite_scalar, positive_scalar, shown
 from ogdenfit.laws.base import HyperelasticLaw, as_law
+from ogdenfit.laws.extrema import DEFAULT_SEARCH_STRETCH, GRID_POINTS, tension_extrema
 
 logger = logging.getLogger(__name__)
 
 Array = NDArray[np.float64]
 
-#: default upper end of the limit-point search (a latex balloon bursts long before)
-DEFAULT_SEARCH_STRETCH = 50.0
-_GRID_POINTS = 4000
+__all__ = ["DEFAULT_SEARCH_STRETCH", "Chamber", "Extremum", "LimitPoints"]
+
+_GRID_POINTS = GRID_POINTS
 
 
 @dataclass(frozen=True)
@@ -165,9 +165,10 @@ class Chamber:
     def limit_points(self, lam_max: float | None = None) -> LimitPoints | None:
         """Extrema of p(lam) for ``1 <= lam <= lam_max``, by bracketed root finding.
 
-        dp/dlam is sampled on a fine logarithmic grid only to bracket its sign changes;
-        each root is then found with Brent's method to about machine precision
-        (relative ~1e-15 in lam).
+        The extrema of the law's tension (:func:`ogdenfit.laws.extrema.tension_extrema`, the
+        search shared with a batch of posterior draws): dp/dlam is sampled on a fine
+        logarithmic grid only to bracket its sign changes; each root is then refined by a
+        safeguarded Newton iteration to about machine precision (relative ~1e-15 in lam).
 
         Parameters
         ----------
@@ -179,33 +180,13 @@ class Chamber:
         LimitPoints or None
             None when p(lam) is monotone on the range.
         """
-        upper = DEFAULT_SEARCH_STRETCH if lam_max is None else positive_scalar(lam_max, "lam_max")
-        lock = float(self.law.max_stretch("equibiaxial"))
-        if math.isfinite(lock):
-            upper = min(upper, 1.0 + (lock - 1.0) * (1.0 - 1e-9))
-        if upper <= 1.0:
-            raise ValueError(f"lam_max must be > 1; got {shown(lam_max)}")
-        grid = np.geomspace(1.0, upper, _GRID_POINTS)
-        slope = self.dpressure(grid)
-        # bracket between neighbouring grid points where the slope is non-zero, so that a
-        # root lying exactly on a grid point is bracketed too (and a touching zero is not)
-        nz = np.flatnonzero(slope != 0.0)
-        extrema: list[Extremum] = []
-        for i, j in zip(nz[:-1], nz[1:], strict=True):
-            if slope[i] * slope[j] > 0:
-                continue
-            lam = float(
-                brentq(
-                    lambda x: float(self.dpressure(x)),
-                    grid[i],
-                    grid[j],
-                    xtol=1e-300,
-                    rtol=4 * np.finfo(float).eps,
-                    maxiter=200,
-                )
+        found = tension_extrema(self.law, lam_max=lam_max, grid_points=_GRID_POINTS)
+        extrema = tuple(
+            Extremum(float(lam), float(self.scale * t), "max" if is_max else "min")
+            for lam, t, is_max in zip(
+                found.lam.tolist(), found.tension.tolist(), found.is_max.tolist(), strict=True
             )
-            kind: Literal["max", "min"] = "max" if slope[i] > 0 else "min"
-            extrema.append(Extremum(lam, float(self.pressure(lam)), kind))
+        )
         maxima = [e for e in extrema if e.kind == "max"]
         if not maxima:
             return None
@@ -216,5 +197,5 @@ class Chamber:
             p_a=a.p,
             lam_b=None if b is None else b.lam,
             p_b=None if b is None else b.p,
-            extrema=tuple(extrema),
+            extrema=extrema,
         )

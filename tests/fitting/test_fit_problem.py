@@ -9,7 +9,7 @@ import pytest
 import ogdenfit as of
 from ogdenfit.data import CalibrationData
 from ogdenfit.fitting.problem import Problem
-from ogdenfit.laws.batched import SHARE, PathKernel
+from ogdenfit.laws.kinematics import SHARE
 from testkit.synthetic import COLUMNS, balloon_data, ogden_stress, ogden_tension
 
 MODES = ("uniaxial", "equibiaxial", "planar")
@@ -43,7 +43,7 @@ def test_kernels_equal_the_laws(name, mode):
     lam = np.linspace(1.0, 3.5, 11)
     rng = np.random.default_rng(1)
     theta = law.to_vector() * np.exp(rng.normal(0, 0.2, (5, law.to_vector().size)))
-    got = PathKernel(law, lam, mode)(theta)
+    got = law.batch_path_derivatives(law.path_terms(lam, mode), theta)[0]
     want = np.array([law.from_vector(t).nominal_stress(lam, mode) * SHARE[mode] for t in theta])
     np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-9)
 

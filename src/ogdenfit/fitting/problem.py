@@ -31,8 +31,8 @@ from numpy.typing import ArrayLike, NDArray
 from ogdenfit.core.formatting import readonly as _ro
 from ogdenfit.fitting.observations import Observations, as_observations
 from ogdenfit.fitting.parametrisation import LawTransform, transform_for
-from ogdenfit.laws.base import HyperelasticLaw, as_law
-from ogdenfit.laws.batched import SHARE, PathKernel
+from ogdenfit.laws.base import HyperelasticLaw, PathTerms, as_law
+from ogdenfit.laws.kinematics import SHARE, first_invariant
 from ogdenfit.laws.registry import get as get_law
 
 logger = logging.getLogger(__name__)
@@ -72,11 +72,15 @@ class Unpacked:
 
 @dataclass(frozen=True)
 class _Group:
+    """Points of one law slot and kind: their path terms (computed once) and static factor."""
+
     slot: int
     kind: str
+    mode: str
     idx: NDArray[np.intp]
-    kernel: PathKernel
+    terms: PathTerms
     factor: Array  # static factor: 1/share (stress) or (d0/r0)/lam**2 (inflation)
+    x: Array  # I1 - 3 at the points (Gent's lock-up needs jm above it)
 
 
 class Problem:
@@ -247,13 +251,14 @@ class Problem:
         self.relative_floor = float(relative_floor)
         self.sigma = _ro(sig)
 
-        # ---- groups of points per (slot, kind), with their kernels and static factors
+        # ---- groups of points per (slot, kind), with their path terms and static factors:
+        # the model of a group is the law's batched dw/dlam times the factor
         groups: list[_Group] = []
         for s_i in range(len(slots)):
             for k in dict.fromkeys(np.asarray(obs.kind)[slot_of_point == s_i].tolist()):
                 idx = np.flatnonzero((slot_of_point == s_i) & (np.asarray(obs.kind) == k))
                 mode = "equibiaxial" if k == "inflation" else k
-                kern = PathKernel(start, lam[idx], mode)
+                terms = start.path_terms(lam[idx], mode)
                 if k == "inflation":
                     g = np.array(
                         [obs.geometry[c][1] / obs.geometry[c][0] for c in obs.chamber[idx]]
@@ -261,7 +266,8 @@ class Problem:
                     factor = g / lam[idx] ** 2
                 else:
                     factor = np.full(idx.size, 1.0 / SHARE[k])
-                groups.append(_Group(s_i, k, idx, kern, factor))
+                x = _ro(first_invariant(lam[idx], mode) - 3.0)
+                groups.append(_Group(s_i, k, mode, idx, terms, factor, x))
         self._groups = tuple(groups)
         order = np.concatenate([g.idx for g in groups])
         self._identity_order = bool(np.array_equal(order, np.arange(n)))
@@ -286,7 +292,7 @@ class Problem:
         self.transforms: tuple[LawTransform, ...] = tuple(
             transform_for(
                 start,
-                x_max=max((g.kernel.x_max for g in groups if g.slot == s_i), default=0.0),
+                x_max=max((float(np.max(g.x)) for g in groups if g.slot == s_i), default=0.0),
                 stress_scale=stress_scale,
             )
             for s_i in range(len(slots))
@@ -434,7 +440,8 @@ class Problem:
         full = np.atleast_2d(self._full(t))
         m = full.shape[0]
         with np.errstate(over="ignore", invalid="ignore"):
-            parts = [g.kernel(full[:, self._law_cols(g.slot)]) for g in self._groups]
+            dw = self.template.batch_path_derivatives
+            parts = [dw(g.terms, full[:, self._law_cols(g.slot)])[0] for g in self._groups]
             y = (parts[0] if len(parts) == 1 else np.concatenate(parts, axis=1)) * self._factor_cat
             if not self._identity_order:
                 y = y[:, self._inv_order]
@@ -497,7 +504,6 @@ class Problem:
             raise ValueError("jacobian takes one parameter vector of shape (p,)")
         full = self._full(t)
         jac = np.zeros((self.n_data, full.size))
-        laws = [self.template.from_vector(full[self._law_cols(i)]) for i in range(len(self.slots))]
         y = self.model(t) if (self._n_asym or self.fit_scale) else None
         mult = np.ones(self.n_data)
         if self._infl.size:
@@ -509,8 +515,8 @@ class Problem:
                 m_infl = m_infl * full[-1]
             mult[self._infl] = m_infl
         for g in self._groups:
-            grad = g.kernel.gradient(laws[g.slot])  # (p_law, n_g)
             cols = self._law_cols(g.slot)
+            grad = self.template.batch_path_gradient(g.terms, full[None, cols])[0]  # (p_law, n_g)
             jac[g.idx, cols] = (grad * (g.factor * mult[g.idx])[None, :]).T
         if self._n_asym:
             a0 = self._asym_cols().start
@@ -575,12 +581,9 @@ class Problem:
         for g in self._groups:
             if g.slot != slot:
                 continue
-            x = g.kernel._x1 if hasattr(g.kernel, "_x1") else None
-            if x is None:
-                continue
-            j = int(np.argmax(x))
-            if worst is None or x[j] > worst[0]:
-                worst = (x[j], int(g.idx[j]), g.kernel.mode)
+            j = int(np.argmax(g.x))
+            if worst is None or g.x[j] > worst[0]:
+                worst = (g.x[j], int(g.idx[j]), g.mode)
         x, i, mode = worst if worst else (float("nan"), 0, "uniaxial")
         return (
             f"data outside the Gent law's domain: with jm = {law.jm:.6g} it locks up at stretch "

@@ -1,21 +1,19 @@
 """Common machinery of incompressible, isotropic hyperelastic laws.
 
-Every homogeneous test used here follows a *power path* of principal stretches
-``(lam**e1, lam**e2, lam**e3)`` with ``e1 + e2 + e3 = 0`` (incompressible):
+A law gives the strain energy ``w`` along a power path of principal stretches
+(:mod:`ogdenfit.laws.kinematics`) and its lam-derivatives, and the gradient of ``dw/dlam`` with
+respect to its parameters, *batched over parameter sets*: the parameters are an argument of
+the evaluation (:mod:`ogdenfit.laws.batched`). Everything else (nominal stress, the
+thin-sphere tension and its derivatives, the shear modulus of a batch) follows here, once for
+all laws, and the single-set methods of a law object (:meth:`HyperelasticLaw.nominal_stress`,
+:meth:`HyperelasticLaw.tension`, ...) are that same evaluation with one row, its own
+parameters.
 
-=============  ==================  ==========================================
-mode           exponents           nominal stress along the loading direction
-=============  ==================  ==========================================
-uniaxial       (1, -1/2, -1/2)     P = dw/dlam
-equibiaxial    (1, 1, -2)          P = (1/2) dw/dlam (either in-plane direction)
-planar         (1, 0, -1)          P = dw/dlam (pure shear, lateral stretch held at 1)
-=============  ==================  ==========================================
-
-with ``w(lam) = W(lam**e1, lam**e2, lam**e3)`` the strain energy along the path, because the
-work done per undeformed volume is shared equally by the loaded directions. A law only has to
-give ``w`` and its first three lam-derivatives along any power path, and the gradient of
-``dw/dlam`` with respect to its parameters; everything else (nominal stress, the thin-sphere
-tension and its derivatives) follows here, once for all laws.
+A law family gets native batching by implementing :meth:`HyperelasticLaw.batch_path_derivatives`
+(and :meth:`HyperelasticLaw.batch_path_gradient`, with :meth:`HyperelasticLaw.path_terms` for
+its per-stretch precomputation). A family that only implements the single-set primitives
+``_path_w(lam, exps, order)`` and ``_path_dw_grad(lam, exps)`` gets batching by the generic
+fallback, a loop over ``from_vector(row)``.
 
 The thin spherical chamber (radius r0, wall d0) holds the pressure
 ``p = (d0/r0) T(lam)`` with the *tension* ``T(lam) = lam**-2 dpsi/dlam`` and
@@ -26,64 +24,52 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ogdenfit.core.arguments import as_stretch
+from ogdenfit.laws.batched import TENSION_WEIGHTS, PathTerms
+from ogdenfit.laws.kinematics import (
+    MODES,
+    SHARE,
+    falling_factorial,
+    mode_exponents,
+    power_sum_derivative,
+)
 
 Array = NDArray[np.float64]
 
-#: principal-stretch exponents of each homogeneous mode
-MODES: dict[str, tuple[float, float, float]] = {
-    "uniaxial": (1.0, -0.5, -0.5),
-    "equibiaxial": (1.0, 1.0, -2.0),
-    "planar": (1.0, 0.0, -1.0),
-}
-#: number of loaded directions that share dw/dlam
-_MODE_SHARE: dict[str, float] = {"uniaxial": 1.0, "equibiaxial": 2.0, "planar": 1.0}
-_EQUIBIAXIAL = np.array(MODES["equibiaxial"])
+__all__ = [
+    "MODES",
+    "SHARE",
+    "HyperelasticLaw",
+    "ParamSpec",
+    "PathTerms",
+    "PowerTerms",
+    "as_law",
+    "falling_factorial",
+    "mode_exponents",
+    "power_sum_derivative",
+]
 
 
-def mode_exponents(mode: str) -> Array:
-    """Return the principal-stretch exponents of a deformation ``mode``.
+class PowerTerms(NamedTuple):
+    """The thin-sphere tension as a power sum, ``T(lam) = sum_k coef[k] lam**exps[k]``.
 
-    Raises
-    ------
-    ValueError
-        For an unknown mode, listing the valid ones.
-    """
-    try:
-        return np.array(MODES[mode], dtype=float)
-    except (KeyError, TypeError):
-        raise ValueError(f"mode must be one of {sorted(MODES)}; got {mode!r}") from None
-
-
-def falling_factorial(m: ArrayLike, n: int) -> Array:
-    """``m (m-1) ... (m-n+1)``: the n-th derivative coefficient of ``lam**m``."""
-    m = np.asarray(m, dtype=float)
-    out = np.ones_like(m)
-    for j in range(n):
-        out = out * (m - j)
-    return out
-
-
-def power_sum_derivative(lam: Array, powers: Array, order: int) -> Array:
-    """``d^order/dlam^order  sum_i lam**powers_i`` for a 1-D array ``lam``.
-
-    Parameters
+    Attributes
     ----------
-    lam : ndarray, shape (n,)
-        Stretches.
-    powers : ndarray, shape (k,)
-        Exponents of the power terms.
-    order : int
-        Derivative order (0 gives the sum itself).
+    coef : tuple of float
+        Coefficients c_k, Pa.
+    exps : tuple of float
+        Exponents e_k (dimensionless).
     """
-    coef = falling_factorial(powers, order)[:, None]
-    return np.sum(coef * lam[None, :] ** (powers[:, None] - order), axis=0)
+
+    coef: tuple[float, ...]
+    exps: tuple[float, ...]
 
 
 @dataclass(frozen=True)
@@ -112,23 +98,17 @@ class ParamSpec:
 class HyperelasticLaw(ABC):
     """Base class of the laws: frozen dataclasses with vectorised, pure methods.
 
-    Subclasses implement :meth:`_path_w` (energy along a power path and its
-    lam-derivatives), :meth:`_path_dw_grad` (parameter gradient of ``dw/dlam``),
-    the parameter vector round trip and the material-stability conditions.
+    Subclasses give the parameter vector round trip, the material-stability conditions and
+    the path derivatives of ``w`` with their parameter gradient, either batched
+    (:meth:`batch_path_derivatives`, :meth:`batch_path_gradient`) or per parameter set
+    (``_path_w``, ``_path_dw_grad``; batched by a loop over rows), and the shear modulus
+    (:meth:`batch_shear_modulus` or ``_shear_modulus``).
     """
 
     #: registry family name ("ogden" laws override :attr:`name`)
     family: ClassVar[str] = ""
 
     # ----------------------------------------------------------------- to implement
-    @abstractmethod
-    def _path_w(self, lam: Array, exps: Array, order: int) -> Array:
-        """``d^order w / dlam^order`` along the power path ``exps`` (order 0..3), Pa."""
-
-    @abstractmethod
-    def _path_dw_grad(self, lam: Array, exps: Array) -> Array:
-        """Gradient of ``dw/dlam`` with respect to the parameters, shape (n_params, n)."""
-
     @property
     @abstractmethod
     def param_specs(self) -> tuple[ParamSpec, ...]:
@@ -142,23 +122,181 @@ class HyperelasticLaw(ABC):
     def from_vector(self, x: ArrayLike) -> HyperelasticLaw:
         """A new law of the same family and size with parameters ``x``."""
 
-    @property
-    @abstractmethod
-    def shear_modulus(self) -> float:
-        """Small-strain shear modulus mu0, Pa."""
-
     @abstractmethod
     def stability_violations(self) -> list[str]:
         """Material-stability conditions this parameter set fails (empty when stable)."""
 
+    # ----------------------------------------------------------------- batched evaluation
+    def path_terms(self, lam: ArrayLike, mode: str) -> PathTerms:
+        """Everything along ``mode``'s path that depends only on the stretches ``lam``.
+
+        Computed once for fixed stretches and passed to the ``batch_*`` methods, which may be
+        called many times with different parameters. ``lam`` of shape (n,) evaluates every
+        parameter row at every stretch; (m, 1) evaluates row ``i`` at ``lam[i, 0]`` (see
+        :mod:`ogdenfit.laws.batched`). The stretches are not validated here (speed): they
+        must be finite and > 0.
+        """
+        exps = mode_exponents(mode)
+        return self._path_terms(np.atleast_1d(np.asarray(lam, dtype=float)), exps, mode)
+
+    def _path_terms(self, lam: Array, exps: Array, mode: str) -> PathTerms:
+        """Hook of :meth:`path_terms` for laws that precompute more than the stretches."""
+        return PathTerms(lam, exps, mode)
+
+    def batch_path_derivatives(
+        self, terms: PathTerms, theta: ArrayLike, orders: Sequence[int] = (1,)
+    ) -> list[Array]:
+        """``d^k w / dlam^k`` along the path of ``terms`` for parameter rows ``theta``.
+
+        Parameters
+        ----------
+        terms : PathTerms
+            From :meth:`path_terms`.
+        theta : array_like, shape (m, p)
+            Parameter rows in this law's vector order (the law's own values are not used:
+            only its family and size).
+        orders : sequence of int
+            Derivative orders, each 0..3.
+
+        Returns
+        -------
+        list of ndarray
+            One array per order, shape ``terms.result_shape(m)``, Pa per unit stretch**k.
+            Rows outside the law's domain (Gent at or beyond lock-up) give ``inf`` or NaN.
+
+        Notes
+        -----
+        The generic fallback: a loop over ``from_vector(row)`` with the law's single-set
+        ``_path_w``. Laws override it with a native batched evaluation.
+        """
+        t = np.atleast_2d(np.asarray(theta, dtype=float))
+        m = t.shape[0]
+        shape = terms.result_shape(m)
+        out = [np.empty(shape) for _ in orders]
+        for i, lam in enumerate(terms.row_stretches(m)):
+            law = self.from_vector(t[i])
+            for arr, k in zip(out, orders, strict=True):
+                arr[i] = law._path_w(lam, terms.exps, int(k))
+        return out
+
+    def batch_path_gradient(self, terms: PathTerms, theta: ArrayLike) -> Array:
+        """Gradient of ``dw/dlam`` with respect to the parameters, shape (m, p, ...).
+
+        Rows of ``theta`` (m, p) as in :meth:`batch_path_derivatives`; the last axes are
+        ``terms.result_shape(m)[1:]``. Generic fallback: a loop with ``_path_dw_grad``.
+        """
+        t = np.atleast_2d(np.asarray(theta, dtype=float))
+        m = t.shape[0]
+        shape = terms.result_shape(m)
+        out = np.empty((m, t.shape[1]) + shape[1:])
+        for i, lam in enumerate(terms.row_stretches(m)):
+            out[i] = self.from_vector(t[i])._path_dw_grad(lam, terms.exps)
+        return out
+
+    def batch_shear_modulus(self, theta: ArrayLike) -> Array:
+        """Small-strain shear modulus mu0 (Pa) of every row of ``theta`` (m, p): (m,).
+
+        Generic fallback: a loop with the single-set ``_shear_modulus``.
+        """
+        t = np.atleast_2d(np.asarray(theta, dtype=float))
+        return np.array([self.from_vector(row)._shear_modulus() for row in t], dtype=float)
+
+    def batch_max_stretch(self, theta: ArrayLike, mode: str = "equibiaxial") -> Array:
+        """Largest admissible stretch in ``mode`` (lock-up) of every row of ``theta``: (m,).
+
+        ``inf`` for every row of a family that keeps the base :meth:`max_stretch` (no
+        lock-up); else a loop over the rows.
+        """
+        t = np.atleast_2d(np.asarray(theta, dtype=float))
+        mode_exponents(mode)
+        if type(self).max_stretch is HyperelasticLaw.max_stretch:
+            return np.full(t.shape[0], math.inf)
+        return np.array([self.from_vector(row).max_stretch(mode) for row in t], dtype=float)
+
+    def batch_path_combinations(
+        self, terms: PathTerms, theta: ArrayLike, weights: Sequence[Mapping[int, float]]
+    ) -> list[Array]:
+        """``sum_n W[n] lam**n d^n w/dlam^n`` for each weight map ``W`` of ``weights``.
+
+        The form in which the tension and its lam-derivatives follow from the path
+        (:data:`~ogdenfit.laws.batched.TENSION_WEIGHTS`). Computed from
+        :meth:`batch_path_derivatives`; a law may override it to combine its terms before
+        summing them (Ogden: one sum per exponent instead of one per order).
+        """
+        need = sorted({int(n) for w in weights for n in w})
+        d = dict(zip(need, self.batch_path_derivatives(terms, theta, need), strict=True))
+        out = []
+        for w in weights:
+            total: Any = 0.0
+            for n, c in w.items():
+                total = total + (c * terms.lam**n) * d[n]
+            out.append(total)
+        return out
+
+    def batch_nominal_stress(self, terms: PathTerms, theta: ArrayLike) -> Array:
+        """Nominal stress (Pa) along the path of ``terms`` for parameter rows ``theta``."""
+        return self.batch_path_derivatives(terms, theta, (1,))[0] / SHARE[terms.mode]
+
+    def batch_tension(
+        self, terms: PathTerms, theta: ArrayLike, orders: Sequence[int] = (0,)
+    ) -> list[Array]:
+        """Thin-sphere tension ``T`` (Pa) or its lam-derivatives for parameter rows ``theta``.
+
+        Parameters
+        ----------
+        terms : PathTerms
+            Equibiaxial terms (:meth:`path_terms` with ``mode="equibiaxial"``).
+        theta : array_like, shape (m, p)
+        orders : sequence of {0, 1, 2}
+            0 for T, 1 for dT/dlam, 2 for d2T/dlam2; one array per entry.
+        """
+        if terms.mode != "equibiaxial":
+            raise ValueError(f"the tension needs equibiaxial terms; got {terms.mode!r}")
+        for k in orders:
+            if k not in TENSION_WEIGHTS:
+                raise ValueError(f"order must be 0, 1 or 2; got {k!r}")
+        sums = self.batch_path_combinations(terms, theta, [TENSION_WEIGHTS[k] for k in orders])
+        return [s / terms.lam ** (k + 3) for s, k in zip(sums, orders, strict=True)]
+
+    # ----------------------------------------------------------------- single-set primitives
+    def _path_w(self, lam: Array, exps: Array, order: int) -> Array:
+        """``d^order w / dlam^order`` along the power path ``exps`` for these parameters.
+
+        Only laws without a native :meth:`batch_path_derivatives` implement it.
+        """
+        raise NotImplementedError(
+            f"{type(self).__name__} implements neither batch_path_derivatives nor _path_w"
+        )
+
+    def _path_dw_grad(self, lam: Array, exps: Array) -> Array:
+        """Gradient of ``dw/dlam`` (n_params, n); only laws without a native batched one."""
+        raise NotImplementedError(
+            f"{type(self).__name__} implements neither batch_path_gradient nor _path_dw_grad"
+        )
+
+    def _shear_modulus(self) -> float:
+        """Shear modulus of these parameters; only laws without :meth:`batch_shear_modulus`."""
+        raise NotImplementedError(
+            f"{type(self).__name__} implements neither batch_shear_modulus nor _shear_modulus"
+        )
+
     # ----------------------------------------------------------------- hooks
-    def _check_domain(self, lam: Array, exps: Array) -> None:  # noqa: B027 - optional hook
+    def _check_domain(self, terms: PathTerms) -> None:  # noqa: B027 - optional hook
         """Raise ``ValueError`` for stretches outside the law's domain (Gent lock-up)."""
 
     def max_stretch(self, mode: str = "equibiaxial") -> float:
         """Largest admissible stretch in ``mode`` (lock-up); ``inf`` for laws without one."""
         mode_exponents(mode)
         return math.inf
+
+    def tension_power_terms(self) -> PowerTerms | None:
+        """The tension as a power sum of the stretch, or None when it is not one.
+
+        ``T(lam) = sum_k coef[k] lam**exps[k]`` for every ``lam > 0`` (Pa). Laws whose tension
+        is such a sum (Ogden, Mooney-Rivlin, neo-Hookean) return their terms; the chain
+        simulation then evaluates all such chambers with one array power (and compiled).
+        """
+        return None
 
     # ----------------------------------------------------------------- derived API
     @property
@@ -176,6 +314,11 @@ class HyperelasticLaw(ABC):
         """Parameters as an ordered ``{name: value}`` dict (SI units)."""
         return dict(zip(self.param_names, self.to_vector().tolist(), strict=True))
 
+    @property
+    def shear_modulus(self) -> float:
+        """Small-strain shear modulus mu0, Pa."""
+        return float(self.batch_shear_modulus(self.to_vector()[None, :])[0])
+
     def is_stable(self) -> bool:
         """True when no material-stability condition fails."""
         return not self.stability_violations()
@@ -184,11 +327,16 @@ class HyperelasticLaw(ABC):
         """Plain, JSON-able description: ``{"law": name, "params": {...}}``."""
         return {"law": self.name, "params": self.params}
 
-    def _prepare(self, lam: ArrayLike, exps: Array, name: str = "lam") -> tuple[Array, tuple]:
+    def _prepare(self, lam: ArrayLike, mode: str, name: str = "lam") -> tuple[PathTerms, tuple]:
+        """Validated stretches as terms of one row, checked against the law's domain."""
+        exps = mode_exponents(mode)
         arr = as_stretch(lam, name)
-        flat = np.atleast_1d(arr).ravel()
-        self._check_domain(flat, exps)
-        return flat, arr.shape
+        terms = self._path_terms(np.atleast_1d(arr).ravel(), exps, mode)
+        self._check_domain(terms)
+        return terms, arr.shape
+
+    def _row(self) -> Array:
+        return self.to_vector()[None, :]
 
     def path_energy(self, lam: ArrayLike, mode: str, order: int = 0) -> Array:
         """Strain energy ``w`` along ``mode``'s path, or its ``order``-th lam-derivative.
@@ -209,9 +357,8 @@ class HyperelasticLaw(ABC):
         """
         if order not in (0, 1, 2, 3):
             raise ValueError(f"order must be 0, 1, 2 or 3; got {order!r}")
-        exps = mode_exponents(mode)
-        flat, shape = self._prepare(lam, exps)
-        return self._path_w(flat, exps, order).reshape(shape)
+        terms, shape = self._prepare(lam, mode)
+        return self.batch_path_derivatives(terms, self._row(), (order,))[0][0].reshape(shape)
 
     def energy(self, lam: ArrayLike) -> Array:
         """Strain energy density in equibiaxial stretch ``(lam, lam, lam**-2)``, Pa."""
@@ -223,7 +370,8 @@ class HyperelasticLaw(ABC):
         Force per undeformed area for incompressible uniaxial, equibiaxial (either
         in-plane direction) or planar (pure shear) tension at stretch ``lam``.
         """
-        return self.path_energy(lam, mode, 1) / _MODE_SHARE[mode]
+        terms, shape = self._prepare(lam, mode)
+        return self.batch_nominal_stress(terms, self._row())[0].reshape(shape)
 
     def nominal_stress_gradient(self, lam: ArrayLike, mode: str) -> Array:
         """Derivatives of :meth:`nominal_stress` with respect to the parameters.
@@ -233,9 +381,8 @@ class HyperelasticLaw(ABC):
         ndarray, shape (n_params, n)
             Pa per parameter unit, rows in :attr:`param_names` order, ``lam`` flattened.
         """
-        exps = mode_exponents(mode)
-        flat, _ = self._prepare(lam, exps)
-        return self._path_dw_grad(flat, exps) / _MODE_SHARE[mode]
+        terms, _ = self._prepare(lam, mode)
+        return self.batch_path_gradient(terms, self._row())[0] / SHARE[mode]
 
     def tension(self, lam: ArrayLike, order: int = 0) -> Array:
         """Thin-sphere tension ``T = lam**-2 dpsi/dlam`` (Pa), or its lam-derivatives.
@@ -251,23 +398,13 @@ class HyperelasticLaw(ABC):
         """
         if order not in (0, 1, 2):
             raise ValueError(f"order must be 0, 1 or 2; got {order!r}")
-        flat, shape = self._prepare(lam, _EQUIBIAXIAL)
-        d1 = self._path_w(flat, _EQUIBIAXIAL, 1)
-        if order == 0:
-            out = d1 / flat**2
-        elif order == 1:
-            d2 = self._path_w(flat, _EQUIBIAXIAL, 2)
-            out = -2.0 * d1 / flat**3 + d2 / flat**2
-        else:
-            d2 = self._path_w(flat, _EQUIBIAXIAL, 2)
-            d3 = self._path_w(flat, _EQUIBIAXIAL, 3)
-            out = 6.0 * d1 / flat**4 - 4.0 * d2 / flat**3 + d3 / flat**2
-        return out.reshape(shape)
+        terms, shape = self._prepare(lam, "equibiaxial")
+        return self.batch_tension(terms, self._row(), (order,))[0][0].reshape(shape)
 
     def tension_gradient(self, lam: ArrayLike) -> Array:
         """Derivatives of :meth:`tension` with respect to the parameters, (n_params, n)."""
-        flat, _ = self._prepare(lam, _EQUIBIAXIAL)
-        return self._path_dw_grad(flat, _EQUIBIAXIAL) / flat[None, :] ** 2
+        terms, _ = self._prepare(lam, "equibiaxial")
+        return self.batch_path_gradient(terms, self._row())[0] / terms.lam[None, :] ** 2
 
     def _vector_check(self, x: ArrayLike) -> Array:
         vec = np.asarray(x, dtype=float).ravel()

@@ -4,14 +4,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 from scipy.optimize import brentq
 
 from ogdenfit.core.arguments import finite_scalar, positive_scalar
-from ogdenfit.laws.base import MODES, Array, ParamSpec, mode_exponents, power_sum_derivative
-from ogdenfit.laws.invariant import InvariantLaw
+from ogdenfit.laws.base import Array, ParamSpec, PathTerms
+from ogdenfit.laws.invariant import InvariantLaw, as_invariant_terms
+from ogdenfit.laws.kinematics import mode_exponents, power_sum_derivative
 
 
 @dataclass(frozen=True, repr=False)
@@ -62,9 +64,8 @@ class Gent(InvariantLaw):
         mu, jm = self._vector_check(x)
         return Gent(mu=mu, jm=jm)
 
-    @property
-    def shear_modulus(self) -> float:
-        return self.mu
+    def batch_shear_modulus(self, theta: ArrayLike) -> Array:
+        return np.atleast_2d(np.asarray(theta, dtype=float))[:, 0].copy()
 
     def stability_violations(self) -> list[str]:
         out = []
@@ -83,31 +84,39 @@ class Gent(InvariantLaw):
         upper = math.sqrt(self.jm + 3.0) + 1.0  # I1 >= lam**2 on every tension path
         return float(brentq(excess, 1.0, upper, xtol=1e-15, rtol=4 * np.finfo(float).eps))
 
-    def _check_domain(self, lam: Array, exps: Array) -> None:
-        x = self._x(lam, exps)
+    def _check_domain(self, terms: PathTerms) -> None:
+        x = as_invariant_terms(terms).x
         bad = x >= self.jm
         if np.any(bad):
             i = int(np.argmax(bad))
-            mode = next(k for k, v in MODES.items() if np.allclose(v, exps))
             raise ValueError(
-                f"lam = {float(lam[i])!r} is at or beyond Gent lock-up in {mode} tension "
-                f"(I1 - 3 = {x[i]:.6g} >= jm = {self.jm:.6g}; lock-up stretch "
-                f"{self.max_stretch(mode):.10g})"
+                f"lam = {float(terms.lam[i])!r} is at or beyond Gent lock-up in {terms.mode} "
+                f"tension (I1 - 3 = {x[i]:.6g} >= jm = {self.jm:.6g}; lock-up stretch "
+                f"{self.max_stretch(terms.mode):.10g})"
             )
 
-    def _f(self, x: Array, order: int) -> Array:
-        gap = self.jm - x  # > 0 inside the domain
-        if order == 0:
-            return -0.5 * self.mu * self.jm * np.log1p(-x / self.jm)
-        if order == 1:
-            return 0.5 * self.mu * self.jm / gap
-        if order == 2:
-            return 0.5 * self.mu * self.jm / gap**2
-        return self.mu * self.jm / gap**3
+    @staticmethod
+    def _f(theta: Array, x: Array, order: int) -> Any:
+        """``f = -(mu jm / 2) log(1 - x/jm)`` and its derivatives; ``inf`` at or beyond
+        lock-up (``x >= jm``)."""
+        mu, jm = theta[:, 0, None], theta[:, 1, None]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            gap = jm - x  # > 0 inside the domain
+            if order == 0:
+                out = -0.5 * mu * jm * np.log1p(-x / jm)
+            elif order == 1:
+                out = 0.5 * mu * jm / gap
+            elif order == 2:
+                out = 0.5 * mu * jm / gap**2
+            else:
+                out = mu * jm / gap**3
+        return np.where(gap > 0, out, np.inf)
 
-    def _f1_grad(self, x: Array) -> Array:
-        gap = self.jm - x
-        return np.vstack([0.5 * self.jm / gap, -0.5 * self.mu * x / gap**2])
+    @staticmethod
+    def _f1_grad(theta: Array, x: Array) -> list[Any]:
+        mu, jm = theta[:, 0, None], theta[:, 1, None]
+        gap = jm - x
+        return [0.5 * jm / gap, -0.5 * mu * x / gap**2]
 
 
 def _bistability_jm() -> float:

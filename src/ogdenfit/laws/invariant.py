@@ -2,69 +2,133 @@
 
 Along a power path ``lam_i = lam**e_i`` the invariants are power sums,
 ``I1 = sum_i lam**(2 e_i)`` and (incompressible) ``I2 = sum_i lam**(-2 e_i)``, so the
-lam-derivatives of ``w`` follow from Faa di Bruno's formula up to third order.
+lam-derivatives of ``w`` follow from Faa di Bruno's formula up to third order. The invariants
+and their lam-derivatives depend only on the stretches (:class:`InvariantTerms`, computed
+once); a law gives ``f`` and ``g`` batched over parameter rows.
 """
 
 from __future__ import annotations
 
 from abc import abstractmethod
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, ClassVar
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from ogdenfit.laws.base import Array, HyperelasticLaw, power_sum_derivative
+from ogdenfit.laws.base import Array, HyperelasticLaw, PathTerms
+from ogdenfit.laws.kinematics import power_sum_derivative
+
+
+@dataclass(frozen=True, eq=False)
+class InvariantTerms(PathTerms):
+    """The invariants along a path and their first three lam-derivatives.
+
+    Attributes
+    ----------
+    i1 : tuple of ndarray
+        ``(I1, dI1/dlam, d2I1/dlam2, d3I1/dlam3)``, each shaped like ``lam``.
+    i2 : tuple of ndarray or None
+        The same for ``I2``; None for laws that do not use it.
+    """
+
+    i1: tuple[Array, Array, Array, Array]
+    i2: tuple[Array, Array, Array, Array] | None
+
+    @property
+    def x(self) -> Array:
+        """``I1 - 3``."""
+        return self.i1[0] - 3.0
 
 
 class InvariantLaw(HyperelasticLaw):
-    """Base of separable invariant laws; subclasses give ``f`` and optionally ``g``."""
+    """Base of separable invariant laws; subclasses give ``f`` and optionally ``g``.
 
-    @abstractmethod
-    def _f(self, x: Array, order: int) -> Array:
-        """``d^order f / dx^order`` at ``x = I1 - 3`` (order 0..3), Pa."""
+    ``f`` and ``g`` and their parameter gradients take the parameter rows ``theta`` (m, p)
+    and return arrays that broadcast to the batch's result shape (a column ``theta[:, j,
+    None]`` times the invariant's array, or a scalar for a constant).
+    """
 
-    @abstractmethod
-    def _f1_grad(self, x: Array) -> Array:
-        """Gradient of ``f'(x)`` with respect to the parameters, (n_params, n)."""
-
-    def _g(self, y: Array, order: int) -> Array:
-        """``d^order g / dy^order`` at ``y = I2 - 3``; zero unless the law uses I2."""
-        return np.zeros_like(y)
-
-    def _g1_grad(self, y: Array) -> Array:
-        """Gradient of ``g'(y)`` with respect to the parameters, (n_params, n)."""
-        return np.zeros((len(self.param_specs), y.size))
+    #: the law has an ``I2`` term (``g`` not zero)
+    uses_i2: ClassVar[bool] = False
 
     @staticmethod
-    def _invariant_derivs(lam: Array, powers: Array) -> list[Array]:
-        return [power_sum_derivative(lam, powers, n) for n in range(4)]
+    @abstractmethod
+    def _f(theta: Array, x: Array, order: int) -> Any:
+        """``d^order f / dx^order`` at ``x = I1 - 3`` (order 0..3) for rows ``theta``, Pa."""
 
-    def _x(self, lam: Array, exps: Array) -> Array:
-        return power_sum_derivative(lam, 2.0 * exps, 0) - 3.0
+    @staticmethod
+    @abstractmethod
+    def _f1_grad(theta: Array, x: Array) -> list[Any]:
+        """Gradient of ``f'(x)`` with respect to each parameter (a list of p entries)."""
 
-    def _path_w(self, lam: Array, exps: Array, order: int) -> Array:
-        return _compose(self._f, self._invariant_derivs(lam, 2.0 * exps), order) + _compose(
-            self._g, self._invariant_derivs(lam, -2.0 * exps), order
-        )
+    @staticmethod
+    def _g(theta: Array, y: Array, order: int) -> Any:
+        """``d^order g / dy^order`` at ``y = I2 - 3``; zero unless the law uses I2."""
+        return 0.0
 
-    def _path_dw_grad(self, lam: Array, exps: Array) -> Array:
-        i1 = self._invariant_derivs(lam, 2.0 * exps)
-        i2 = self._invariant_derivs(lam, -2.0 * exps)
-        return (
-            self._f1_grad(i1[0] - 3.0) * i1[1][None, :]
-            + self._g1_grad(i2[0] - 3.0) * i2[1][None, :]
-        )
+    @staticmethod
+    def _g1_grad(theta: Array, y: Array) -> list[Any]:
+        """Gradient of ``g'(y)`` with respect to each parameter."""
+        return [0.0] * theta.shape[1]
+
+    def _path_terms(self, lam: Array, exps: Array, mode: str) -> InvariantTerms:
+        i1 = _power_sums(lam, 2.0 * exps)
+        i2 = _power_sums(lam, -2.0 * exps) if self.uses_i2 else None
+        return InvariantTerms(lam, exps, mode, i1, i2)
+
+    def batch_path_derivatives(
+        self, terms: PathTerms, theta: ArrayLike, orders: Sequence[int] = (1,)
+    ) -> list[Array]:
+        t = np.atleast_2d(np.asarray(theta, dtype=float))
+        shape = terms.result_shape(t.shape[0])
+        inv = as_invariant_terms(terms)
+        out = []
+        for order in orders:
+            w = _compose(self._f, t, inv.i1, order)
+            if inv.i2 is not None:
+                w = w + _compose(self._g, t, inv.i2, order)
+            out.append(np.broadcast_to(w, shape).copy() if np.shape(w) != shape else w)
+        return out
+
+    def batch_path_gradient(self, terms: PathTerms, theta: ArrayLike) -> Array:
+        t = np.atleast_2d(np.asarray(theta, dtype=float))
+        shape = terms.result_shape(t.shape[0])
+        inv = as_invariant_terms(terms)
+        out = np.empty((shape[0], t.shape[1]) + shape[1:])
+        grads = self._f1_grad(t, inv.i1[0] - 3.0)
+        for j, gj in enumerate(grads):
+            out[:, j] = gj * inv.i1[1]
+        if inv.i2 is not None:
+            for j, gj in enumerate(self._g1_grad(t, inv.i2[0] - 3.0)):
+                out[:, j] += gj * inv.i2[1]
+        return out
 
 
-def _compose(func, inv: list[Array], order: int) -> Array:
+def as_invariant_terms(terms: PathTerms) -> InvariantTerms:
+    """``terms`` checked to be an invariant law's (:class:`InvariantTerms`)."""
+    if not isinstance(terms, InvariantTerms):
+        raise TypeError("invariant laws need the terms of their own path_terms()")
+    return terms
+
+
+def _power_sums(lam: Array, powers: Array) -> tuple[Array, Array, Array, Array]:
+    d = [power_sum_derivative(lam, powers, n) for n in range(4)]
+    return d[0], d[1], d[2], d[3]
+
+
+def _compose(func: Any, theta: Array, inv: tuple[Array, ...], order: int) -> Any:
     """n-th lam-derivative of ``func(I(lam) - 3)`` given ``I`` and its derivatives."""
     x = inv[0] - 3.0
     if order == 0:
-        return func(x, 0)
+        return func(theta, x, 0)
     d1, d2, d3 = inv[1], inv[2], inv[3]
-    f1 = func(x, 1)
+    f1 = func(theta, x, 1)
     if order == 1:
         return f1 * d1
-    f2 = func(x, 2)
+    f2 = func(theta, x, 2)
     if order == 2:
         return f2 * d1**2 + f1 * d2
-    f3 = func(x, 3)
+    f3 = func(theta, x, 3)
     return f3 * d1**3 + 3.0 * f2 * d1 * d2 + f1 * d3

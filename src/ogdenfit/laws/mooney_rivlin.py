@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ogdenfit.core.arguments import finite_scalar
-from ogdenfit.laws.base import Array, ParamSpec
+from ogdenfit.laws.base import Array, ParamSpec, PowerTerms
 from ogdenfit.laws.invariant import InvariantLaw
 
 #: t* = 19 + sqrt(396) solves t**2 - 38 t - 35 = 0 (t = lam**6 at the threshold)
@@ -43,6 +44,7 @@ class MooneyRivlin(InvariantLaw):
     c10: float
     c01: float
     family = "mooney-rivlin"
+    uses_i2 = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "c10", finite_scalar(self.c10, "c10", "Pa"))
@@ -62,9 +64,9 @@ class MooneyRivlin(InvariantLaw):
         c10, c01 = self._vector_check(x)
         return MooneyRivlin(c10=c10, c01=c01)
 
-    @property
-    def shear_modulus(self) -> float:
-        return 2.0 * (self.c10 + self.c01)
+    def batch_shear_modulus(self, theta: ArrayLike) -> Array:
+        t = np.atleast_2d(np.asarray(theta, dtype=float))
+        return 2.0 * (t[:, 0] + t[:, 1])
 
     def stability_violations(self) -> list[str]:
         out = []
@@ -76,22 +78,32 @@ class MooneyRivlin(InvariantLaw):
             out.append(f"c01 = {self.c01:.6g} Pa must be >= 0")
         return out
 
-    def _f(self, x: Array, order: int) -> Array:
-        return _linear(self.c10, x, order)
+    def tension_power_terms(self) -> PowerTerms:
+        """``T = 4 c10 (lam**-1 - lam**-7) + 4 c01 (lam - lam**-5)``, Pa."""
+        c10, c01 = self.c10, self.c01
+        return PowerTerms((4 * c10, -4 * c10, 4 * c01, -4 * c01), (-1.0, -7.0, 1.0, -5.0))
 
-    def _g(self, y: Array, order: int) -> Array:
-        return _linear(self.c01, y, order)
+    @staticmethod
+    def _f(theta: Array, x: Array, order: int) -> Any:
+        return _linear(theta[:, 0, None], x, order)
 
-    def _f1_grad(self, x: Array) -> Array:
-        return np.vstack([np.ones_like(x), np.zeros_like(x)])
+    @staticmethod
+    def _g(theta: Array, y: Array, order: int) -> Any:
+        return _linear(theta[:, 1, None], y, order)
 
-    def _g1_grad(self, y: Array) -> Array:
-        return np.vstack([np.zeros_like(y), np.ones_like(y)])
+    @staticmethod
+    def _f1_grad(theta: Array, x: Array) -> list[Any]:
+        return [1.0, 0.0]
+
+    @staticmethod
+    def _g1_grad(theta: Array, y: Array) -> list[Any]:
+        return [0.0, 1.0]
 
 
-def _linear(c: float, x: Array, order: int) -> Array:
+def _linear(c: Array, x: Array, order: int) -> Any:
+    """``c x`` and its x-derivatives."""
     if order == 0:
         return c * x
     if order == 1:
-        return np.full_like(x, c)
-    return np.zeros_like(x)
+        return c
+    return 0.0

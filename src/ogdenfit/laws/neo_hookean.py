@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ogdenfit.core.arguments import finite_scalar
-from ogdenfit.laws.base import Array, ParamSpec
+from ogdenfit.laws.base import Array, ParamSpec, PowerTerms
 from ogdenfit.laws.invariant import InvariantLaw
 
 
@@ -45,19 +46,24 @@ class NeoHookean(InvariantLaw):
         (mu,) = self._vector_check(x)
         return NeoHookean(mu=mu)
 
-    @property
-    def shear_modulus(self) -> float:
-        return self.mu
+    def batch_shear_modulus(self, theta: ArrayLike) -> Array:
+        return np.atleast_2d(np.asarray(theta, dtype=float))[:, 0].copy()
 
     def stability_violations(self) -> list[str]:
         return [] if self.mu > 0 else [f"mu = {self.mu:.6g} Pa must be > 0"]
 
-    def _f(self, x: Array, order: int) -> Array:
-        if order == 0:
-            return 0.5 * self.mu * x
-        if order == 1:
-            return np.full_like(x, 0.5 * self.mu)
-        return np.zeros_like(x)
+    def tension_power_terms(self) -> PowerTerms:
+        """``T = 2 mu (lam**-1 - lam**-7)``, Pa."""
+        return PowerTerms((2 * self.mu, -2 * self.mu), (-1.0, -7.0))
 
-    def _f1_grad(self, x: Array) -> Array:
-        return np.full((1, x.size), 0.5)
+    @staticmethod
+    def _f(theta: Array, x: Array, order: int) -> Any:
+        if order == 0:
+            return 0.5 * theta[:, 0, None] * x
+        if order == 1:
+            return 0.5 * theta[:, 0, None]
+        return 0.0
+
+    @staticmethod
+    def _f1_grad(theta: Array, x: Array) -> list[Any]:
+        return [0.5]

@@ -7,13 +7,15 @@ The paper's ``s_k`` are these ``mu_k``; its sphere pressure is
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ogdenfit.laws.base import Array, HyperelasticLaw, ParamSpec, falling_factorial
+from ogdenfit.laws.base import Array, HyperelasticLaw, ParamSpec, PathTerms, PowerTerms
+from ogdenfit.laws.kinematics import falling_factorial
 
 MU_BOUND = 1e9  # Pa: a fit never needs a term modulus beyond 1 GPa for rubber
 ALPHA_BOUND = 30.0
@@ -83,9 +85,10 @@ class Ogden(HyperelasticLaw):
         vec = self._vector_check(x)
         return Ogden(mu=vec[: self.n_terms], alpha=vec[self.n_terms :])
 
-    @property
-    def shear_modulus(self) -> float:
-        return 0.5 * float(np.dot(self.mu, self.alpha))
+    def batch_shear_modulus(self, theta: ArrayLike) -> Array:
+        t = np.atleast_2d(np.asarray(theta, dtype=float))
+        k = t.shape[1] // 2
+        return 0.5 * np.sum(t[:, :k] * t[:, k:], axis=1)
 
     def stability_violations(self) -> list[str]:
         out = [
@@ -95,26 +98,123 @@ class Ogden(HyperelasticLaw):
         ]
         return out
 
-    def _path_w(self, lam: Array, exps: Array, order: int) -> Array:
-        mu = np.asarray(self.mu)[:, None]
-        alpha = np.asarray(self.alpha)[:, None]
-        m = alpha * exps[None, :]  # (K, 3) powers of lam
-        coef = falling_factorial(m, order) * (mu / alpha)  # (K, 3)
-        terms = lam[None, None, :] ** (m[:, :, None] - order)  # (K, 3, n)
-        total = np.einsum("kj,kjn->n", coef, terms)
-        if order == 0:
-            total = total - 3.0 * float(np.sum(np.asarray(self.mu) / np.asarray(self.alpha)))
-        return total
+    def tension_power_terms(self) -> PowerTerms:
+        """``T = 2 sum_k mu_k (lam**(alpha_k - 3) - lam**(-2 alpha_k - 3))``, Pa.
 
-    def _path_dw_grad(self, lam: Array, exps: Array) -> Array:
-        alpha = np.asarray(self.alpha)[:, None]
-        mu = np.asarray(self.mu)[:, None]
-        m = alpha * exps[None, :]
-        terms = lam[None, None, :] ** (m[:, :, None] - 1.0)  # (K, 3, n)
-        # dw/dlam = sum_k mu_k sum_i e_i lam**(alpha_k e_i - 1)
-        d_mu = np.einsum("j,kjn->kn", exps, terms)
-        d_alpha = mu * np.einsum("j,kjn->kn", exps**2, terms) * np.log(lam)[None, :]
-        return np.vstack([d_mu, d_alpha])
+        Listed per term as the pair ``(alpha_k - 3, -2 alpha_k - 3)`` (the compiled chain
+        kernel evaluates the second power of each pair from the first).
+        """
+        coef: list[float] = []
+        exps: list[float] = []
+        for mu, a in zip(self.mu, self.alpha, strict=True):
+            coef += [2.0 * mu, -2.0 * mu]
+            exps += [a - 3.0, -2.0 * a - 3.0]
+        return PowerTerms(tuple(coef), tuple(exps))
+
+    # ----------------------------------------------------------------- batched evaluation
+    def _path_terms(self, lam: Array, exps: Array, mode: str) -> OgdenTerms:
+        nz = exps[exps != 0.0]
+        vals, counts = np.unique(nz, return_counts=True)
+        return OgdenTerms(
+            lam, exps, mode, np.log(lam), tuple(vals.tolist()), tuple(counts.astype(float))
+        )
+
+    def batch_path_derivatives(
+        self, terms: PathTerms, theta: ArrayLike, orders: Sequence[int] = (1,)
+    ) -> list[Array]:
+        """``d^n w / dlam^n = lam**-n sum_k sum_j mu_k c_j e_j ff(alpha_k e_j - 1, n - 1)
+        lam**(alpha_k e_j)`` (n >= 1; ``ff`` the falling factorial, ``c_j`` how many
+        principal stretches have the exponent ``e_j``), one exponential per term and stretch.
+        """
+        sums = self.batch_path_combinations(terms, theta, [{int(n): 1.0} for n in orders])
+        return [s if n == 0 else s / terms.lam**n for s, n in zip(sums, orders, strict=True)]
+
+    def batch_path_combinations(
+        self, terms: PathTerms, theta: ArrayLike, weights: Sequence[Mapping[int, float]]
+    ) -> list[Array]:
+        """``sum_n W[n] lam**n d^n w/dlam^n`` with the orders combined per exponent: each
+        ``lam**(alpha_k e_j)`` is summed once, with the weighted coefficients of all orders."""
+        mu, alpha, powers = _powers(terms, theta)
+        ratio = mu / alpha
+        out = []
+        for w in weights:
+            total: Any = 0.0
+            for e, c, pw in zip(terms.e, terms.counts, powers, strict=True):
+                coef: Any = 0.0
+                for n, weight in w.items():
+                    if n == 0:  # w = sum_k mu_k/alpha_k (sum_j c_j lam**(alpha_k e_j) - 3)
+                        coef = coef + (weight * c) * ratio
+                    else:
+                        ff = falling_factorial(alpha * e - 1.0, int(n) - 1)
+                        coef = coef + (weight * c * e) * mu * ff
+                total = total + np.matmul(coef[:, None, :], pw)[:, 0]
+            if 0 in w:  # the zero exponents' lam**0 = 1 cancel their share of the 3
+                total = total - w[0] * sum(terms.counts) * np.sum(ratio, axis=1, keepdims=True)
+            out.append(total)
+        return out
+
+    def batch_path_gradient(self, terms: PathTerms, theta: ArrayLike) -> Array:
+        """``d(dw/dlam)/dmu_k = sum_j c_j e_j lam**(alpha_k e_j - 1)`` and
+        ``d(dw/dlam)/dalpha_k = mu_k log(lam) sum_j c_j e_j**2 lam**(alpha_k e_j - 1)``."""
+        mu, _, powers = _powers(terms, theta)
+        d_mu = 0.0
+        d_alpha = 0.0
+        for e, c, pw in zip(terms.e, terms.counts, powers, strict=True):
+            d_mu = d_mu + (c * e) * pw
+            d_alpha = d_alpha + (c * e * e) * pw
+        inv = 1.0 / terms.lam[..., None, :]
+        d_alpha = d_alpha * (mu[:, :, None] * terms.loglam[..., None, :] * inv)
+        return np.concatenate([d_mu * inv, d_alpha], axis=1)
+
+
+@dataclass(frozen=True, eq=False)
+class OgdenTerms(PathTerms):
+    """Ogden's per-stretch terms: ``log lam`` and the path's distinct non-zero exponents.
+
+    Attributes
+    ----------
+    loglam : ndarray
+        ``log(lam)``, same shape as ``lam``.
+    e : tuple of float
+        Distinct non-zero principal-stretch exponents of the path.
+    counts : tuple of float
+        How many principal stretches have each of them.
+    """
+
+    loglam: Array
+    e: tuple[float, ...]
+    counts: tuple[float, ...]
+
+
+def _powers(terms: PathTerms, theta: ArrayLike) -> tuple[Array, Array, list[Array]]:
+    """``mu``, ``alpha`` (m, K) and ``lam**(alpha_k e_j)`` (m, K, ...) for each exponent e_j.
+
+    One exponential per term and stretch, ``P = lam**alpha_k``; the other exponents of a
+    path are powers of it that need no second exponential (a reciprocal, its square or
+    square root for e = -1, -2, -1/2). Computed in place: large temporaries are costly.
+    """
+    t = np.atleast_2d(np.asarray(theta, dtype=float))
+    k = t.shape[1] // 2
+    mu, alpha = t[:, :k], t[:, k:]
+    loglam = terms.loglam[..., None, :]  # the term axis before the stretch axis
+    pw = np.multiply(alpha[:, :, None], loglam)
+    np.exp(pw, out=pw)
+    return mu, alpha, [_power_of(pw, e, alpha, loglam) for e in terms.e]
+
+
+def _power_of(pw: Array, e: float, alpha: Array, loglam: Array) -> Array:
+    if e == 1.0:
+        return pw
+    if e == -1.0:
+        return np.divide(1.0, pw)
+    if e == -2.0:
+        out = np.multiply(pw, pw)
+        return np.divide(1.0, out, out=out)
+    if e == -0.5:
+        out = np.sqrt(pw)
+        return np.divide(1.0, out, out=out)
+    out = np.multiply(alpha[:, :, None] * e, loglam)
+    return np.exp(out, out=out)
 
 
 def _as_terms(values: Sequence[float] | ArrayLike, name: str) -> tuple[float, ...]:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -52,9 +53,8 @@ class Yeoh(InvariantLaw):
         c10, c20, c30 = self._vector_check(x)
         return Yeoh(c10=c10, c20=c20, c30=c30)
 
-    @property
-    def shear_modulus(self) -> float:
-        return 2.0 * self.c10
+    def batch_shear_modulus(self, theta: ArrayLike) -> Array:
+        return 2.0 * np.atleast_2d(np.asarray(theta, dtype=float))[:, 0]
 
     def stability_violations(self) -> list[str]:
         out = []
@@ -72,15 +72,17 @@ class Yeoh(InvariantLaw):
                 )
         return out
 
-    def _f(self, x: Array, order: int) -> Array:
-        c1, c2, c3 = self.c10, self.c20, self.c30
+    @staticmethod
+    def _f(theta: Array, x: Array, order: int) -> Any:
+        c1, c2, c3 = theta[:, 0, None], theta[:, 1, None], theta[:, 2, None]
         if order == 0:
             return c1 * x + c2 * x**2 + c3 * x**3
         if order == 1:
             return c1 + 2.0 * c2 * x + 3.0 * c3 * x**2
         if order == 2:
             return 2.0 * c2 + 6.0 * c3 * x
-        return np.full_like(x, 6.0 * c3)
+        return 6.0 * c3
 
-    def _f1_grad(self, x: Array) -> Array:
-        return np.vstack([np.ones_like(x), 2.0 * x, 3.0 * x**2])
+    @staticmethod
+    def _f1_grad(theta: Array, x: Array) -> list[Any]:
+        return [1.0, 2.0 * x, 3.0 * x**2]

@@ -6,36 +6,28 @@ the law slots, the chambers' geometry, asymmetry factors and scale -- enough to 
 any draw, the laws and chambers the Problem would build.
 
 * :func:`curves` evaluates the model (pressure ``s (1 + c) (d0/r0) T(lam)`` of a chamber, or
-  the nominal stress of a mode) for all draws at once through the law kernels of
-  :class:`~ogdenfit.laws.batched.PathKernel`;
-* :func:`limit_points` finds ``lam_A, T_A, lam_B, T_B`` of every draw: the tension is
-  evaluated for all draws on a logarithmic grid of ``1 <= lam <= 50`` (below Gent's lock-up)
-  to bracket the first maximum and the following minimum, and each root of ``dT/dlam`` is
-  then solved with Brent's method on the draw's own law (``law.tension(lam, 1)``), as
-  :meth:`ogdenfit.Chamber.limit_points` does.
+  the nominal stress of a mode) for all draws at once through the law's batched evaluation
+  (:meth:`~ogdenfit.laws.base.HyperelasticLaw.batch_tension`, ``batch_nominal_stress``);
+* :func:`derived` gives the shear modulus and ``lam_A, T_A, lam_B, T_B`` of every draw, by
+  the limit-point search that :meth:`ogdenfit.Chamber.limit_points` uses
+  (:func:`~ogdenfit.laws.extrema.tension_extrema`, all draws in one pass).
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import brentq
 
 from ogdenfit.laws.base import HyperelasticLaw
-from ogdenfit.laws.batched import SHARE, PathKernel
+from ogdenfit.laws.extrema import tension_extrema
+from ogdenfit.laws.kinematics import SHARE
 from ogdenfit.laws.registry import from_dict as law_from_dict
 
 Array = NDArray[np.float64]
-
-#: upper end of the limit-point search (as ogdenfit.chamber)
-SEARCH_STRETCH = 50.0
-_GRID = 1500
-_CHUNK = 64
 
 
 @dataclass(frozen=True)
@@ -189,127 +181,17 @@ def curves(layout: Layout, theta: Array, lam: Array, *, kind: str, chamber: str 
             )
         r0, d0 = layout.geometry[chamber]
         slot = layout.slot_of(chamber)
-        kern = PathKernel(template, lam, "equibiaxial")
+        terms = template.path_terms(lam, "equibiaxial")
         mult = layout.scale(full) * (1.0 + layout.asymmetry(full, chamber)) * d0 / r0
         with np.errstate(over="ignore", invalid="ignore"):
-            return kern(layout.law_params(full, slot)) / lam[None, :] ** 2 * mult[:, None]
+            t = template.batch_tension(terms, layout.law_params(full, slot), (0,))[0]
+            return t * mult[:, None]
     if kind not in SHARE:
         raise ValueError(f"kind must be 'inflation' or one of {tuple(SHARE)}; got {kind!r}")
     slot = layout.slot_of(chamber)
-    kern = PathKernel(template, lam, kind)
+    terms = template.path_terms(lam, kind)
     with np.errstate(over="ignore", invalid="ignore"):
-        return kern(layout.law_params(full, slot)) / SHARE[kind]
-
-
-# =========================================================================== limit points
-def _search_grid(template: HyperelasticLaw, params: Array) -> tuple[Array, Array]:
-    """Shared grid and the per-row upper end (Gent lock-up)."""
-    upper = np.full(params.shape[0], SEARCH_STRETCH)
-    if getattr(template, "family", "") == "gent":
-        for i, row in enumerate(params):
-            lock = float(template.from_vector(row).max_stretch("equibiaxial"))
-            if math.isfinite(lock):
-                upper[i] = min(SEARCH_STRETCH, 1.0 + (lock - 1.0) * (1.0 - 1e-9))
-    return np.geomspace(1.0, SEARCH_STRETCH, _GRID), upper
-
-
-def _tension_at(template: HyperelasticLaw, params: Array, lam: Array) -> Array:
-    """``T(lam_i; params_i)`` for rows i: (m,) (each row at its own stretch)."""
-    kern = PathKernel(template, lam, "equibiaxial")
-    with np.errstate(over="ignore", invalid="ignore"):
-        return np.diagonal(kern(params)) / lam**2
-
-
-def _newton_extrema(
-    template: HyperelasticLaw, params: Array, lo: Array, hi: Array, start: Array
-) -> Array:
-    """Roots of ``dT/dlam`` in ``[lo, hi]`` per row, by Newton with central differences.
-
-    ``dT/dlam`` and ``d2T/dlam2`` come from ``T`` at ``lam (1 -/+ h)``, ``h = 1e-5``
-    (truncation ~1e-10 relative, far below any posterior spread). NaN where Newton leaves the
-    bracket or does not settle (the caller falls back to Brent's method on the law).
-    """
-    lam = start.copy()
-    h = 1e-5
-    done = np.zeros(lam.size, dtype=bool)
-    for _ in range(12):
-        todo = ~done
-        if not todo.any():
-            break
-        x = lam[todo]
-        p = params[todo]
-        tm = _tension_at(template, p, x * (1 - h))
-        t0 = _tension_at(template, p, x)
-        tp = _tension_at(template, p, x * (1 + h))
-        d1 = (tp - tm) / (2 * x * h)
-        d2 = (tp - 2 * t0 + tm) / (x * h) ** 2
-        with np.errstate(divide="ignore", invalid="ignore"):
-            step = -d1 / d2
-        new = np.clip(x + np.where(np.isfinite(step), step, 0.0), lo[todo], hi[todo])
-        lam[todo] = new
-        settled = np.abs(new - x) <= 1e-9 * x  # below this, rounding of the differences
-        idx = np.flatnonzero(todo)
-        done[idx[settled]] = True
-    inside = (lam > lo) & (lam < hi)
-    return np.where(done & inside, lam, np.nan)
-
-
-def _brent_root(law: HyperelasticLaw, a: float, b: float) -> float:
-    def f(x: float) -> float:
-        return float(law.tension(x, 1))
-
-    fa, fb = f(a), f(b)
-    if fa * fb > 0 or not (np.isfinite(fa) and np.isfinite(fb)):
-        return math.nan
-    return float(brentq(f, a, b, xtol=1e-300, rtol=4 * np.finfo(float).eps, maxiter=200))
-
-
-def tension_limit_points(template: HyperelasticLaw, params: Array) -> Array:
-    """``(lam_A, T_A, lam_B, T_B)`` of every row of law parameters (m, p_law): (m, 4).
-
-    NaN where a point does not exist (monotone tension, or no minimum after the maximum).
-    The grid brackets every extremum; Newton on central differences of ``T`` (vectorised
-    over rows) refines it to about 1e-10 relative; Brent's method on ``law.tension(lam, 1)``
-    takes over in the rare row where Newton does not settle inside its bracket.
-    """
-    params = np.atleast_2d(np.asarray(params, dtype=float))
-    m = params.shape[0]
-    out = np.full((m, 4), np.nan)
-    grid, upper = _search_grid(template, params)
-    kern = PathKernel(template, grid, "equibiaxial")
-    for start in range(0, m, _CHUNK):
-        rows = np.arange(start, min(start + _CHUNK, m))
-        with np.errstate(over="ignore", invalid="ignore"):
-            t = kern(params[rows]) / grid[None, :] ** 2
-        beyond = grid[None, :] > upper[rows, None]
-        t = np.where(beyond | ~np.isfinite(t), np.inf, t)
-        with np.errstate(invalid="ignore"):
-            d = np.diff(t, axis=1)
-        rising = ~(d < 0)  # NaN (inf - inf beyond lock-up) counts as rising
-        turn_down = rising[:, :-1] & ~rising[:, 1:]  # maximum at grid index j + 1
-        turn_up = ~rising[:, :-1] & rising[:, 1:]  # minimum at grid index j + 1
-        has_a = turn_down.any(axis=1)
-        ja = np.where(has_a, np.argmax(turn_down, axis=1) + 1, 0)
-        after = turn_up & (np.arange(turn_up.shape[1])[None, :] + 1 > ja[:, None])
-        has_b = has_a & after.any(axis=1)
-        jb = np.where(has_b, np.argmax(after, axis=1) + 1, 0)
-        for col, has, j in ((0, has_a, ja), (2, has_b, jb)):
-            sel = np.flatnonzero(has)
-            if sel.size == 0:
-                continue
-            r = rows[sel]
-            lo = grid[j[sel] - 1]
-            hi = np.minimum(grid[np.minimum(j[sel] + 1, grid.size - 1)], upper[r])
-            lam = _newton_extrema(template, params[r], lo, hi, grid[j[sel]])
-            for k in np.flatnonzero(~np.isfinite(lam)):
-                lam[k] = _brent_root(template.from_vector(params[r[k]]), lo[k], hi[k])
-            out[r, col] = lam
-            ok = np.isfinite(lam)
-            if ok.any():
-                out[r[ok], col + 1] = _tension_at(template, params[r[ok]], lam[ok])
-        bad_b = np.isfinite(out[rows, 2]) & ~(out[rows, 2] > out[rows, 0])
-        out[rows[bad_b], 2:] = np.nan
-    return out
+        return template.batch_nominal_stress(terms, layout.law_params(full, slot))
 
 
 def derived(layout: Layout, theta: Array) -> dict[str, Array]:
@@ -329,10 +211,8 @@ def derived(layout: Layout, theta: Array) -> dict[str, Array]:
     for s_i, slot in enumerate(layout.slots):
         params = layout.law_params(full, s_i)
         sfx = f"[{slot}]" if multi_slot else ""
-        out[f"shear_modulus{sfx}"] = np.array(
-            [template.from_vector(row).shear_modulus for row in params]
-        )
-        lp = tension_limit_points(template, params)
+        out[f"shear_modulus{sfx}"] = template.batch_shear_modulus(params)
+        lp = tension_extrema(template, params).first_window()
         chambers = [c for c in layout.inflation_chambers if slot == "*" or c == slot]
         if not chambers:
             out[f"lam_A{sfx}"] = lp[:, 0]

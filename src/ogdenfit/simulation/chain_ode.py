@@ -37,39 +37,60 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ogdenfit.chamber import Chamber
-from ogdenfit.laws import MooneyRivlin, NeoHookean, Ogden
 from ogdenfit.simulation.chain import Chain
 
 logger = logging.getLogger(__name__)
 
 Array = NDArray[np.float64]
 
-_VERIFY_RTOL = 1e-9
+#: relative agreement a law's power terms must show with its own tension (see _power_terms)
+_CHECK_RTOL = 1e-9
+_CHECK_STRETCH = np.geomspace(0.6, 20.0, 17)
 
 
-def _power_sum(law: Any) -> tuple[list[float], list[float]] | None:
-    """Tension ``T(lam) = sum_k c_k lam**e_k`` of a law that is a power sum, else None.
+def _power_terms(law: Any) -> tuple[list[float], list[float]] | None:
+    """The law's tension as power terms ``T = sum_k c_k lam**e_k``, or None.
 
-    Ogden: ``T = 2 sum mu_k (lam**(alpha_k - 3) - lam**(-2 alpha_k - 3))`` (the paper's
-    eq. 2 without d0/r0); Mooney-Rivlin and neo-Hookean are Ogden laws with alpha = +-2.
-    The result is only used after :class:`TensionKernel` has checked it against
-    ``law.tension`` (so a law whose convention differs falls back to the generic path).
+    From the law itself (:meth:`~ogdenfit.laws.base.HyperelasticLaw.tension_power_terms`;
+    Ogden, Mooney-Rivlin and neo-Hookean give them, tested against their ``tension`` for
+    random parameters). Terms that disagree with the law's own ``tension`` or its slope
+    (beyond round-off, on ``0.6 <= lam <= 20``) are not used, with a warning: this cheap check
+    (one evaluation per distinct law) guards against a law from outside the package whose
+    declared terms do not match its tension; the chamber then takes the generic path.
     """
-    base = law
-    if not isinstance(base, Ogden | MooneyRivlin | NeoHookean):
-        base = getattr(law, "law", None)  # a fitted model wrapping a law
-    if isinstance(base, Ogden):
-        coef: list[float] = []
-        exps: list[float] = []
-        for mu, a in zip(base.mu, base.alpha, strict=True):
-            coef += [2.0 * mu, -2.0 * mu]
-            exps += [a - 3.0, -2.0 * a - 3.0]
-        return coef, exps
-    if isinstance(base, MooneyRivlin):
-        return [4 * base.c10, -4 * base.c10, 4 * base.c01, -4 * base.c01], [-1.0, -7.0, 1.0, -5.0]
-    if isinstance(base, NeoHookean):
-        return [2 * base.mu, -2 * base.mu], [-1.0, -7.0]
-    return None
+    fn = getattr(law, "tension_power_terms", None)
+    terms = fn() if fn is not None else None
+    if terms is None:
+        return None
+    coef, exps = [float(c) for c in terms[0]], [float(e) for e in terms[1]]
+    if not _matches_tension(law, coef, exps):
+        logger.warning(
+            "%r: its tension_power_terms() do not match its tension; using the tension", law
+        )
+        return None
+    return coef, exps
+
+
+def _matches_tension(law: Any, coef: list[float], exps: list[float]) -> bool:
+    lam = _CHECK_STRETCH
+    c = np.asarray(coef)[:, None]
+    e = np.asarray(exps)[:, None]
+    if c.shape != e.shape or c.size == 0:
+        return False
+    P = lam[None, :] ** e
+    t = np.sum(c * P, axis=0)
+    dt = np.sum(c * e * P, axis=0) / lam
+    try:
+        ref_t = np.asarray(law.tension(lam, 0), dtype=float)
+        ref_dt = np.asarray(law.tension(lam, 1), dtype=float)
+    except ValueError:  # outside the law's domain: not a power sum for every stretch
+        return False
+    scale_t = max(float(np.max(np.abs(ref_t))), 1e-300)
+    scale_dt = max(float(np.max(np.abs(ref_dt))), 1e-300)
+    return bool(
+        np.all(np.abs(t - ref_t) <= _CHECK_RTOL * scale_t)
+        and np.all(np.abs(dt - ref_dt) <= _CHECK_RTOL * scale_dt)
+    )
 
 
 def _lock_stretch(ch: Chamber) -> float:
@@ -85,11 +106,23 @@ def _lock_stretch(ch: Chamber) -> float:
 class TensionKernel:
     """Pressures ``p_i(lam_i)`` and slopes ``dp_i/dlam_i`` of all chambers at once.
 
-    Chambers whose law is a power sum of the stretch (Ogden, Mooney-Rivlin, neo-Hookean)
-    are evaluated together as ``sum_k C[k, i] lam_i**E[k, i]`` (one array power for the
-    whole chain, verified against the law's own ``tension`` at construction); any other
-    law (Gent, Yeoh, anything with a ``tension`` method) is evaluated through
+    Chambers whose law gives its tension as power terms (``tension_power_terms``: Ogden,
+    Mooney-Rivlin, neo-Hookean) are evaluated together as ``sum_k C[k, i] lam_i**E[k, i]``
+    (one array power for the whole chain; ``C`` includes the chamber's ``(1 + c) d0/r0``);
+    any other law (Gent, Yeoh, anything with a ``tension`` method) is evaluated through
     ``Chamber.pressure``/``dpressure``, one call per distinct chamber.
+
+    Attributes
+    ----------
+    all_power : bool
+        Every chamber is a power sum (the compiled kernel applies).
+    power_idx : ndarray of int
+        Chambers evaluated as power sums.
+    _C1, _E1 : ndarray, shape (K, len(power_idx))
+        Coefficients (Pa, times the chamber's scale) and exponents of each power chamber's
+        terms, in the law's order, zero-padded to the longest.
+    lam_max : ndarray, shape (N,)
+        Largest admissible stretch of each chamber (``inf`` without lock-up).
     """
 
     def __init__(self, chambers: tuple[Chamber, ...]):
@@ -99,22 +132,17 @@ class TensionKernel:
         sums: dict[int, tuple[list[float], list[float]]] = {}
         generic: dict[Any, list[int]] = {}
         generic_ch: dict[Any, Chamber] = {}
-        verified: dict[Any, bool] = {}
+        law_terms: dict[Any, tuple[list[float], list[float]] | None] = {}
         for i, ch in enumerate(chambers):
-            key: Any = ch
-            try:
-                hash(ch)
-            except TypeError:
-                key = ("id", id(ch))
-            ps = _power_sum(ch.law)
+            key = _key(ch)
+            law_key = _key(ch.law)
+            if law_key not in law_terms:
+                law_terms[law_key] = _power_terms(ch.law)
+            ps = law_terms[law_key]
             if ps is not None:
-                if key not in verified:
-                    verified[key] = _verify(ch, ps)
-                if verified[key]:
-                    power.append(i)
-                    sums[i] = ps
-                    continue
-                logger.debug("chamber %d: power-sum tension does not match the law; generic", i)
+                power.append(i)
+                sums[i] = ps
+                continue
             generic.setdefault(key, []).append(i)
             generic_ch[key] = ch
         self.power_idx = np.array(power, dtype=int)
@@ -174,21 +202,13 @@ class TensionKernel:
         return p, dp
 
 
-def _verify(ch: Chamber, ps: tuple[list[float], list[float]]) -> bool:
-    lam = np.geomspace(0.6, 20.0, 41)
-    c = np.asarray(ps[0])[:, None] * ch.scale
-    e = np.asarray(ps[1])[:, None]
-    P = lam[None, :] ** e
-    p = np.sum(c * P, axis=0)
-    dp = np.sum(c * e * P, axis=0) / lam
-    ref_p = ch.pressure(lam)
-    ref_dp = ch.dpressure(lam)
-    scale_p = max(float(np.max(np.abs(ref_p))), 1e-300)
-    scale_dp = max(float(np.max(np.abs(ref_dp))), 1e-300)
-    return bool(
-        np.all(np.abs(p - ref_p) <= _VERIFY_RTOL * scale_p)
-        and np.all(np.abs(dp - ref_dp) <= _VERIFY_RTOL * scale_dp)
-    )
+def _key(obj: Any) -> Any:
+    """A dictionary key for a chamber or law: itself when hashable, else its identity."""
+    try:
+        hash(obj)
+    except TypeError:
+        return ("id", id(obj))
+    return obj
 
 
 class ChainODE:

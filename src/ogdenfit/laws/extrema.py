@@ -1,0 +1,329 @@
+"""The limit-point search: every extremum of the thin-sphere tension, for one or many laws.
+
+A chamber's pressure is ``p = K T(lam)`` with ``K = (1 + c) d0/r0`` a positive constant, so
+its limit points are the extrema of the law's tension ``T``. :func:`tension_extrema` finds
+every extremum of ``T`` on ``1 <= lam <= lam_max`` for one law (a chamber) or for a matrix of
+parameter rows (a batch of posterior draws) in one pass:
+
+1. ``dT/dlam`` is evaluated for all rows on one logarithmic grid (batched over the rows by
+   the law, :meth:`~ogdenfit.laws.base.HyperelasticLaw.batch_tension`), only to bracket its
+   sign changes. Brackets join neighbouring grid points where the slope is non-zero, so that
+   a root lying exactly on a grid point is bracketed too, and a touching zero (no change of
+   sign) is not. A row whose law locks up (Gent) is searched up to just below its lock-up
+   stretch: the grid points beyond it are left out and the row's end point is added.
+2. Every root of every row is then refined at once by a safeguarded Newton iteration
+   (``T''`` analytic; a step that would leave the bracket or does not shrink fast enough is
+   replaced by bisection, Numerical Recipes' ``rtsafe``), vectorised over all brackets, to a
+   relative step of ``4 eps``: about machine precision, as Brent's method with
+   ``rtol = 4 eps``.
+
+A law-like object that is not a :class:`~ogdenfit.laws.base.HyperelasticLaw` (only
+``tension(lam, order)`` and ``max_stretch(mode)``, e.g. a test's closed form) is searched as
+one row through its own ``tension``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ogdenfit.core.arguments import positive_scalar, shown
+from ogdenfit.laws.base import HyperelasticLaw
+from ogdenfit.laws.batched import TENSION_WEIGHTS
+
+Array = NDArray[np.float64]
+
+#: default upper end of the search (a latex balloon bursts long before)
+DEFAULT_SEARCH_STRETCH = 50.0
+#: points of the logarithmic bracketing grid on 1 <= lam <= lam_max
+GRID_POINTS = 4000
+#: relative step at which the refinement stops (Brent's rtol = 4 eps)
+_RTOL = 4.0 * np.finfo(float).eps
+_MAX_ITER = 100
+#: grid values held at once (rows per chunk = this // grid points): large temporaries cost
+#: more to allocate than to fill
+_CHUNK_VALUES = 50_000
+#: ``lam**4 dT/dlam`` from the path: the sign of the slope without the division
+SLOPE_WEIGHTS = TENSION_WEIGHTS[1]
+
+
+@dataclass(frozen=True)
+class TensionExtrema:
+    """Every extremum of ``T(lam)`` of every parameter row, in order of row and stretch.
+
+    Attributes
+    ----------
+    row : ndarray of int, shape (q,)
+        Parameter row of each extremum.
+    lam : ndarray, shape (q,)
+        Its stretch.
+    tension : ndarray, shape (q,)
+        ``T`` there, Pa.
+    is_max : ndarray of bool, shape (q,)
+        True for a maximum (``dT/dlam`` changes from + to -), False for a minimum.
+    upper : ndarray, shape (m,)
+        Upper end of each row's search (``lam_max``, or just below lock-up).
+    """
+
+    row: NDArray[np.intp]
+    lam: Array
+    tension: Array
+    is_max: NDArray[np.bool_]
+    upper: Array
+
+    @property
+    def n_rows(self) -> int:
+        """Number of parameter rows searched."""
+        return int(self.upper.size)
+
+    def first_window(self) -> Array:
+        """``(lam_A, T_A, lam_B, T_B)`` of every row, shape (m, 4).
+
+        A is the first maximum, B the first minimum after it (the bistable window); NaN
+        where a point does not exist (monotone tension, or no minimum after A).
+        """
+        out = np.full((self.n_rows, 4), np.nan)
+        first_max = _first_per_row(self.row, self.is_max)
+        out[self.row[first_max], 0] = self.lam[first_max]
+        out[self.row[first_max], 1] = self.tension[first_max]
+        with np.errstate(invalid="ignore"):
+            after = ~self.is_max & (self.lam > out[self.row, 0])
+        first_min = _first_per_row(self.row, after)
+        out[self.row[first_min], 2] = self.lam[first_min]
+        out[self.row[first_min], 3] = self.tension[first_min]
+        return out
+
+
+def tension_extrema(
+    law: Any,
+    theta: ArrayLike | None = None,
+    *,
+    lam_max: float | None = None,
+    grid_points: int = GRID_POINTS,
+) -> TensionExtrema:
+    """Every extremum of the tension ``T(lam)`` on ``1 <= lam <= lam_max``.
+
+    Parameters
+    ----------
+    law : HyperelasticLaw or law-like
+        The law (family and size; its own parameters when ``theta`` is None). A law-like
+        object with only ``tension(lam, order)`` and ``max_stretch(mode)`` is one row.
+    theta : array_like, shape (m, p) or (p,), optional
+        Parameter rows in the law's vector order; default the law's own parameters.
+    lam_max : float, optional
+        Upper end of the search (default :data:`DEFAULT_SEARCH_STRETCH`); each row stops
+        just below its lock-up stretch when that comes first (Gent).
+    grid_points : int
+        Points of the bracketing grid (its spacing bounds how close two extrema may lie and
+        still both be found).
+
+    Returns
+    -------
+    TensionExtrema
+
+    Raises
+    ------
+    ValueError
+        When the search range is empty (``lam_max <= 1``).
+    """
+    ev = _evaluator(law, theta)
+    top = DEFAULT_SEARCH_STRETCH if lam_max is None else positive_scalar(lam_max, "lam_max")
+    lock = ev.lock_stretches()
+    upper = np.full(ev.m, top)
+    finite = np.isfinite(lock)
+    upper[finite] = np.minimum(top, 1.0 + (lock[finite] - 1.0) * (1.0 - 1e-9))
+    if top <= 1.0 or np.any(~(upper > 1.0)):
+        raise ValueError(f"lam_max must be > 1; got {shown(lam_max)}")
+    rows, lo, hi, f_lo, f_hi = _brackets(ev, upper, int(grid_points))
+    lam = _refine(ev, rows, lo, hi, f_lo, f_hi)
+    tension = ev.paired(lam, rows, (0,))[0] if rows.size else np.zeros(0)
+    return TensionExtrema(rows, lam, tension, f_lo > 0, upper)
+
+
+# =========================================================================== evaluation
+class _Batch:
+    """``T`` and its lam-derivatives of parameter rows through the law's batched methods."""
+
+    def __init__(self, law: HyperelasticLaw, theta: Array, own: bool) -> None:
+        self.law = law
+        self.theta = theta
+        self.m = theta.shape[0]
+        self._own = own
+        self._grid: tuple[Array, Any] | None = None
+
+    def lock_stretches(self) -> Array:
+        if self._own:
+            return np.array([float(self.law.max_stretch("equibiaxial"))])
+        return np.asarray(self.law.batch_max_stretch(self.theta, "equibiaxial"), dtype=float)
+
+    def grid_slope(self, grid: Array, rows: slice) -> Array:
+        """Values with the sign of ``dT/dlam`` on the grid (``lam**4 dT/dlam``)."""
+        if self._grid is None or self._grid[0] is not grid:
+            self._grid = (grid, self.law.path_terms(grid, "equibiaxial"))
+        terms = self._grid[1]
+        with np.errstate(all="ignore"):
+            return self.law.batch_path_combinations(terms, self.theta[rows], [SLOPE_WEIGHTS])[0]
+
+    def paired(self, lam: Array, rows: NDArray[np.intp], orders: tuple[int, ...]) -> list[Array]:
+        terms = self.law.path_terms(lam[:, None], "equibiaxial")
+        with np.errstate(all="ignore"):
+            out = self.law.batch_tension(terms, self.theta[rows], orders)
+        return [o[:, 0] for o in out]
+
+
+class _LawLike:
+    """One row of a law-like object through its own ``tension(lam, order)``."""
+
+    m = 1
+
+    def __init__(self, law: Any) -> None:
+        self.law = law
+
+    def lock_stretches(self) -> Array:
+        fn = getattr(self.law, "max_stretch", None)
+        return np.array([math.inf if fn is None else float(fn("equibiaxial"))])
+
+    def grid_slope(self, grid: Array, rows: slice) -> Array:
+        return np.asarray(self.law.tension(grid, 1), dtype=float)[None, :]
+
+    def paired(self, lam: Array, rows: NDArray[np.intp], orders: tuple[int, ...]) -> list[Array]:
+        return [
+            np.asarray(self.law.tension(lam, k), dtype=float).reshape(lam.shape) for k in orders
+        ]
+
+
+def _evaluator(law: Any, theta: ArrayLike | None) -> _Batch | _LawLike:
+    if isinstance(law, HyperelasticLaw):
+        if theta is None:
+            return _Batch(law, law.to_vector()[None, :], own=True)
+        t = np.atleast_2d(np.asarray(theta, dtype=float))
+        if t.ndim != 2 or t.shape[1] != len(law.param_names):
+            raise ValueError(
+                f"theta must have {len(law.param_names)} columns {law.param_names}; "
+                f"got shape {t.shape}"
+            )
+        return _Batch(law, t, own=False)
+    if theta is not None:
+        raise TypeError(f"parameter rows need a HyperelasticLaw; got {law!r}")
+    return _LawLike(law)
+
+
+# =========================================================================== brackets
+def _brackets(
+    ev: _Batch | _LawLike, upper: Array, grid_points: int
+) -> tuple[NDArray[np.intp], Array, Array, Array, Array]:
+    """Sign changes of ``dT/dlam`` of every row between neighbouring non-zero grid values.
+
+    Returns the rows, the bracket ends (``lo < hi``) and values of the sign of ``dT/dlam``
+    there, in order of row and stretch.
+    """
+    top = float(np.max(upper))
+    grid = np.geomspace(1.0, top, grid_points)
+    short = upper < top  # rows that stop before the grid's end: their own end point added
+    chunk = max(1, _CHUNK_VALUES // grid_points)
+    parts: list[tuple[Array, ...]] = []
+    for start in range(0, ev.m, chunk):
+        stop = min(start + chunk, ev.m)
+        slope = ev.grid_slope(grid, slice(start, stop))
+        irregular = short[start:stop] | np.any(~np.isfinite(slope) | (slope == 0.0), axis=1)
+        regular = np.flatnonzero(~irregular)
+        if regular.size:  # every grid value finite and non-zero: neighbours bracket
+            sub = slope[regular] if regular.size < slope.shape[0] else slope
+            neg = np.signbit(sub)
+            r, c = np.nonzero(neg[:, 1:] != neg[:, :-1])
+            parts.append((start + regular[r], grid[c], grid[c + 1], sub[r, c], sub[r, c + 1]))
+        odd = np.flatnonzero(irregular)
+        if odd.size:
+            parts.append(_irregular_brackets(ev, grid, upper, start + odd, slope[odd]))
+    rows = np.concatenate([p[0] for p in parts]).astype(np.intp)
+    lo, hi, f_lo, f_hi = (np.concatenate([p[k] for p in parts]) for k in range(1, 5))
+    order = np.lexsort((lo, rows))
+    return rows[order], lo[order], hi[order], f_lo[order], f_hi[order]
+
+
+def _irregular_brackets(
+    ev: _Batch | _LawLike, grid: Array, upper: Array, rows: NDArray[np.intp], slope: Array
+) -> tuple[Array, ...]:
+    """Brackets of rows with zero or non-finite grid values or their own end point.
+
+    Grid points beyond a row's upper end are left out and the end point is appended; pairs
+    of neighbouring valid (finite, non-zero) values with opposite signs bracket a root, so a
+    root exactly on a grid point is bracketed by the points either side of it.
+    """
+    n = grid.size
+    ext = np.full((rows.size, n + 1), np.nan)
+    ext[:, :n] = np.where(grid[None, :] > upper[rows, None], np.nan, slope)
+    short = upper[rows] < grid[-1]
+    if short.any():
+        ext[short, n] = ev.paired(upper[rows[short]], rows[short], (1,))[0]
+    valid = np.isfinite(ext) & (ext != 0.0)
+    r, c = np.nonzero(valid)
+    v = ext[r, c]
+    pick = (r[1:] == r[:-1]) & (np.signbit(v[1:]) != np.signbit(v[:-1]))
+    ra, ca, cb = r[:-1][pick], c[:-1][pick], c[1:][pick]
+    lam_lo = grid[ca]
+    lam_hi = np.where(cb == n, upper[rows[ra]], grid[np.minimum(cb, n - 1)])
+    return rows[ra], lam_lo, lam_hi, v[:-1][pick], v[1:][pick]
+
+
+# =========================================================================== refinement
+def _refine(
+    ev: _Batch | _LawLike,
+    rows: NDArray[np.intp],
+    lo: Array,
+    hi: Array,
+    f_lo: Array,
+    f_hi: Array,
+) -> Array:
+    """Roots of ``dT/dlam`` in the brackets ``[lo, hi]`` (opposite signs at the ends), all at
+    once: Newton's step where it stays inside the bracket and shrinks fast enough, else
+    bisection; stops at a relative step of 4 eps or an exact zero."""
+    if rows.size == 0:
+        return np.zeros(0)
+    neg_lo = f_lo < 0
+    xl = np.where(neg_lo, lo, hi)  # the end where dT/dlam < 0
+    xh = np.where(neg_lo, hi, lo)  # the end where dT/dlam > 0
+    x = 0.5 * (lo + hi)
+    dx_old = np.abs(hi - lo)
+    dx = dx_old.copy()
+    f, df = ev.paired(x, rows, (1, 2))
+    active = np.flatnonzero(f != 0.0)
+    for _ in range(_MAX_ITER):
+        if active.size == 0:
+            break
+        xa, fa, dfa = x[active], f[active], df[active]
+        la, ha = xl[active], xh[active]
+        with np.errstate(all="ignore"):
+            outside = ((xa - ha) * dfa - fa) * ((xa - la) * dfa - fa) > 0
+            slow = np.abs(2.0 * fa) > np.abs(dx_old[active] * dfa)
+            bisect = outside | slow | ~np.isfinite(dfa) | (dfa == 0.0)
+            step = np.where(bisect, 0.5 * (ha - la), fa / dfa)
+        new = np.where(bisect, la + step, xa - step)
+        dx_old[active] = dx[active]
+        dx[active] = step
+        x[active] = new
+        done = np.abs(step) <= _RTOL * np.abs(new)
+        active = active[~done]
+        if active.size == 0:
+            break
+        fa, dfa = ev.paired(x[active], rows[active], (1, 2))
+        f[active] = fa
+        df[active] = dfa
+        below = fa < 0
+        xl[active[below]] = x[active[below]]
+        xh[active[~below]] = x[active[~below]]
+        active = active[fa != 0.0]
+    return x
+
+
+def _first_per_row(row: NDArray[np.intp], mask: NDArray[np.bool_]) -> NDArray[np.intp]:
+    """Index of the first entry of each row where ``mask`` holds (entries sorted by row)."""
+    idx = np.flatnonzero(mask)
+    if idx.size == 0:
+        return idx
+    _, first = np.unique(row[idx], return_index=True)
+    return idx[first]
