@@ -119,3 +119,46 @@ def test_single_chamber_has_no_tubes():
     v = np.array([ch.volume(1.2)])
     assert ode.rhs(0.0, v, 3e-9).tolist() == [3e-9]
     assert ode.jacobian(v).tolist() == [[0.0]]
+
+
+class _PowerLaw:
+    """A law-like object from outside the package: T = 2 mu (lam^-1 - lam^-7), with the power
+    terms it declares (right, or off by ``error`` in the second coefficient)."""
+
+    def __init__(self, mu, error=0.0):
+        self.mu, self.error = mu, error
+
+    def tension(self, lam, order=0):
+        lam = np.asarray(lam, dtype=float)
+        return 2 * self.mu * [lam**-1 - lam**-7, -(lam**-2) + 7 * lam**-8][order]
+
+    def max_stretch(self, mode="equibiaxial"):
+        return np.inf
+
+    def tension_power_terms(self):
+        return (2 * self.mu, -2 * self.mu * (1 + self.error)), (-1.0, -7.0)
+
+
+def test_power_terms_come_from_the_laws():
+    chain = mixed_chain()
+    kern = ChainODE(chain).kernel
+    for j, i in enumerate(kern.power_idx):
+        ch = chain.chambers[i]
+        coef, exps = ch.law.tension_power_terms()
+        k = len(coef)
+        np.testing.assert_array_equal(kern._C1[:k, j], np.asarray(coef) * ch.scale)
+        np.testing.assert_array_equal(kern._E1[:k, j], exps)
+        assert np.all(kern._C1[k:, j] == 0.0)
+
+
+def test_declared_power_terms_are_used_when_they_match_the_tension(caplog):
+    right = of.Chamber(_PowerLaw(4e5), r0=0.01, d0=3e-4)
+    wrong = of.Chamber(_PowerLaw(4e5, error=1e-6), r0=0.01, d0=3e-4)
+    chain = of.Chain([right, wrong], tubes=[TUBE], fluid=GLY)
+    with caplog.at_level("WARNING", logger="ogdenfit.simulation.chain_ode"):
+        ode = ChainODE(chain)
+    assert ode.kernel.power_idx.tolist() == [0] and not ode.kernel.all_power
+    assert "do not match its tension" in caplog.text
+    lam = np.array([1.4, 2.2])
+    want = np.array([ch.pressure(x) for ch, x in zip(chain.chambers, lam, strict=True)])
+    np.testing.assert_allclose(ode.pressures(chain.volume(lam)), want, rtol=1e-13)
