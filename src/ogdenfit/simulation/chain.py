@@ -6,7 +6,7 @@ resistance ``R_i = 8 eta l_i / (pi a_i**4)`` (Pa s/m^3). The far end is closed
 (``q_N = 0``); the only input is the pump's flow ``q_0(t)`` into chamber 1. The paper writes
 the balance in mass flow, ``Q = rho q`` with ``R_mass = R / rho``; both are supported here
 (:meth:`Tube.resistance`, :meth:`Tube.mass_resistance`, ``basis="mass"`` in
-:class:`Protocol`).
+:class:`~ogdenfit.simulation.protocol.Protocol`).
 
 Everything here is a small frozen object; nothing integrates (that is
 :mod:`ogdenfit.simulation.driver`).
