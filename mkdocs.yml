@@ -56,7 +56,6 @@ plugins:
           paths: [src]
           options:
             extensions:
-              - docs/_ext/namespace_subpackages.py:NamespaceSubpackages
               - docs/_ext/attribute_comments.py:AttributeComments
               - docs/_ext/sphinx_roles.py:SphinxRoles
               - docs/_ext/reexports.py:DocumentOnce
