@@ -14,10 +14,11 @@ import pytest
 
 import ogdenfit as of
 from ogdenfit import plots
+from ogdenfit.core.formatting import fmt, fmt_pm
 from ogdenfit.pipeline.runner import run_scene
 from ogdenfit.pipeline.scene_loader import load_scene
 from ogdenfit.report.builder import OutputError, external_references, render, write_report
-from ogdenfit.report.sections import Section, Table, fmt, fmt_pm
+from ogdenfit.report.sections import Section, Table
 
 SCENE = """
 [scene]
@@ -179,8 +180,8 @@ def test_limit_points_in_the_report_are_the_chambers(run):
     lp = of.Chamber(law, r0=0.01, d0=3e-4).limit_points()
     section = run.section("chamber")
     table = next(t for t in section.tables if t.key == "limit-points")
-    assert table.rows[0][1] == fmt_pm(lp.lam_a, None)
-    assert table.rows[1][2] == fmt_pm(lp.p_b * 1e-3, None)
+    assert table.rows[0][1] == fmt_pm(lp.lam_a, None, style="report")
+    assert table.rows[1][2] == fmt_pm(lp.p_b * 1e-3, None, style="report")
     # the synthetic set's stored truth was made with this law (its note says so)
     truth = of.datasets.truth("synthetic_balloons")["chambers"]["A"]
     assert abs(lp.lam_a - truth["lam_a"]) < 1e-9 and abs(lp.p_b - truth["p_b_Pa"]) < 1e-6
@@ -252,7 +253,7 @@ def test_table_rows_must_match_the_header():
     ],
 )
 def test_value_with_uncertainty_formatting(value, err, text):
-    assert fmt_pm(value, err) == text
+    assert fmt_pm(value, err, style="report") == text
 
 
 def test_recorded_warnings_become_notes_even_when_the_block_raises():
@@ -272,10 +273,10 @@ def test_recorded_warnings_become_notes_even_when_the_block_raises():
 
 def test_fmt_special_values():
     assert (
-        fmt(None) == "–"
-        and fmt(float("inf")) == "∞"
-        and fmt(6.3e5) == "6.3×10⁵"
-        and fmt(-2e-7) == "−2×10⁻⁷"
+        fmt(None, style="report") == "–"
+        and fmt(float("inf"), style="report") == "∞"
+        and fmt(6.3e5, style="report") == "6.3×10⁵"
+        and fmt(-2e-7, style="report") == "−2×10⁻⁷"
     )
 
 

@@ -1,6 +1,10 @@
 """Numbers and data for output: text and report tables, JSON, read-only arrays, timestamps.
 
-* :func:`fmt` -- a number for a text or HTML table (``None`` -> ``"-"``);
+* :func:`fmt` -- a number for a table cell or a line of text, in one of two styles:
+  ``"text"`` (plain ASCII, ``format(x, spec)``: ``6.3e+05``, ``-``, ``inf``) for the text
+  reports of fits and posteriors and the command line, and ``"report"`` (typeset for the
+  HTML report: ``6.3×10⁵``, a Unicode minus ``−``, ``–`` for a missing value, ``∞``);
+* :func:`fmt_pm` -- ``value ± error`` to the digits the error supports, in either style;
 * :func:`json_number`, :func:`jsonable` -- JSON-safe data (NaN and infinities -> ``None``);
 * :func:`readonly` -- a read-only copy of an array (for immutable results);
 * :func:`utc_timestamp` -- the current time for provenance records.
@@ -10,27 +14,169 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["fmt", "json_number", "jsonable", "readonly", "utc_timestamp"]
+__all__ = ["Style", "fmt", "fmt_pm", "json_number", "jsonable", "readonly", "utc_timestamp"]
+
+#: how numbers are written: ``"text"`` (ASCII) or ``"report"`` (typeset, for HTML)
+Style = Literal["text", "report"]
 
 
-def fmt(x: float | None, spec: str = ".6g", *, nonfinite: str | None = None) -> str:
-    """``format(x, spec)``; ``None`` -> ``"-"``.
+@dataclass(frozen=True)
+class _Look:
+    """What a style writes for the special cases, and its default precision."""
 
-    NaN is written ``"nan"`` and infinities ``"inf"``/``"-inf"`` unless ``nonfinite`` is
-    given, which then replaces every non-finite value (e.g. ``nonfinite="-"``).
+    missing: str  # None
+    nan: str
+    infinity: str
+    minus: str
+    digits: int  # significant digits when no spec is given
+    typeset: bool  # exponents as ×10 with superscripts (else Python's e+05)
+
+
+_LOOKS: dict[str, _Look] = {
+    "text": _Look(missing="-", nan="nan", infinity="inf", minus="-", digits=6, typeset=False),
+    "report": _Look(missing="–", nan="–", infinity="∞", minus="−", digits=4, typeset=True),
+}
+
+_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+
+def _look(style: str) -> _Look:
+    try:
+        return _LOOKS[style]
+    except KeyError:
+        raise ValueError(f"style must be 'text' or 'report'; got {style!r}") from None
+
+
+def _spec(spec: str | int | None, look: _Look) -> str:
+    if spec is None:
+        return f".{look.digits}g"
+    if isinstance(spec, int):
+        return f".{spec}g"
+    return spec
+
+
+def _power(exponent: int, look: _Look) -> str:
+    """The factor ``10**exponent`` as the style writes it after a mantissa."""
+    if look.typeset:
+        return "×10" + str(exponent).translate(_SUPERSCRIPT)
+    return f"e{exponent:+03d}"
+
+
+def _with_unit(text: str, unit: str) -> str:
+    return f"{text} {unit}" if unit else text
+
+
+def fmt(
+    x: float | None,
+    spec: str | int | None = None,
+    *,
+    style: Style = "text",
+    unit: str = "",
+    nonfinite: str | None = None,
+) -> str:
+    """A number as text, in the ``"text"`` or the ``"report"`` style.
+
+    Parameters
+    ----------
+    x : float, int or None
+        The number (``None``: a missing value).
+    spec : str or int, optional
+        A format spec (``".3g"``, ``"+.3f"``, ``".1%"``) or a number of significant digits
+        (``4`` is ``".4g"``). Default: 6 significant digits in the text style, 4 in the
+        report style.
+    style : {"text", "report"}
+        ``"text"``: ``format(x, spec)`` as Python writes it (``1.23e+03``, ``-2``, ``nan``,
+        ``inf``; ``None`` -> ``"-"``). ``"report"``: typeset for the HTML report: powers of
+        ten as ``×10³`` and ``×10⁻⁷``, a Unicode minus ``−``, ``"–"`` for None and NaN, ``"∞"``
+        and ``"−∞"`` for infinities.
+    unit : str
+        Appended after a space (not to a missing or infinite value).
+    nonfinite : str, optional
+        Written instead of any NaN or infinity (e.g. ``nonfinite="-"`` for table cells).
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> fmt(1234.5678, ".3g"), fmt(None), fmt(float("inf"))
+    ('1.23e+03', '-', 'inf')
+    >>> fmt(6.3e5, style="report"), fmt(-2e-7, style="report"), fmt(12.5, 3, unit="kPa")
+    ('6.3×10⁵', '−2×10⁻⁷', '12.5 kPa')
     """
+    look = _look(style)
     if x is None:
-        return "-"
+        return look.missing
     if nonfinite is not None and not math.isfinite(float(x)):
         return nonfinite
-    if isinstance(x, float) and math.isnan(x):
-        return "nan"
-    return format(x, spec)
+    spec = _spec(spec, look)
+    if not look.typeset:
+        if isinstance(x, float) and math.isnan(x):
+            return look.nan
+        return _with_unit(format(x, spec), unit)
+    v = float(x)
+    if math.isnan(v):
+        return look.nan
+    if math.isinf(v):
+        return look.infinity if v > 0 else look.minus + look.infinity
+    text = format(v, spec)
+    if "e" in text:
+        mantissa, exponent = text.split("e")
+        text = mantissa + _power(int(exponent), look)
+    return _with_unit(text.replace("-", look.minus), unit)
+
+
+def fmt_pm(
+    value: float, err: float | None, unit: str = "", digits: int = 2, *, style: Style = "text"
+) -> str:
+    """``value ± err``: the error to ``digits`` significant digits and the value to match.
+
+    Parameters
+    ----------
+    value : float
+        The estimate.
+    err : float or None
+        Its standard error; None, non-finite or <= 0 writes the value alone (5 significant
+        digits).
+    unit : str
+        Appended after a space.
+    digits : int
+        Significant digits of the error.
+    style : {"text", "report"}
+        As for :func:`fmt`: a common power of ten is written ``(1.6482 ± 0.0037)e+04`` or
+        ``(1.6482 ± 0.0037)×10⁴``.
+
+    Examples
+    --------
+    >>> fmt_pm(1.3741, 0.0123), fmt_pm(16482.0, 37.0, style="report")
+    ('1.374 ± 0.012', '(1.6482 ± 0.0037)×10⁴')
+    """
+    look = _look(style)
+    if err is None or not math.isfinite(float(err)) or float(err) <= 0:
+        return fmt(value, 5, style=style, unit=unit)
+    v, e = float(value), float(err)
+    if not math.isfinite(v):
+        return fmt(v, style=style, unit=unit)
+    if v != 0 and e < 1e-6 * abs(v):  # an error far below the shown digits: both short
+        return _with_unit(f"{fmt(v, 7, style=style)} ± {fmt(e, 1, style=style)}", unit)
+    exponent = math.floor(math.log10(abs(v))) if v != 0 else 0
+    if exponent >= 4 or exponent <= -3:
+        v_s, e_s = v / 10**exponent, e / 10**exponent
+        decimals = max(0, digits - 1 - math.floor(math.log10(e_s)))
+        text = f"({v_s:.{decimals}f} ± {e_s:.{decimals}f})" + _power(exponent, look)
+    else:
+        decimals = max(0, digits - 1 - math.floor(math.log10(e)))
+        text = f"{v:.{decimals}f} ± {e:.{decimals}f}"
+    if look.typeset:
+        text = text.replace("-", look.minus)
+    return _with_unit(text, unit)
 
 
 def json_number(x: Any) -> float | None:

@@ -16,8 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ogdenfit.core.formatting import fmt as _fmt
-from ogdenfit.core.formatting import readonly
+from ogdenfit.core.formatting import fmt, readonly
 from ogdenfit.fitting.limit_estimates import LimitPointEstimate
 from ogdenfit.laws.base import HyperelasticLaw
 from ogdenfit.model import FittedModel
@@ -249,9 +248,9 @@ class FitResult:
             rows.append(
                 (
                     name,
-                    _fmt(val, ".6g"),
-                    _fmt(e, ".3g"),
-                    _fmt(rel, ".1%") if np.isfinite(rel) else "-",
+                    fmt(val, ".6g"),
+                    fmt(e, ".3g"),
+                    fmt(rel, ".1%", nonfinite="-"),
                     self.units.get(name, ""),
                     note,
                 )
@@ -300,7 +299,7 @@ class FitResult:
             flag = "  systematic" if b.systematic else ""
             lines.append(
                 f"  {label:<38} {b.n:>4} {b.rmse:>11.4g} {b.rel_rmse:>9.2%} {b.runs:>5} "
-                f"{_fmt(b.expected_runs, '.1f'):>8} {_fmt(b.p_runs, '.2g'):>8}{flag}"
+                f"{fmt(b.expected_runs, '.1f'):>8} {fmt(b.p_runs, '.2g'):>8}{flag}"
             )
         lines.append("")
         lines.append("parameters")
@@ -313,7 +312,7 @@ class FitResult:
             lines.append("correlations")
             width = max(len(n) for n in self.names)
             for i, n in enumerate(self.names):
-                cells = " ".join(_fmt(corr[i, j], "+.3f").rjust(7) for j in range(i + 1))
+                cells = " ".join(fmt(corr[i, j], "+.3f").rjust(7) for j in range(i + 1))
                 lines.append(f"  {n:<{width}} {cells}")
         if self.limit_points:
             lines.append("")

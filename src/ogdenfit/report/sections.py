@@ -1,19 +1,17 @@
-"""What a stage hands to the report: sections of figures, tables and facts, and the
-number formatting they are written with.
+"""What a stage hands to the report: sections of figures, tables and facts.
 
-Light: numpy only (no matplotlib, no Jinja2).
+The numbers in their cells are written by :func:`ogdenfit.core.formatting.fmt` in its
+``"report"`` style. Light: the standard library only (no matplotlib, no Jinja2).
 """
 
 from __future__ import annotations
 
-import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
 
-# ---------------------------------------------------------------------------- results
 @dataclass(frozen=True)
 class Figure:
     """One embedded figure.
@@ -146,51 +144,3 @@ class Section:
     def template(self) -> str:
         """Template partial rendering this section."""
         return f"sections/{self.stage}.html.j2"
-
-
-# ---------------------------------------------------------------------------- formatting
-def fmt(value: float | None, digits: int = 4, unit: str = "") -> str:
-    """A number with ``digits`` significant digits (``"–"`` for None/NaN)."""
-    if value is None or (isinstance(value, float) and math.isnan(value)):
-        return "–"
-    v = float(value)
-    if math.isinf(v):
-        return "∞" if v > 0 else "−∞"
-    text = f"{v:.{digits}g}"
-    if "e" in text:
-        mant, exp = text.split("e")
-        text = f"{mant}×10{_sup(int(exp))}"
-    text = text.replace("-", "−")
-    return f"{text} {unit}".rstrip()
-
-
-def fmt_pm(value: float, err: float | None, unit: str = "", digits: int = 2) -> str:
-    """``value ± err`` with ``err`` to ``digits`` significant digits and value to match."""
-    if err is None or not math.isfinite(float(err)) or float(err) <= 0:
-        return fmt(value, 5, unit)
-    v, e = float(value), float(err)
-    if v != 0 and e < 1e-6 * abs(v):  # an error far below the shown digits: both short
-        return f"{fmt(v, 7)} ± {fmt(e, 1)} {unit}".rstrip()
-    scale = 10 ** (math.floor(math.log10(abs(v))) if v != 0 else 0)
-    if abs(scale) >= 1e4 or abs(scale) <= 1e-3:
-        exp = int(math.log10(scale))
-        v_s, e_s = v / 10**exp, e / 10**exp
-        decimals = max(0, digits - 1 - math.floor(math.log10(e_s)))
-        text = f"({v_s:.{decimals}f} ± {e_s:.{decimals}f})×10{_sup(exp)}"
-    else:
-        decimals = max(0, digits - 1 - math.floor(math.log10(e)))
-        text = f"{v:.{decimals}f} ± {e:.{decimals}f}"
-    return f"{text.replace('-', '−')} {unit}".rstrip()
-
-
-_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
-
-
-def _sup(exponent: int) -> str:
-    return str(exponent).translate(_SUPERSCRIPT)
-
-
-def pairs(mapping: Mapping[str, Any] | Sequence[tuple[str, Any]]) -> tuple[tuple[str, str], ...]:
-    """Facts from a mapping or pair list, values as strings."""
-    items = mapping.items() if isinstance(mapping, Mapping) else mapping
-    return tuple((str(k), str(v)) for k, v in items)

@@ -59,11 +59,6 @@ def _dec(x: Any) -> float:
     return math.nan if x is None else float(x)
 
 
-def _fmt(x: float | None, spec: str = ".5g") -> str:
-    """A table cell: ``None`` and non-finite values as ``"-"``."""
-    return fmt(x, spec, nonfinite="-")
-
-
 # =========================================================================== pieces
 @dataclass(frozen=True)
 class Convergence:
@@ -647,18 +642,20 @@ class Posterior:
             rows.append(
                 [
                     n,
-                    _fmt(r["median"]),
-                    f"[{_fmt(r['lower_68'])}, {_fmt(r['upper_68'])}]",
-                    f"[{_fmt(r['lower_95'])}, {_fmt(r['upper_95'])}]",
-                    _fmt(r["lsq"])
+                    fmt(r["median"], ".5g", nonfinite="-"),
+                    f"[{fmt(r['lower_68'], '.5g', nonfinite='-')}, "
+                    f"{fmt(r['upper_68'], '.5g', nonfinite='-')}]",
+                    f"[{fmt(r['lower_95'], '.5g', nonfinite='-')}, "
+                    f"{fmt(r['upper_95'], '.5g', nonfinite='-')}]",
+                    fmt(r["lsq"], ".5g", nonfinite="-")
                     + (
-                        f" ± {_fmt(r['lsq_stderr'], '.3g')}"
+                        f" ± {fmt(r['lsq_stderr'], '.3g', nonfinite='-')}"
                         if math.isfinite(r["lsq_stderr"])
                         else ""
                     ),
                     str(r["unit"]),
-                    _fmt(r["tau"], ".1f"),
-                    _fmt(r["ess"], ".0f"),
+                    fmt(r["tau"], ".1f", nonfinite="-"),
+                    fmt(r["ess"], ".0f", nonfinite="-"),
                 ]
             )
         return rows
@@ -673,9 +670,11 @@ class Posterior:
             rows.append(
                 [
                     str(n),
-                    _fmt(r.get("median")),
-                    f"[{_fmt(r.get('lower_68'))}, {_fmt(r.get('upper_68'))}]",
-                    f"[{_fmt(r.get('lower_95'))}, {_fmt(r.get('upper_95'))}]",
+                    fmt(r.get("median"), ".5g", nonfinite="-"),
+                    f"[{fmt(r.get('lower_68'), '.5g', nonfinite='-')}, "
+                    f"{fmt(r.get('upper_68'), '.5g', nonfinite='-')}]",
+                    f"[{fmt(r.get('lower_95'), '.5g', nonfinite='-')}, "
+                    f"{fmt(r.get('upper_95'), '.5g', nonfinite='-')}]",
                     f"{r['fraction']:.0%}",
                     str(r["unit"]),
                 ]

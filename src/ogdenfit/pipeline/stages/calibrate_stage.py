@@ -27,10 +27,11 @@ from typing import Any
 
 import numpy as np
 
+from ogdenfit.core.formatting import fmt, fmt_pm
 from ogdenfit.pipeline.scene import SceneInfo
 from ogdenfit.pipeline.scene_reader import SceneError, TableReader, close_matches
 from ogdenfit.pipeline.stage import Stage, StageContext, recorded_warnings
-from ogdenfit.report.sections import Section, Table, fmt, fmt_pm
+from ogdenfit.report.sections import Section, Table
 
 __all__ = ["STAGE", "CalibrateConfig", "CalibrateValue"]
 
@@ -256,14 +257,18 @@ class CalibrateStage(Stage):
                 (
                     "goodness of fit",
                     f"RMSE {_pressure(res.rmse)}, R² {res.r2:.5f}, "
-                    f"χ² {res.chi2:.4g}, reduced χ² {res.redchi:.4g} "
+                    f"χ² {fmt(res.chi2, 4, style='report')}, "
+                    f"reduced χ² {fmt(res.redchi, 4, style='report')} "
                     f"(n = {res.n_data}, p = {res.n_params}, dof = {res.dof}"
                     + (f", {res.n_reference} reference points" if res.n_reference else "")
                     + ")",
                 ),
                 ("weighting", res.weighting),
                 ("covariance", res.covariance_note),
-                ("criteria", f"AIC {res.aic:.5g}, BIC {res.bic:.5g}"),
+                (
+                    "criteria",
+                    f"AIC {fmt(res.aic, 5, style='report')}, BIC {fmt(res.bic, 5, style='report')}",
+                ),
                 ("method", res.method),
             ]
             groups.append(
@@ -330,10 +335,10 @@ class CalibrateStage(Stage):
                     str(i + 1),
                     law if row["success"] else f"{law} (NOT converged)",
                     str(row["n_params"]),
-                    fmt(row["rmse_Pa"] * r_scale, 4),
-                    fmt(row["r2"], 5),
-                    fmt(row["delta_aic"], 3),
-                    fmt(row["delta_bic"], 3),
+                    fmt(row["rmse_Pa"] * r_scale, 4, style="report"),
+                    fmt(row["r2"], 5, style="report"),
+                    fmt(row["delta_aic"], 3, style="report"),
+                    fmt(row["delta_bic"], 3, style="report"),
                     _pm(row.get("lam_a"), row.get("lam_a_err")),
                     _pm(row.get("p_a_Pa"), row.get("p_a_err_Pa"), p_scale),
                     _pm(row.get("lam_b"), _lam_b_err(value.reference_estimate(law))),
@@ -386,9 +391,9 @@ class CalibrateStage(Stage):
             rows.append(
                 (
                     name,
-                    fmt_pm(val * scale, None if fixed or e is None else e * scale),
+                    fmt_pm(val * scale, None if fixed or e is None else e * scale, style="report"),
                     shown,
-                    "–" if not math.isfinite(rel) else f"{100 * rel:.2g} %",
+                    fmt(100 * rel, 2, style="report", unit="%"),
                     note,
                 )
             )
@@ -497,7 +502,7 @@ def _pressure_unit(value: float) -> tuple[str, float]:
 
 def _pressure(value: float) -> str:
     unit, scale = _pressure_unit(value)
-    return f"{value * scale:.4g} {unit}"
+    return fmt(value * scale, 4, style="report", unit=unit)
 
 
 def _residual_label(weighting: str) -> str:
@@ -512,7 +517,7 @@ def _pm(value: Any, err: Any, scale: float = 1.0) -> str:
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return "–"
     e = None if err is None or not math.isfinite(float(err)) else float(err) * scale
-    return fmt_pm(float(value) * scale, e)
+    return fmt_pm(float(value) * scale, e, style="report")
 
 
 STAGE = CalibrateStage()

@@ -25,10 +25,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from ogdenfit.core.formatting import fmt, fmt_pm
 from ogdenfit.pipeline.scene import SceneInfo
 from ogdenfit.pipeline.scene_reader import SceneError, TableReader, spec_unit_family
 from ogdenfit.pipeline.stage import Stage, StageContext
-from ogdenfit.report.sections import Section, Table, fmt, fmt_pm
+from ogdenfit.report.sections import Section, Table
 
 __all__ = ["STAGE", "ChamberConfig", "ChamberValue", "law_from_table"]
 
@@ -236,14 +237,19 @@ class ChamberStage(Stage):
 
         rows = [
             ("law", law.name, "", source),
-            ("r₀", fmt(chamber.r0 * 1e3), "mm", "stress-free radius"),
-            ("d₀", fmt(chamber.d0 * 1e3), "mm", "stress-free wall thickness"),
-            ("c", fmt(chamber.c), "1", "asymmetry factor"),
-            ("μ₀", fmt(law.shear_modulus * 1e-3), "kPa", "small-strain shear modulus"),
+            ("r₀", fmt(chamber.r0 * 1e3, style="report"), "mm", "stress-free radius"),
+            ("d₀", fmt(chamber.d0 * 1e3, style="report"), "mm", "stress-free wall thickness"),
+            ("c", fmt(chamber.c, style="report"), "1", "asymmetry factor"),
+            (
+                "μ₀",
+                fmt(law.shear_modulus * 1e-3, style="report"),
+                "kPa",
+                "small-strain shear modulus",
+            ),
         ]
         if not cfg.calibrated:
             rows += [
-                (name, fmt(value), spec.unit, spec.description)
+                (name, fmt(value, style="report"), spec.unit, spec.description)
                 for (name, value), spec in zip(law.params.items(), law.param_specs, strict=True)
             ]
         tables = [Table("chamber", "Chamber and law", ("quantity", "value", "unit", "note"), rows)]
@@ -254,20 +260,22 @@ class ChamberStage(Stage):
                 if value is None:
                     return "–"
                 err = uncertainty.get(key)
-                return fmt_pm(value * scale, None if err is None else err * scale)
+                return fmt_pm(value * scale, None if err is None else err * scale, style="report")
 
             lp_rows = [
                 (
                     "A (maximum)",
                     cell("lam_a", lp.lam_a, 1.0),
                     cell("p_a", lp.p_a, 1e-3),
-                    fmt(chamber.volume(lp.lam_a) * 1e6),
+                    fmt(chamber.volume(lp.lam_a) * 1e6, style="report"),
                 ),
                 (
                     "B (minimum)",
                     cell("lam_b", lp.lam_b, 1.0),
                     cell("p_b", lp.p_b, 1e-3),
-                    fmt(None if lp.lam_b is None else chamber.volume(lp.lam_b) * 1e6),
+                    fmt(
+                        None if lp.lam_b is None else chamber.volume(lp.lam_b) * 1e6, style="report"
+                    ),
                 ),
             ]
             columns = ["point", "stretch λ", "pressure [kPa]", "volume [mL]"]
@@ -288,10 +296,14 @@ class ChamberStage(Stage):
             facts = [
                 (
                     "bistable window",
-                    f"{lp.p_b * 1e-3:.4g} kPa < p < {lp.p_a * 1e-3:.4g} kPa"
-                    f" (width {(lp.p_a - lp.p_b) * 1e-3:.3g} kPa)",
+                    f"{fmt(lp.p_b * 1e-3, 4, style='report', unit='kPa')} < p < "
+                    f"{fmt(lp.p_a * 1e-3, 4, style='report', unit='kPa')} (width "
+                    f"{fmt((lp.p_a - lp.p_b) * 1e-3, 3, style='report', unit='kPa')})",
                 ),
-                ("stretch range of the unstable branch", f"{lp.lam_a:.4g} < λ < {lp.lam_b:.4g}"),
+                (
+                    "stretch range of the unstable branch",
+                    f"{fmt(lp.lam_a, 4, style='report')} < λ < {fmt(lp.lam_b, 4, style='report')}",
+                ),
             ]
         summary = f"A thin spherical chamber of the {law.name} law ({source}). " + (
             "Its inflation curve rises to a maximum A, falls to a minimum B and rises "
@@ -345,7 +357,9 @@ def _posterior_window(
                     if x.size:
                         lo, hi = np.quantile(x * scale, [0.025, 0.975])
                         name = "lam" if qty == "lam" else "p"
-                        out[f"{name}_{key}"] = f"{fmt(lo, 4)} … {fmt(hi, 4)}"
+                        out[f"{name}_{key}"] = (
+                            f"{fmt(lo, 4, style='report')} … {fmt(hi, 4, style='report')}"
+                        )
                     break
     if model.geometry:
 

@@ -23,10 +23,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ogdenfit.core.formatting import fmt
 from ogdenfit.pipeline.scene import SceneInfo
 from ogdenfit.pipeline.scene_reader import TableReader, Where, close_matches
 from ogdenfit.pipeline.stage import Stage, StageContext, recorded_warnings
-from ogdenfit.report.sections import Section, Table, fmt
+from ogdenfit.report.sections import Section, Table
 
 __all__ = ["STAGE", "DataConfig", "DataValue"]
 
@@ -247,8 +248,8 @@ class DataStage(Stage):
                     rec.kind,
                     rec.branch,
                     str(rec.n),
-                    fmt(None if info.r0 is None else info.r0 * 1e3),
-                    fmt(None if info.d0 is None else info.d0 * 1e3),
+                    fmt(None if info.r0 is None else info.r0 * 1e3, style="report"),
+                    fmt(None if info.d0 is None else info.d0 * 1e3, style="report"),
                 )
             )
         tables = [

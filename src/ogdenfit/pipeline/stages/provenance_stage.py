@@ -15,10 +15,11 @@ import sys
 from dataclasses import dataclass
 from typing import Any
 
+from ogdenfit.core.formatting import fmt
 from ogdenfit.pipeline.scene import SceneInfo
 from ogdenfit.pipeline.scene_reader import TableReader
 from ogdenfit.pipeline.stage import Stage, StageContext
-from ogdenfit.report.sections import Section, Table, fmt
+from ogdenfit.report.sections import Section, Table
 
 __all__ = ["STAGE", "DEPENDENCIES"]
 
@@ -101,7 +102,7 @@ class ProvenanceStage(Stage):
         stage_rows = []
         detail_rows = []
         for name, section in ctx.results.items():
-            stage_rows.append((name, fmt(section.elapsed, 3, "s")))
+            stage_rows.append((name, fmt(section.elapsed, 3, style="report", unit="s")))
             for key, value in section.provenance.items():
                 detail_rows.append((name, key, _show(value)))
         timing = Table("timing", "Run time of each stage", ("stage", "wall time"), stage_rows)

@@ -26,10 +26,11 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from ogdenfit.core.formatting import fmt, fmt_pm
 from ogdenfit.pipeline.scene import SceneInfo
 from ogdenfit.pipeline.scene_reader import SceneError, TableReader
 from ogdenfit.pipeline.stage import Stage, StageContext, recorded_warnings
-from ogdenfit.report.sections import Section, Table, fmt
+from ogdenfit.report.sections import Section, Table
 
 __all__ = ["STAGE", "SampleConfig", "SampleValue"]
 
@@ -195,13 +196,13 @@ class SampleStage(Stage):
             rows.append(
                 (
                     name,
-                    fmt(r["median"] * scale, 5),
-                    f"{fmt(r['lower_68'] * scale, 4)} … {fmt(r['upper_68'] * scale, 4)}",
-                    f"{fmt(r['lower_95'] * scale, 4)} … {fmt(r['upper_95'] * scale, 4)}",
+                    fmt(r["median"] * scale, 5, style="report"),
+                    _interval(r, "68", scale),
+                    _interval(r, "95", scale),
                     _lsq(r["lsq"], r["lsq_stderr"], scale),
                     shown,
-                    fmt(r["tau"], 3),
-                    fmt(r["ess"], 3),
+                    fmt(r["tau"], 3, style="report"),
+                    fmt(r["ess"], 3, style="report"),
                 )
             )
         tables = [
@@ -233,9 +234,9 @@ class SampleStage(Stage):
                 drows.append(
                     (
                         name,
-                        fmt(r["median"] * scale, 5),
-                        f"{fmt(r['lower_68'] * scale, 4)} … {fmt(r['upper_68'] * scale, 4)}",
-                        f"{fmt(r['lower_95'] * scale, 4)} … {fmt(r['upper_95'] * scale, 4)}",
+                        fmt(r["median"] * scale, 5, style="report"),
+                        _interval(r, "68", scale),
+                        _interval(r, "95", scale),
                         f"{r['fraction']:.0%}",
                         shown,
                     )
@@ -268,9 +269,13 @@ class SampleStage(Stage):
             ("acceptance", f"mean {conv.mean_acceptance:.3f}"),
             (
                 "effective samples",
-                f"min ESS {conv.min_ess:.0f} ({conv.ess_per_second:.3g} per second)",
+                f"min ESS {conv.min_ess:.0f} "
+                f"({fmt(conv.ess_per_second, 3, style='report')} per second)",
             ),
-            ("run time", f"{conv.elapsed_s:.3g} s, {conv.n_evaluations} evaluations"),
+            (
+                "run time",
+                f"{fmt(conv.elapsed_s, 3, style='report')} s, {conv.n_evaluations} evaluations",
+            ),
             ("seed", str(seed)),
         ]
         summary = (
@@ -301,12 +306,19 @@ def _finite(x: Any) -> bool:
         return False
 
 
-def _lsq(value: Any, err: Any, scale: float) -> str:
-    from ogdenfit.report.sections import fmt_pm
+def _interval(row: Any, level: str, scale: float) -> str:
+    """A row's credible interval ``lower … upper`` at ``level`` ("68", "95") per cent."""
+    lower = fmt(row[f"lower_{level}"] * scale, 4, style="report")
+    upper = fmt(row[f"upper_{level}"] * scale, 4, style="report")
+    return f"{lower} … {upper}"
 
+
+def _lsq(value: Any, err: Any, scale: float) -> str:
     if not _finite(value):
         return "–"
-    return fmt_pm(float(value) * scale, float(err) * scale if _finite(err) else None)
+    return fmt_pm(
+        float(value) * scale, float(err) * scale if _finite(err) else None, style="report"
+    )
 
 
 STAGE = SampleStage()

@@ -32,10 +32,11 @@ from typing import Any
 
 import numpy as np
 
+from ogdenfit.core.formatting import fmt
 from ogdenfit.pipeline.scene import SceneInfo
 from ogdenfit.pipeline.scene_reader import SceneError, TableReader, to_si
 from ogdenfit.pipeline.stage import Stage, StageContext, recorded_warnings
-from ogdenfit.report.sections import Section, Table, fmt
+from ogdenfit.report.sections import Section, Table
 
 __all__ = ["STAGE", "SimulateConfig", "SimulateValue", "SegmentSpec"]
 
@@ -95,10 +96,10 @@ def _duration(seconds: float | None) -> str:
     if seconds is None:
         return "–"
     if seconds >= 7200:
-        return f"{seconds / 3600:.4g} h"
+        return fmt(seconds / 3600, 4, style="report", unit="h")
     if seconds >= 120:
-        return f"{seconds / 60:.4g} min"
-    return f"{seconds:.4g} s"
+        return fmt(seconds / 60, 4, style="report", unit="min")
+    return fmt(seconds, 4, style="report", unit="s")
 
 
 def _rate(reader: TableReader, key: str) -> tuple[float, str]:
@@ -424,12 +425,12 @@ class SimulateStage(Stage):
             )
         rows = [
             (
-                fmt(r.time / {"s": 1, "min": 60, "h": 3600}[t_unit], 5),
+                fmt(r.time / {"s": 1, "min": 60, "h": 3600}[t_unit], 5, style="report"),
                 r[1],
                 r[2],
                 str(r.chamber),
                 r.kind,
-                fmt(r.stretch, 4),
+                fmt(r.stretch, 4, style="report"),
             )
             for r in trans.itertuples(index=False)
         ]
@@ -446,8 +447,8 @@ class SimulateStage(Stage):
         proto_rows = []
         for i, seg in enumerate(protocol.segments):
             pieces = [pc for pc in traj.pieces if pc.segment == i]
-            start = fmt(pieces[0].t0 / div, 5) if pieces else "–"
-            end = fmt(min(pieces[-1].t1, traj.t_end) / div, 5) if pieces else "–"
+            start = fmt(pieces[0].t0 / div, 5, style="report") if pieces else "–"
+            end = fmt(min(pieces[-1].t1, traj.t_end) / div, 5, style="report") if pieces else "–"
             proto_rows.append((str(i + 1), _describe(seg), start, end))
         caption = "Pump protocol" + (
             f" ({cfg.protocol.family})" if isinstance(cfg.protocol, FamilySpec) else ""
@@ -461,7 +462,12 @@ class SimulateStage(Stage):
             )
         )
         tube_rows = [
-            (str(i + 1), fmt(tb.length, 4, "m"), fmt(tb.radius * 1e3, 4, "mm"), fmt(r, 4))
+            (
+                str(i + 1),
+                fmt(tb.length, 4, style="report", unit="m"),
+                fmt(tb.radius * 1e3, 4, style="report", unit="mm"),
+                fmt(r, 4, style="report"),
+            )
             for i, (tb, r) in enumerate(zip(chain.tubes, chain.resistances, strict=True))
         ]
         if tube_rows:
@@ -485,15 +491,18 @@ class SimulateStage(Stage):
             (
                 "solver",
                 f"{stats.method}: {stats.n_steps} steps ({stats.n_rejected} rejected), "
-                f"{stats.wall_time:.3g} s"
+                f"{fmt(stats.wall_time, 3, style='report')} s"
                 + (
                     " (on a first run after installing, this includes compiling the kernel)"
                     if "numba" in str(stats.method)
                     else ""
                 ),
             ),
-            ("tolerance", f"rtol = {traj.tolerance.rtol:.3g}: {traj.tolerance.reason}"),
-            ("volume invariant", f"max relative error {traj.volume_error:.2g}"),
+            (
+                "tolerance",
+                f"rtol = {fmt(traj.tolerance.rtol, 3, style='report')}: {traj.tolerance.reason}",
+            ),
+            ("volume invariant", f"max relative error {fmt(traj.volume_error, 2, style='report')}"),
             ("plausibility", "passed" if traj.plausible else "WARNINGS (see notes)"),
         ]
         if traj.stopped is not None:

@@ -27,10 +27,11 @@ from typing import Any
 
 import numpy as np
 
+from ogdenfit.core.formatting import fmt
 from ogdenfit.pipeline.scene import SceneInfo
 from ogdenfit.pipeline.scene_reader import TableReader
 from ogdenfit.pipeline.stage import Stage, StageContext
-from ogdenfit.report.sections import Section, Table, fmt
+from ogdenfit.report.sections import Section, Table
 
 __all__ = ["STAGE", "WorkPrecisionConfig"]
 
@@ -177,11 +178,11 @@ class WorkPrecisionStage(Stage):
                 rows.append(
                     (
                         r["method"],
-                        fmt(r["rtol"], 2),
-                        fmt(r["time"] * 1e3, 3),
+                        fmt(r["rtol"], 2, style="report"),
+                        fmt(r["time"] * 1e3, 3, style="report"),
                         str(r["steps"]),
-                        fmt(r["error"], 2),
-                        fmt(r["final"], 2),
+                        fmt(r["error"], 2, style="report"),
+                        fmt(r["final"], 2, style="report"),
                         "yes" if r["sequence_ok"] else f"NO ({r['states']})",
                     )
                 )
@@ -189,7 +190,7 @@ class WorkPrecisionStage(Stage):
                 rows.append(
                     (
                         r["method"],
-                        fmt(r["rtol"], 2),
+                        fmt(r["rtol"], 2, style="report"),
                         "–",
                         "–",
                         "–",
@@ -243,7 +244,8 @@ class WorkPrecisionStage(Stage):
                 (
                     "cheapest right run below 1e-3 error",
                     f"{best['method']} at rtol {best['rtol']:g}: "
-                    f"{best['time'] * 1e3:.3g} ms, error {best['error']:.2g}",
+                    f"{fmt(best['time'] * 1e3, 3, style='report', unit='ms')}, "
+                    f"error {fmt(best['error'], 2, style='report')}",
                 )
             )
         return self.section(
