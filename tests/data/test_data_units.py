@@ -161,3 +161,51 @@ def test_number_after_a_name_is_not_a_scale_factor() -> None:
     df = pd.DataFrame({"stretch_2": [1.0, 1.1], "pressure [kPa]": [2.0, 3.0]})
     with pytest.raises(DataError, match="no stretch"):
         of.load_calibration(df)
+
+
+# ---------------------------------------------------------------------------- one unit table
+def test_each_family_of_the_table_reads_its_own_units() -> None:
+    from ogdenfit.data import units
+
+    for family, fam in units.FAMILIES.items():
+        assert scale_to_si(fam.si, family) == pytest.approx(1.0, rel=1e-12), family
+        if family != "dimensionless":
+            assert quantity_to_si(f"2 {fam.si}", family, "x") == pytest.approx(2.0, rel=1e-12)
+        # every unit offered in messages is a unit of that family
+        for example in (*fam.examples, fam.example):
+            assert units.family_of(units.parse_unit(example)) == family, (family, example)
+    # each family has its own dimensions, so a quantity names one family
+    dims = [str(units.parse_unit(fam.si).dimensionality) for fam in units.FAMILIES.values()]
+    assert len(set(dims)) == len(dims)
+
+
+def test_viscosity_and_density_by_definition() -> None:
+    # 1 P = 0.1 Pa s (poise), 1 cP = 1 mPa s; 1 g/cm^3 = 1000 kg/m^3
+    assert scale_to_si("cP", "viscosity") == pytest.approx(1e-3, rel=1e-12)
+    assert scale_to_si("mPa*s", "viscosity") == pytest.approx(1e-3, rel=1e-12)
+    assert quantity_to_si("1.2 Pa*s", "viscosity", "viscosity") == pytest.approx(1.2)
+    assert scale_to_si("g/mL", "density") == pytest.approx(1000.0, rel=1e-12)
+
+
+def test_words_of_the_table_in_messages() -> None:
+    from ogdenfit.data import units
+
+    assert units.kind_of(units.parse_unit("kPa")) == "a pressure"
+    assert units.kind_of(units.parse_unit("m^2")) == "a quantity of dimensions [length] ** 2"
+    assert units.FAMILIES["length"].described == "a length (e.g. m, cm, mm, um)"
+    with pytest.raises(DataError, match=r"unit 'Pa\*s' is a viscosity; expected a length"):
+        scale_to_si("Pa*s", "length")
+    assert units.family_of_si("Pa") == "pressure" and units.family_of_si("1") == "dimensionless"
+    assert (
+        units.family_of_si("") == "dimensionless" and units.family_of_si("m^3/s") == "volume_rate"
+    )
+    with pytest.raises(KeyError):
+        units.family_of_si("kPa")  # not an SI unit
+
+
+def test_numbers_as_text_are_si() -> None:
+    # "0.012" is a number in SI, like 0.012 (the command line passes text)
+    assert quantity_to_si("0.012", "length", "--r0") == 0.012
+    assert quantity_to_si("3.6 µL/h", "volume_rate", "--rate") == pytest.approx(1e-12)
+    with pytest.raises(DataError, match="must be finite"):
+        quantity_to_si("nan", "length", "--r0")

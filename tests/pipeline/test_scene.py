@@ -64,6 +64,16 @@ def test_quantities_are_converted_to_si(value, family, expected):
     assert math.isclose(to_si(value, family, Where("s.toml", "t", "k")), expected, rel_tol=1e-12)
 
 
+def test_every_family_of_the_unit_table_reads_in_scenes():
+    from ogdenfit.data.units import FAMILIES
+
+    where = Where("s.toml", "t", "k")
+    for family, fam in FAMILIES.items():
+        if family != "dimensionless":
+            assert math.isclose(to_si(f"2 {fam.si}", family, where), 2.0, rel_tol=1e-12)
+        assert to_si(2, family, where) == 2.0
+
+
 def test_bad_units_name_file_table_key_and_value(tmp_path):
     msg = error_of(tmp_path, CHAMBER.replace('"10 mm"', '"10 s"'))
     assert msg.startswith("scene.toml: [chamber] r0 = '10 s':")

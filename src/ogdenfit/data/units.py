@@ -1,8 +1,10 @@
-"""Units: parse unit strings with pint and convert values to SI.
+"""Units: the one pint registry and the one table of quantity families, for every reader.
 
 pint is imported on first use (building its registry takes a few tenths of a second), so
 importing this module is cheap. Every conversion goes through pint; this module only knows
-which SI unit each *family* of quantities is stored in.
+which SI unit each *family* of quantities is stored in and how messages name it. The data
+loaders (column headers, arguments such as ``r0="12 mm"``), the scene reader and the command
+line all read units here.
 
 Families and their SI units:
 
@@ -16,6 +18,7 @@ time           s         s, ms, min, h
 volume_rate    m^3/s     m^3/s, L/min, mL/min, mL/s, uL/s, uL/min, cc/min
 mass           kg        kg, g, mg
 mass_rate      kg/s      kg/s, g/s, g/min, mg/s
+viscosity      Pa*s      Pa*s, mPa*s, cP
 density        kg/m^3    kg/m^3, g/cm^3, g/mL
 dimensionless  1         (empty), -, 1, %, dimensionless
 ============== ========= =====================================================
@@ -28,68 +31,105 @@ from __future__ import annotations
 import difflib
 import functools
 import re
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
 
 from ogdenfit.data.errors import DataError
 
 __all__ = [
     "EXAMPLE_UNIT",
     "FAMILIES",
-    "convert",
+    "UnitFamily",
+    "as_length",
     "family_of",
+    "family_of_si",
+    "in_si",
+    "kind_of",
+    "parse_quantity",
     "parse_unit",
     "quantity_to_si",
     "registry",
     "scale_to_si",
 ]
 
-#: family -> (SI unit as written in output headers, pint expression of that unit)
-FAMILIES: dict[str, tuple[str, str]] = {
-    "pressure": ("Pa", "pascal"),
-    "length": ("m", "meter"),
-    "volume": ("m^3", "meter ** 3"),
-    "time": ("s", "second"),
-    "volume_rate": ("m^3/s", "meter ** 3 / second"),
-    "mass": ("kg", "kilogram"),
-    "mass_rate": ("kg/s", "kilogram / second"),
-    "density": ("kg/m^3", "kilogram / meter ** 3"),
-    "dimensionless": ("1", "dimensionless"),
-}
 
-_DESCRIPTION = {
-    "pressure": "a pressure or stress (e.g. Pa, kPa, MPa, bar, mbar, psi, mmHg, cmH2O)",
-    "length": "a length (e.g. m, cm, mm)",
-    "volume": "a volume (e.g. m^3, L, mL, uL)",
-    "time": "a time (e.g. s, ms, min)",
-    "volume_rate": "a volume flow rate (e.g. m^3/s, mL/min, uL/s)",
-    "mass": "a mass (e.g. kg, g)",
-    "mass_rate": "a mass flow rate (e.g. kg/s, g/s)",
-    "density": "a density (e.g. kg/m^3, g/cm^3)",
-    "dimensionless": "dimensionless (e.g. '-', '1' or '%')",
+@dataclass(frozen=True)
+class UnitFamily:
+    """One family of quantities: its SI unit and how messages name it.
+
+    Attributes
+    ----------
+    si : str
+        The SI unit as written in headers and messages (``"m^3/s"``).
+    pint : str
+        The same unit as a pint expression (``"meter ** 3 / second"``).
+    noun : str
+        What a quantity of this family is called in messages (``"a volume flow rate"``).
+    examples : tuple of str
+        Units to suggest in messages, SI first.
+    example : str
+        The one unit shown where a message writes a header for you (``'radius [mm]'``).
+    """
+
+    si: str
+    pint: str
+    noun: str
+    examples: tuple[str, ...]
+    example: str
+
+    @property
+    def described(self) -> str:
+        """The noun with its examples: ``"a length (e.g. m, cm, mm, um)"``."""
+        return f"{self.noun} (e.g. {', '.join(self.examples)})"
+
+
+#: family name -> its SI unit and words (the one unit table of the package)
+FAMILIES: dict[str, UnitFamily] = {
+    "pressure": UnitFamily(
+        "Pa",
+        "pascal",
+        "a pressure",
+        ("Pa", "kPa", "MPa", "bar", "mbar", "psi", "mmHg", "cmH2O"),
+        "kPa",
+    ),
+    "length": UnitFamily("m", "meter", "a length", ("m", "cm", "mm", "um"), "mm"),
+    "volume": UnitFamily("m^3", "meter ** 3", "a volume", ("m^3", "L", "mL", "uL"), "mL"),
+    "time": UnitFamily("s", "second", "a time", ("s", "ms", "min", "h"), "s"),
+    "volume_rate": UnitFamily(
+        "m^3/s",
+        "meter ** 3 / second",
+        "a volume flow rate",
+        ("m^3/s", "mL/min", "uL/s"),
+        "mL/min",
+    ),
+    "mass": UnitFamily("kg", "kilogram", "a mass", ("kg", "g"), "g"),
+    "mass_rate": UnitFamily(
+        "kg/s", "kilogram / second", "a mass flow rate", ("kg/s", "g/s", "g/min"), "g/s"
+    ),
+    "viscosity": UnitFamily(
+        "Pa*s", "pascal * second", "a viscosity", ("Pa*s", "mPa*s", "cP"), "mPa*s"
+    ),
+    "density": UnitFamily(
+        "kg/m^3",
+        "kilogram / meter ** 3",
+        "a density",
+        ("kg/m^3", "g/cm^3", "g/mL"),
+        "g/cm^3",
+    ),
+    "dimensionless": UnitFamily("1", "dimensionless", "a plain number", ("-", "1", "%"), "-"),
 }
 
 #: a unit of each family to show in messages (``write it like 'radius [mm]'``)
-EXAMPLE_UNIT: dict[str, str] = {
-    "pressure": "kPa",
-    "length": "mm",
-    "volume": "mL",
-    "time": "s",
-    "volume_rate": "mL/min",
-    "mass": "g",
-    "mass_rate": "g/s",
-    "density": "g/cm^3",
-    "dimensionless": "-",
-}
+EXAMPLE_UNIT: dict[str, str] = {name: fam.example for name, fam in FAMILIES.items()}
 
 #: spellings offered as close matches when a unit is not recognised
 _COMMON = (
     "Pa kPa MPa GPa hPa bar mbar psi mmHg cmH2O inH2O torr atm N/mm^2 kgf/cm^2 "
     "m cm mm um in m^3 L mL uL cm^3 mm^3 cc s ms min h "
     "m^3/s L/min L/h mL/min mL/s mL/h uL/s uL/min cc/min kg/s g/s g/min mg/s mg/min "
-    "kg g mg kg/m^3 g/cm^3 g/mL % 1 -"
+    "kg g mg kg/m^3 g/cm^3 g/mL Pa*s mPa*s cP % 1 -"
 ).split()
 
 _DIMENSIONLESS_TOKENS = {"", "-", "1", "–", "dimensionless", "none", "unitless", "ratio"}
@@ -97,10 +137,15 @@ _DIMENSIONLESS_TOKENS = {"", "-", "1", "–", "dimensionless", "none", "unitless
 
 @functools.cache
 def registry() -> Any:
-    """The shared pint ``UnitRegistry`` (created on first call)."""
+    """The package's one pint ``UnitRegistry`` (created on first call)."""
     import pint
 
     return pint.UnitRegistry()
+
+
+def _ascii_micro(text: str) -> str:
+    """``µm``, ``μL`` (micro sign or Greek mu) as pint's ``um``, ``uL``."""
+    return text.replace("µ", "u").replace("μ", "u")
 
 
 def _close_units(text: str) -> list[str]:
@@ -139,7 +184,7 @@ def parse_unit(text: str) -> Any:
         pass
     else:  # "1000" is a scale, not a unit: refuse rather than silently scale the column
         raise DataError(f"unit {text!r} is a bare number; write a unit such as 'kPa' or '-'")
-    candidates = [stripped.replace("µ", "u").replace("μ", "u")]
+    candidates = [_ascii_micro(stripped)]
     # "m3", "mm3/s": a digit glued to a unit name is an exponent (not for H2O, Hg, ...)
     candidates.append(re.sub(r"(?<=[A-Za-z])(\d+)", r"**\1", candidates[0]))
     for cand in candidates:
@@ -160,14 +205,72 @@ def parse_unit(text: str) -> Any:
     )
 
 
+def parse_quantity(text: str) -> Any:
+    """Read a quantity string such as ``"12 mm"`` or ``"1.26 g/cm^3"`` with pint.
+
+    Parameters
+    ----------
+    text : str
+        A number and a unit (``µ``/``μ`` are read as ``u``); a plain number such as
+        ``"0.5"`` is a dimensionless quantity.
+
+    Returns
+    -------
+    pint.Quantity
+
+    Raises
+    ------
+    DataError
+        If pint cannot read the text.
+    """
+    try:
+        return registry().Quantity(_ascii_micro(text.strip()))
+    except Exception:  # pint raises several error types (undefined unit, syntax, ...)
+        raise DataError(f"{text!r} is not a quantity pint can read (e.g. '12 mm')") from None
+
+
 def family_of(unit: Any) -> str | None:
-    """The family (``"pressure"``, ``"length"``, ...) of a parsed unit, or None if none fits."""
+    """The family (``"pressure"``, ``"length"``, ...) of a parsed unit or quantity, or None."""
     ureg = registry()
     dim = unit.dimensionality
-    for fam, (_, target) in FAMILIES.items():
-        if ureg.Quantity(1.0, target).dimensionality == dim:
-            return fam
+    for name, fam in FAMILIES.items():
+        if ureg.Quantity(1.0, fam.pint).dimensionality == dim:
+            return name
     return None
+
+
+def family_of_si(unit: str) -> str:
+    """The family whose SI unit is written ``unit`` (``"Pa"`` -> ``"pressure"``).
+
+    ``""`` and ``"1"`` are dimensionless (a law parameter's ``ParamSpec.unit``, for example).
+
+    Raises
+    ------
+    KeyError
+        For a unit that is not the SI unit of a family.
+    """
+    if unit.strip() in ("", "1"):
+        return "dimensionless"
+    for name, fam in FAMILIES.items():
+        if fam.si == unit.strip():
+            return name
+    raise KeyError(f"{unit!r} is not the SI unit of a family ({', '.join(FAMILIES)})")
+
+
+def kind_of(quantity: Any) -> str:
+    """What a pint quantity or unit is, in words: ``"a pressure"``, or its dimensions."""
+    family = family_of(quantity)
+    if family is None:
+        return f"a quantity of dimensions {quantity.dimensionality}"
+    return FAMILIES[family].noun
+
+
+def in_si(quantity: Any, family: str) -> float | None:
+    """The magnitude of a pint ``quantity`` in the SI unit of ``family``; None when the
+    quantity is of another family (the caller names the mistake, see :func:`kind_of`)."""
+    if family_of(quantity) != family:
+        return None
+    return float(quantity.to(FAMILIES[family].pint).magnitude)
 
 
 def scale_to_si(unit_text: str, family: str, *, what: str = "") -> float:
@@ -193,28 +296,12 @@ def scale_to_si(unit_text: str, family: str, *, what: str = "") -> float:
         unit = parse_unit(unit_text)
     except DataError as exc:
         raise DataError(f"{exc}{where}") from None
-    target = FAMILIES[family][1]
-    fam = family_of(unit)
-    if fam != family:
-        got = _DESCRIPTION[fam] if fam else f"dimensions {unit.dimensionality}"
+    factor = in_si(unit, family)
+    if factor is None:
         raise DataError(
-            f"unit {unit_text!r}{where} is {got.split(' (')[0]}; expected {_DESCRIPTION[family]}"
+            f"unit {unit_text!r}{where} is {kind_of(unit)}; expected {FAMILIES[family].described}"
         )
-    return float(unit.to(target).magnitude)
-
-
-def convert(
-    values: ArrayLike, unit_text: str | None, family: str, *, what: str = ""
-) -> NDArray[np.float64]:
-    """Convert ``values`` given in ``unit_text`` to SI (the unit of ``family``).
-
-    A ``unit_text`` of None means the values are already SI (only allowed for the
-    dimensionless family; callers decide for others).
-    """
-    arr = np.asarray(values, dtype=float)
-    if unit_text is None:
-        return arr.copy()
-    return arr * scale_to_si(unit_text, family, what=what)
+    return factor
 
 
 def quantity_to_si(value: Any, family: str, name: str) -> float:
@@ -223,7 +310,7 @@ def quantity_to_si(value: Any, family: str, name: str) -> float:
     Parameters
     ----------
     value : float, str or pint.Quantity
-        E.g. ``0.012``, ``"12 mm"``, ``"1.26 g/cm^3"``.
+        E.g. ``0.012``, ``"0.012"``, ``"12 mm"``, ``"1.26 g/cm^3"``.
     family : str
         Expected family (``"length"``, ``"density"``, ...).
     name : str
@@ -236,36 +323,32 @@ def quantity_to_si(value: Any, family: str, name: str) -> float:
 
     Raises
     ------
-    ValueError
-        If the value cannot be read, has the wrong dimensions, or is not finite.
+    DataError
+        A ``ValueError``: if the value cannot be read, has the wrong dimensions, or is not
+        finite.
     """
-    si = FAMILIES[family][0]
+    fam = FAMILIES[family]
     if isinstance(value, str):
-        ureg = registry()
         try:
-            q = ureg.Quantity(value.strip())
-        except Exception:
-            raise DataError(
-                f"{name}={value!r} is not a quantity pint can read (e.g. '12 mm'); "
-                f"or pass a number in {si}"
-            ) from None
-        value = q
+            value = float(value)  # "0.012": a number, in SI
+        except ValueError:
+            try:
+                value = parse_quantity(value)
+            except DataError:
+                raise DataError(
+                    f"{name}={value!r} is not a quantity pint can read (e.g. '12 mm'); "
+                    f"or pass a number in {fam.si}"
+                ) from None
     if hasattr(value, "dimensionality") and hasattr(value, "magnitude"):
-        mag = value.magnitude
-        unit_text = str(value.units)
-        try:
-            factor = scale_to_si(unit_text, family, what=f"argument {name}")
-        except DataError:
-            raise DataError(
-                f"{name}={value!s} has the wrong dimensions; expected {_DESCRIPTION[family]}"
-            ) from None
-        out = float(mag) * factor
+        out = in_si(value, family)
+        if out is None:
+            raise DataError(f"{name}={value!s} has the wrong dimensions; expected {fam.described}")
     else:
         try:
             out = float(value)
         except (TypeError, ValueError):
             raise DataError(
-                f"{name} must be a number (in {si}) or a quantity string; got {value!r}"
+                f"{name} must be a number (in {fam.si}) or a quantity string; got {value!r}"
             ) from None
     if not np.isfinite(out):
         raise DataError(f"{name} must be finite; got {value!r}")
@@ -280,10 +363,7 @@ def as_length(value: Any, name: str) -> float | None:
     """
     if value is None:
         return None
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        out = quantity_to_si(value, "length", name)
-    if not out > 0 or not np.isfinite(out):
+    out = quantity_to_si(value, "length", name)
+    if not out > 0:
         raise ValueError(f"{name} must be a length > 0; got {value!r}")
     return out

@@ -4,35 +4,22 @@
 sub-tables, quantities such as ``"10 mm"`` converted to SI by pint) and rejects keys nobody
 asked for, with close matches; :class:`Where` says where a value sits (file, table path,
 key), so that every :class:`SceneError` names the file, the table, the key and the value.
-Nothing here knows which stages exist: assembling a scene from the stage registry is
-:mod:`ogdenfit.pipeline.scene`.
+Units and their families come from :mod:`ogdenfit.data.units` (the package's one pint
+registry and unit table). Nothing here knows which stages exist: assembling a scene from the
+stage registry is :mod:`ogdenfit.pipeline.scene_loader`.
 """
 
 from __future__ import annotations
 
 import difflib
-import functools
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-#: unit family -> (SI unit as written in messages, pint expression, examples)
-UNIT_FAMILIES: dict[str, tuple[str, str, str]] = {
-    "length": ("m", "meter", "m, cm, mm, um"),
-    "pressure": ("Pa", "pascal", "Pa, kPa, MPa, bar, psi"),
-    "time": ("s", "second", "s, min, h"),
-    "volume": ("m^3", "meter**3", "m^3, L, mL, uL"),
-    "volume_rate": ("m^3/s", "meter**3/second", "m^3/s, mL/min, uL/s"),
-    "mass_rate": ("kg/s", "kilogram/second", "kg/s, g/min"),
-    "viscosity": ("Pa*s", "pascal*second", "Pa*s, mPa*s, cP"),
-    "density": ("kg/m^3", "kilogram/meter**3", "kg/m^3, g/cm^3, g/mL"),
-    "dimensionless": ("1", "dimensionless", "a plain number"),
-}
-
-#: ParamSpec.unit -> unit family
-_SPEC_UNIT_FAMILY = {"Pa": "pressure", "1": "dimensionless", "": "dimensionless"}
+from ogdenfit.data.errors import DataError
+from ogdenfit.data.units import FAMILIES, in_si, kind_of, parse_quantity
 
 
 class SceneError(ValueError):
@@ -40,13 +27,6 @@ class SceneError(ValueError):
 
 
 _REQUIRED = object()
-
-
-@functools.cache
-def _ureg() -> Any:
-    import pint
-
-    return pint.UnitRegistry()
 
 
 # ---------------------------------------------------------------------------- locations
@@ -109,7 +89,7 @@ def to_si(value: Any, family: str, where: Where) -> float:
     value : float, int or str
         The scene value.
     family : str
-        One of :data:`UNIT_FAMILIES` (``"length"``, ``"pressure"``, ...).
+        One of :data:`ogdenfit.data.units.FAMILIES` (``"length"``, ``"pressure"``, ...).
     where : Where
         Location for error messages.
 
@@ -119,52 +99,31 @@ def to_si(value: Any, family: str, where: Where) -> float:
         For a value that is not a number, an unknown unit, a unit of the wrong kind or a
         non-finite result.
     """
-    si, target, examples = UNIT_FAMILIES[family]
+    fam = FAMILIES[family]
+    dimensionless = family == "dimensionless"
     if isinstance(value, bool) or not isinstance(value, int | float | str):
-        raise where.error(f"expected a number in {si} or a quantity string like '1 {si}'", value)
+        raise where.error(
+            f"expected a number in {fam.si} or a quantity string like '1 {fam.si}'", value
+        )
     if isinstance(value, str):
-        ureg = _ureg()
         try:
-            q = ureg.Quantity(value.strip().replace("µ", "u").replace("μ", "u"))
-        except Exception:  # pint raises several error types (undefined unit, syntax, ...)
+            q = parse_quantity(value)
+        except DataError:
+            units = "a plain number" if dimensionless else ", ".join(fam.examples)
             raise where.error(
-                f"not a quantity pint can read; write a number in {si} or e.g. '2.5 {si}' "
-                f"(units for this key: {examples})",
+                f"not a quantity pint can read; write a number in {fam.si} or e.g. "
+                f"'2.5 {fam.si}' (units for this key: {units})",
                 value,
             ) from None
-        if not hasattr(q, "units"):
-            number = float(q)
-        else:
-            try:
-                number = float(q.to(target).magnitude)
-            except Exception:
-                example = "" if family == "dimensionless" else f" (e.g. {examples})"
-                raise where.error(
-                    f"is {_kind_of(q)}, but {_article(family)} is expected{example}", value
-                ) from None
+        number = in_si(q, family)
+        if number is None:
+            example = "" if dimensionless else f" (e.g. {', '.join(fam.examples)})"
+            raise where.error(f"is {kind_of(q)}, but {fam.noun} is expected{example}", value)
     else:
         number = float(value)
     if not math.isfinite(number):
         raise where.error("must be finite", value)
     return number
-
-
-def _article(family: str) -> str:
-    words = {
-        "volume_rate": "a volume flow",
-        "mass_rate": "a mass flow",
-        "dimensionless": "a plain number",
-    }
-    return words.get(family, f"a {family}")
-
-
-def _kind_of(q: Any) -> str:
-    """What a pint quantity is, in words ("a pressure", or its dimensions)."""
-    ureg = _ureg()
-    for family, (_, target, _) in UNIT_FAMILIES.items():
-        if q.dimensionality == ureg.Quantity(1.0, target).dimensionality:
-            return _article(family)
-    return f"a quantity of dimensions {q.dimensionality}"
 
 
 # ---------------------------------------------------------------------------- table reader
@@ -446,7 +405,7 @@ class TableReader:
         where: Where,
     ) -> float:
         number = to_si(value, unit, where)
-        si = UNIT_FAMILIES[unit][0]
+        si = FAMILIES[unit].si
         suffix = "" if unit == "dimensionless" else f" {si}"
         if positive and number <= 0:
             raise where.error(f"must be > 0{' (in ' + si + ')' if suffix else ''}", value)
@@ -460,8 +419,3 @@ class TableReader:
 def _bound(limit: float) -> str:
     """A range limit as written in messages: integers in full, floats short."""
     return str(limit) if isinstance(limit, int) else f"{limit:g}"
-
-
-def spec_unit_family(unit: str) -> str:
-    """The unit family of a law parameter's ``ParamSpec.unit`` ("Pa" -> "pressure")."""
-    return _SPEC_UNIT_FAMILY.get(unit, "dimensionless")

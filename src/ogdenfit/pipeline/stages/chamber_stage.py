@@ -26,8 +26,9 @@ from dataclasses import dataclass
 from typing import Any
 
 from ogdenfit.core.formatting import fmt, fmt_pm
+from ogdenfit.data.units import family_of_si
 from ogdenfit.pipeline.scene import SceneInfo
-from ogdenfit.pipeline.scene_reader import SceneError, TableReader, spec_unit_family
+from ogdenfit.pipeline.scene_reader import SceneError, TableReader
 from ogdenfit.pipeline.stage import Stage, StageContext
 from ogdenfit.report.sections import Section, Table
 
@@ -81,7 +82,7 @@ def law_from_table(reader: TableReader, name: str, params: TableReader | None) -
             raise pw.error(str(exc)) from None
     values = []
     for spec in template.param_specs:
-        values.append(params.number(spec.name, default=None, unit=spec_unit_family(spec.unit)))
+        values.append(params.number(spec.name, default=None, unit=family_of_si(spec.unit)))
     given = [
         spec.name for spec, v in zip(template.param_specs, values, strict=True) if v is not None
     ]

@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from ogdenfit.core.formatting import fmt
+from ogdenfit.data.units import FAMILIES as UNIT_FAMILIES
 from ogdenfit.pipeline.scene import SceneInfo
 from ogdenfit.pipeline.scene_reader import SceneError, TableReader, to_si
 from ogdenfit.pipeline.stage import Stage, StageContext, recorded_warnings
@@ -113,10 +114,11 @@ def _rate(reader: TableReader, key: str) -> tuple[float, str]:
             try:
                 return to_si(value, "mass_rate", where), "mass"
             except SceneError:
-                raise where.error(
-                    "expected a volume flow (m^3/s, mL/min, uL/s) or a mass flow (kg/s, g/min)",
-                    value,
-                ) from None
+                flows = (
+                    UNIT_FAMILIES["volume_rate"].described,
+                    UNIT_FAMILIES["mass_rate"].described,
+                )
+                raise where.error(f"expected {flows[0]} or {flows[1]}", value) from None
     return to_si(value, "volume_rate", where), "volume"
 
 
