@@ -259,7 +259,7 @@ def test_value_with_uncertainty_formatting(value, err, text):
 def test_recorded_warnings_become_notes_even_when_the_block_raises():
     import warnings
 
-    from ogdenfit.pipeline.stage import recorded_warnings
+    from ogdenfit.core.warn import recorded_warnings
 
     with recorded_warnings() as caught:
         warnings.warn("first", UserWarning, stacklevel=1)

@@ -11,7 +11,6 @@ This module is light: it imports neither matplotlib nor any science beyond numpy
 from __future__ import annotations
 
 import contextlib
-import warnings
 import zlib
 from abc import ABC, abstractmethod
 from collections.abc import Iterable, Iterator, Mapping
@@ -21,13 +20,14 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
+from ogdenfit.pipeline.scene_reader import SceneError
 from ogdenfit.report.sections import Figure, Section
 
 if TYPE_CHECKING:
     from ogdenfit.pipeline.scene import Scene, SceneInfo
     from ogdenfit.pipeline.scene_reader import TableReader
 
-__all__ = ["Stage", "StageContext", "StageError", "recorded_warnings"]
+__all__ = ["Stage", "StageContext", "StageError", "scene_errors"]
 
 
 class StageError(RuntimeError):
@@ -164,19 +164,19 @@ class Stage(ABC):
 
 
 @contextlib.contextmanager
-def recorded_warnings() -> Iterator[list[str]]:
-    """Collect the messages of every warning raised inside the block, for a section's notes.
+def scene_errors(prefix: str) -> Iterator[None]:
+    """Re-raise a ``ValueError`` of the block as a :class:`SceneError` ``"{prefix}: ..."``.
 
-    The list is filled when the block ends (also when it raises)::
+    For the science a stage calls with the scene's values: a bad value found there is named
+    by the table it came from (``[simulate] protocol: ...``). A :class:`SceneError` raised
+    in the block already names its table and passes unchanged::
 
-        with recorded_warnings() as caught:
-            result = fit(...)
-        notes = list(caught)
+        with scene_errors("[sample]"):
+            post = sample(res, **options)
     """
-    messages: list[str] = []
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        try:
-            yield messages
-        finally:
-            messages.extend(str(w.message) for w in caught)
+    try:
+        yield
+    except SceneError:
+        raise
+    except ValueError as exc:
+        raise SceneError(f"{prefix}: {exc}") from None

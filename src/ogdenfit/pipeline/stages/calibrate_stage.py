@@ -28,9 +28,10 @@ from typing import Any
 import numpy as np
 
 from ogdenfit.core.formatting import fmt, fmt_pm
+from ogdenfit.core.warn import recorded_warnings
 from ogdenfit.pipeline.scene import SceneInfo
 from ogdenfit.pipeline.scene_reader import SceneError, TableReader, close_matches
-from ogdenfit.pipeline.stage import Stage, StageContext, recorded_warnings
+from ogdenfit.pipeline.stage import Stage, StageContext, scene_errors
 from ogdenfit.report.sections import Section, Table
 
 __all__ = ["STAGE", "CalibrateConfig", "CalibrateValue"]
@@ -206,18 +207,15 @@ class CalibrateStage(Stage):
         elif "fixed" in options:
             options["fixed"] = list(options["fixed"])
         seed = ctx.seed_for("fit")
-        with recorded_warnings() as caught:
-            try:
-                table, results = compare_laws(
-                    data,
-                    list(cfg.laws),
-                    criterion=cfg.criterion,
-                    return_results=True,
-                    seed=seed,
-                    **options,
-                )
-            except ValueError as exc:
-                raise SceneError(f"[calibrate]: {exc}") from None
+        with recorded_warnings() as caught, scene_errors("[calibrate]"):
+            table, results = compare_laws(
+                data,
+                list(cfg.laws),
+                criterion=cfg.criterion,
+                return_results=True,
+                seed=seed,
+                **options,
+            )
         failures = {}
         if "error" in table:
             failures = {row.law: row.error for row in table.itertuples() if row.error}

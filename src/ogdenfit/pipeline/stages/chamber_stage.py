@@ -28,8 +28,8 @@ from typing import Any
 from ogdenfit.core.formatting import fmt, fmt_pm
 from ogdenfit.data.units import family_of_si
 from ogdenfit.pipeline.scene import SceneInfo
-from ogdenfit.pipeline.scene_reader import SceneError, TableReader
-from ogdenfit.pipeline.stage import Stage, StageContext
+from ogdenfit.pipeline.scene_reader import TableReader
+from ogdenfit.pipeline.stage import Stage, StageContext, scene_errors
 from ogdenfit.report.sections import Section, Table
 
 __all__ = ["STAGE", "ChamberConfig", "ChamberValue", "law_from_table"]
@@ -168,11 +168,8 @@ class ChamberStage(Stage):
         from ogdenfit.report.figures import new_figure
 
         cfg: ChamberConfig = ctx.config
-        try:
+        with scene_errors("[chamber]"):
             chamber, source = self.build(ctx)
-        except ValueError as exc:
-            msg = str(exc)
-            raise SceneError(msg if msg.startswith("[") else f"[chamber]: {msg}") from None
         law = chamber.law
         lp = chamber.limit_points()
         notes = [f"the law fails material stability: {v}" for v in law.stability_violations()]

@@ -24,9 +24,10 @@ from pathlib import Path
 from typing import Any
 
 from ogdenfit.core.formatting import fmt
+from ogdenfit.core.warn import recorded_warnings
 from ogdenfit.pipeline.scene import SceneInfo
 from ogdenfit.pipeline.scene_reader import TableReader, Where, close_matches
-from ogdenfit.pipeline.stage import Stage, StageContext, recorded_warnings
+from ogdenfit.pipeline.stage import Stage, StageContext
 from ogdenfit.report.sections import Section, Table
 
 __all__ = ["STAGE", "DataConfig", "DataValue"]

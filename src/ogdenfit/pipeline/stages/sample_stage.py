@@ -27,9 +27,10 @@ from dataclasses import dataclass
 from typing import Any
 
 from ogdenfit.core.formatting import fmt, fmt_pm
+from ogdenfit.core.warn import recorded_warnings
 from ogdenfit.pipeline.scene import SceneInfo
 from ogdenfit.pipeline.scene_reader import SceneError, TableReader
-from ogdenfit.pipeline.stage import Stage, StageContext, recorded_warnings
+from ogdenfit.pipeline.stage import Stage, StageContext, scene_errors
 from ogdenfit.report.sections import Section, Table
 
 __all__ = ["STAGE", "SampleConfig", "SampleValue"]
@@ -140,11 +141,8 @@ class SampleStage(Stage):
                     f"{', '.join(res.names)})"
                 )
         seed = ctx.seed_for("sample")
-        with recorded_warnings() as caught:
-            try:
-                post = sample(res, seed=seed, progress=ctx.progress, **options)
-            except ValueError as exc:
-                raise SceneError(f"[sample]: {exc}") from None
+        with recorded_warnings() as caught, scene_errors("[sample]"):
+            post = sample(res, seed=seed, progress=ctx.progress, **options)
         notes = list(caught)
         notes += [w for w in post.warnings if w not in notes]
         return self._section(ctx, post, law, seed, notes)

@@ -33,10 +33,11 @@ from typing import Any
 import numpy as np
 
 from ogdenfit.core.formatting import fmt
+from ogdenfit.core.warn import recorded_warnings
 from ogdenfit.data.units import FAMILIES as UNIT_FAMILIES
 from ogdenfit.pipeline.scene import SceneInfo
 from ogdenfit.pipeline.scene_reader import SceneError, TableReader, to_si
-from ogdenfit.pipeline.stage import Stage, StageContext, recorded_warnings
+from ogdenfit.pipeline.stage import Stage, StageContext, scene_errors
 from ogdenfit.report.sections import Section, Table
 
 __all__ = ["STAGE", "SimulateConfig", "SimulateValue", "SegmentSpec"]
@@ -290,10 +291,8 @@ class SimulateStage(Stage):
         from ogdenfit.simulation.driver import simulate
 
         cfg: SimulateConfig = ctx.config
-        try:
+        with scene_errors("[simulate]"):
             chain, protocol = self.build(ctx)
-        except ValueError as exc:
-            raise SceneError(f"[simulate]: {exc}") from None
         if all(lp is None or lp.lam_b is None for lp in chain.limit_points):
             note = [
                 "the chambers have no bistable window (p(λ) has no maximum followed by a "
@@ -306,11 +305,9 @@ class SimulateStage(Stage):
             kwargs["rtol"] = cfg.rtol
         if cfg.initial_stretch is not None:
             kwargs["initial_stretch"] = cfg.initial_stretch
-        with recorded_warnings() as caught:
-            try:
-                traj = simulate(chain, protocol, **kwargs)
-            except ValueError as exc:  # e.g. an until_volume target on the wrong side
-                raise SceneError(f"[simulate] protocol: {exc}") from None
+        # e.g. an until_volume target on the wrong side
+        with recorded_warnings() as caught, scene_errors("[simulate] protocol"):
+            traj = simulate(chain, protocol, **kwargs)
         note += caught
         for w in traj.warnings:
             if w not in note:
