@@ -115,9 +115,9 @@ class Ogden(HyperelasticLaw):
     def _path_terms(self, lam: Array, exps: Array, mode: str) -> OgdenTerms:
         nz = exps[exps != 0.0]
         vals, counts = np.unique(nz, return_counts=True)
-        return OgdenTerms(
-            lam, exps, mode, np.log(lam), tuple(vals.tolist()), tuple(counts.astype(float))
-        )
+        e, c = tuple(vals.tolist()), tuple(counts.astype(float).tolist())
+        ce = tuple(ci * ei for ci, ei in zip(c, e, strict=True))
+        return OgdenTerms(lam, exps, mode, np.log(lam), e, c, ce)
 
     def batch_path_derivatives(
         self, terms: PathTerms, theta: ArrayLike, orders: Sequence[int] = (1,)
@@ -126,39 +126,34 @@ class Ogden(HyperelasticLaw):
         lam**(alpha_k e_j)`` (n >= 1; ``ff`` the falling factorial, ``c_j`` how many
         principal stretches have the exponent ``e_j``), one exponential per term and stretch.
         """
-        sums = self.batch_path_combinations(terms, theta, [{int(n): 1.0} for n in orders])
-        return [s if n == 0 else s / terms.lam**n for s, n in zip(sums, orders, strict=True)]
+        mu, alpha, powers = _powers(terms, theta)
+        if len(orders) == 1 and orders[0] == 1:  # the residual's dw/dlam: weights c_j e_j
+            acc: Any = None
+            for ce, pw in zip(terms.ce, powers, strict=True):
+                part = pw if ce == 1.0 else ce * pw
+                acc = part if acc is None else acc + part
+            return [np.matmul(mu[:, None, :], acc)[:, 0] / terms.lam]
+        out = []
+        for n in orders:
+            s = _combine(terms, mu, alpha, powers, {int(n): 1.0})
+            out.append(s if n == 0 else s / terms.lam**n)
+        return out
 
     def batch_path_combinations(
         self, terms: PathTerms, theta: ArrayLike, weights: Sequence[Mapping[int, float]]
     ) -> list[Array]:
-        """``sum_n W[n] lam**n d^n w/dlam^n`` with the orders combined per exponent: each
-        ``lam**(alpha_k e_j)`` is summed once, with the weighted coefficients of all orders."""
+        """``sum_n W[n] lam**n d^n w/dlam^n = sum_k mu_k sum_j G_kj lam**(alpha_k e_j)``:
+        the orders are combined into one weight ``G_kj`` per power before it is summed
+        (:func:`_power_weight`), so each weight map costs one sum over the terms."""
         mu, alpha, powers = _powers(terms, theta)
-        ratio = mu / alpha
-        out = []
-        for w in weights:
-            total: Any = 0.0
-            for e, c, pw in zip(terms.e, terms.counts, powers, strict=True):
-                coef: Any = 0.0
-                for n, weight in w.items():
-                    if n == 0:  # w = sum_k mu_k/alpha_k (sum_j c_j lam**(alpha_k e_j) - 3)
-                        coef = coef + (weight * c) * ratio
-                    else:
-                        ff = falling_factorial(alpha * e - 1.0, int(n) - 1)
-                        coef = coef + (weight * c * e) * mu * ff
-                total = total + np.matmul(coef[:, None, :], pw)[:, 0]
-            if 0 in w:  # the zero exponents' lam**0 = 1 cancel their share of the 3
-                total = total - w[0] * sum(terms.counts) * np.sum(ratio, axis=1, keepdims=True)
-            out.append(total)
-        return out
+        return [_combine(terms, mu, alpha, powers, w) for w in weights]
 
     def batch_path_gradient(self, terms: PathTerms, theta: ArrayLike) -> Array:
         """``d(dw/dlam)/dmu_k = sum_j c_j e_j lam**(alpha_k e_j - 1)`` and
         ``d(dw/dlam)/dalpha_k = mu_k log(lam) sum_j c_j e_j**2 lam**(alpha_k e_j - 1)``."""
         mu, _, powers = _powers(terms, theta)
-        d_mu = 0.0
-        d_alpha = 0.0
+        d_mu: Any = 0.0
+        d_alpha: Any = 0.0
         for e, c, pw in zip(terms.e, terms.counts, powers, strict=True):
             d_mu = d_mu + (c * e) * pw
             d_alpha = d_alpha + (c * e * e) * pw
@@ -179,11 +174,57 @@ class OgdenTerms(PathTerms):
         Distinct non-zero principal-stretch exponents of the path.
     counts : tuple of float
         How many principal stretches have each of them.
+    ce : tuple of float
+        ``counts * e``: the weights of ``dw/dlam``.
     """
 
     loglam: Array
     e: tuple[float, ...]
     counts: tuple[float, ...]
+    ce: tuple[float, ...]
+
+
+def _combine(
+    terms: OgdenTerms, mu: Array, alpha: Array, powers: list[Array], w: Mapping[int, float]
+) -> Array:
+    """``sum_n W[n] lam**n d^n w/dlam^n`` from the powers of :func:`_powers`."""
+    acc: Any = None
+    for e, c, pw in zip(terms.e, terms.counts, powers, strict=True):
+        g = _power_weight(w, c, e, alpha)
+        part = pw if g is None else g * pw
+        acc = part if acc is None else acc + part
+    total = np.matmul(mu[:, None, :], acc)[:, 0]
+    if 0 in w:  # the zero exponents' lam**0 = 1 cancel their share of the 3
+        total = total - w[0] * sum(terms.counts) * np.sum(mu / alpha, axis=1, keepdims=True)
+    return total
+
+
+def _power_weight(w: Mapping[int, float], c: float, e: float, alpha: Array) -> Any:
+    """``G_kj / mu_k``: the weight of ``mu_k lam**(alpha_k e)`` in ``sum_n W[n] lam**n
+    d^n w/dlam^n`` for an exponent ``e`` held by ``c`` principal stretches.
+
+    From ``w = sum_k mu_k/alpha_k (sum_j c_j lam**(alpha_k e_j) - 3)``: order 0 gives
+    ``c / alpha_k``, order n >= 1 ``c e ff(alpha_k e - 1, n - 1)`` (``ff`` the falling
+    factorial). A float when only first derivatives enter (then the weight does not depend
+    on the term; None for a weight of exactly 1), else an array of shape (m, K, 1).
+    """
+    if len(w) == 1 and 1 in w:
+        g = w[1] * c * e
+        return None if g == 1.0 else g
+    scalar = 0.0
+    arr: Any = None
+    for n, weight in w.items():
+        if n == 1:
+            scalar += weight * c * e
+            continue
+        if n == 0:
+            part = (weight * c) / alpha
+        else:
+            part = (weight * c * e) * falling_factorial(alpha * e - 1.0, int(n) - 1)
+        arr = part if arr is None else arr + part
+    if arr is None:
+        return scalar
+    return (arr + scalar)[:, :, None]
 
 
 def _powers(terms: PathTerms, theta: ArrayLike) -> tuple[Array, Array, list[Array]]:
@@ -191,30 +232,31 @@ def _powers(terms: PathTerms, theta: ArrayLike) -> tuple[Array, Array, list[Arra
 
     One exponential per term and stretch, ``P = lam**alpha_k``; the other exponents of a
     path are powers of it that need no second exponential (a reciprocal, its square or
-    square root for e = -1, -2, -1/2). Computed in place: large temporaries are costly.
+    square root for e = -1, -2, -1/2).
     """
     t = np.atleast_2d(np.asarray(theta, dtype=float))
     k = t.shape[1] // 2
     mu, alpha = t[:, :k], t[:, k:]
     loglam = terms.loglam[..., None, :]  # the term axis before the stretch axis
-    pw = np.multiply(alpha[:, :, None], loglam)
+    pw = alpha[:, :, None] * loglam
     np.exp(pw, out=pw)
-    return mu, alpha, [_power_of(pw, e, alpha, loglam) for e in terms.e]
-
-
-def _power_of(pw: Array, e: float, alpha: Array, loglam: Array) -> Array:
-    if e == 1.0:
-        return pw
-    if e == -1.0:
-        return np.divide(1.0, pw)
-    if e == -2.0:
-        out = np.multiply(pw, pw)
-        return np.divide(1.0, out, out=out)
-    if e == -0.5:
-        out = np.sqrt(pw)
-        return np.divide(1.0, out, out=out)
-    out = np.multiply(alpha[:, :, None] * e, loglam)
-    return np.exp(out, out=out)
+    powers = []
+    for e in terms.e:
+        if e == 1.0:
+            out = pw
+        elif e == -1.0:
+            out = 1.0 / pw
+        elif e == -2.0:
+            out = pw * pw
+            np.divide(1.0, out, out=out)
+        elif e == -0.5:
+            out = np.sqrt(pw)
+            np.divide(1.0, out, out=out)
+        else:
+            out = (alpha[:, :, None] * e) * loglam
+            np.exp(out, out=out)
+        powers.append(out)
+    return mu, alpha, powers
 
 
 def _as_terms(values: Sequence[float] | ArrayLike, name: str) -> tuple[float, ...]:
