@@ -142,9 +142,9 @@ class Ogden(HyperelasticLaw):
     def batch_path_combinations(
         self, terms: PathTerms, theta: ArrayLike, weights: Sequence[Mapping[int, float]]
     ) -> list[Array]:
-        """``sum_n W[n] lam**n d^n w/dlam^n = sum_k mu_k sum_j G_kj lam**(alpha_k e_j)``:
+        """``sum_n W[n] lam**n d^n w/dlam^n = sum_j sum_k mu_k G_kj lam**(alpha_k e_j)``:
         the orders are combined into one weight ``G_kj`` per power before it is summed
-        (:func:`_power_weight`), so each weight map costs one sum over the terms."""
+        (:func:`_power_weight`), so each weight map costs one sum per exponent."""
         mu, alpha, powers = _powers(terms, theta)
         return [_combine(terms, mu, alpha, powers, w) for w in weights]
 
@@ -187,13 +187,14 @@ class OgdenTerms(PathTerms):
 def _combine(
     terms: OgdenTerms, mu: Array, alpha: Array, powers: list[Array], w: Mapping[int, float]
 ) -> Array:
-    """``sum_n W[n] lam**n d^n w/dlam^n`` from the powers of :func:`_powers`."""
-    acc: Any = None
+    """``sum_n W[n] lam**n d^n w/dlam^n`` from the powers of :func:`_powers`: one product of
+    the (m, K) weights ``mu_k G_kj`` with each power block, no temporary of the powers' size."""
+    total: Any = None
     for e, c, pw in zip(terms.e, terms.counts, powers, strict=True):
         g = _power_weight(w, c, e, alpha)
-        part = pw if g is None else g * pw
-        acc = part if acc is None else acc + part
-    total = np.matmul(mu[:, None, :], acc)[:, 0]
+        coef = mu if g is None else g * mu
+        s = np.matmul(coef[:, None, :], pw)[:, 0]
+        total = s if total is None else total + s
     if 0 in w:  # the zero exponents' lam**0 = 1 cancel their share of the 3
         total = total - w[0] * sum(terms.counts) * np.sum(mu / alpha, axis=1, keepdims=True)
     return total
@@ -206,7 +207,7 @@ def _power_weight(w: Mapping[int, float], c: float, e: float, alpha: Array) -> A
     From ``w = sum_k mu_k/alpha_k (sum_j c_j lam**(alpha_k e_j) - 3)``: order 0 gives
     ``c / alpha_k``, order n >= 1 ``c e ff(alpha_k e - 1, n - 1)`` (``ff`` the falling
     factorial). A float when only first derivatives enter (then the weight does not depend
-    on the term; None for a weight of exactly 1), else an array of shape (m, K, 1).
+    on the term; None for a weight of exactly 1), else an array of shape (m, K).
     """
     if len(w) == 1 and 1 in w:
         g = w[1] * c * e
@@ -224,7 +225,7 @@ def _power_weight(w: Mapping[int, float], c: float, e: float, alpha: Array) -> A
         arr = part if arr is None else arr + part
     if arr is None:
         return scalar
-    return (arr + scalar)[:, :, None]
+    return arr + scalar
 
 
 def _powers(terms: PathTerms, theta: ArrayLike) -> tuple[Array, Array, list[Array]]:
