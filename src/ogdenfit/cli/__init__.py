@@ -1,8 +1,10 @@
 """Command line: ``ogdenfit run [SCENE]``, ``ogdenfit fit``, ``ogdenfit simulate``, ...
 
-Each subcommand lives in its own module under :mod:`ogdenfit.cli` with two functions,
-``add_parser(subparsers)`` and ``run(args) -> int``; :data:`COMMANDS` lists them. A module is
-imported only when its command runs (plus its ``add_parser`` to build the help).
+Each subcommand lives in its own module ``ogdenfit/cli/<name>_command.py`` with two
+functions, ``add_parser(subparsers)`` and ``run(args) -> int``; :data:`COMMANDS` lists them.
+Options and checks that several commands share (how ``DATA`` is read, ``-v``/``-q``,
+quantities, ``NAME=VALUE`` lists, never writing over an input) are in
+:mod:`ogdenfit.cli.options`. The science is imported only when a command runs.
 """
 
 from __future__ import annotations

@@ -8,11 +8,9 @@ converged fit, 1 when the fit did not converge (the report says so) and 2 for ba
 from __future__ import annotations
 
 import argparse
-import os
-import sys
-import warnings
 from pathlib import Path
-from typing import Any
+
+from ogdenfit.cli.options import add_data_options, load_data, name_values, refuse_input
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -61,76 +59,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def _fixed(items: list[str]) -> dict[str, float]:
     out = {}
-    for item in items:
-        name, sep, value = item.partition("=")
-        if not sep:
-            raise ValueError(f"--fix needs NAME=VALUE; got {item!r}")
+    for name, value in name_values(items, "--fix", "alpha_1=1.3").items():
         try:
-            out[name.strip()] = float(value)
+            out[name] = float(value)
         except ValueError:
-            raise ValueError(f"--fix {item!r}: {value!r} is not a number") from None
+            raise ValueError(f"--fix {name}={value}: {value!r} is not a number") from None
     return out
-
-
-def add_data_options(p: argparse.ArgumentParser) -> None:
-    """The options that say how ``DATA`` is read (``ogdenfit fit`` and ``ogdenfit sample``)."""
-    p.add_argument(
-        "--r0",
-        help="stress-free radius of every chamber: metres or a quantity such as '12 mm' "
-        "(needed to turn a radius/diameter/volume column into a stretch)",
-    )
-    p.add_argument(
-        "--d0", help="stress-free wall thickness of every chamber: metres or e.g. '0.3 mm'"
-    )
-    p.add_argument("--kind", help="test kind when the file has no kind column")
-    p.add_argument(
-        "--drop-invalid",
-        action="store_true",
-        help="drop rows with empty/NaN/infinite cells or non-positive stretch (with a warning "
-        "naming them) instead of stopping",
-    )
-    p.add_argument(
-        "--duplicates",
-        default="drop",
-        choices=("drop", "keep", "raise"),
-        help="rows identical to an earlier one: drop with a warning (default), keep, or stop",
-    )
-
-
-def load_data(args: argparse.Namespace, command: str) -> tuple[Any, float | None, float | None]:
-    """``DATA`` of a command (a file or a bundled dataset name), with ``--r0``/``--d0`` (m).
-
-    Uses ``args.data``, ``args.kind``, ``args.r0``, ``args.d0``, ``args.drop_invalid`` and
-    ``args.duplicates``. The loader's advice is given in the command's own options
-    (``--drop-invalid``, ``--duplicates keep``) and its warnings are printed as
-    ``ogdenfit COMMAND: warning: ...`` on stderr.
-    """
-    from ogdenfit.data import DataError, DataWarning
-    from ogdenfit.data.datasets import load_calibration_or_dataset
-    from ogdenfit.data.units import as_length
-
-    r0 = as_length(args.r0, "--r0")
-    d0 = as_length(args.d0, "--d0")
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", DataWarning)
-        try:
-            data = load_calibration_or_dataset(
-                args.data,
-                kind=args.kind,
-                r0=r0,
-                d0=d0,
-                drop_invalid=args.drop_invalid,
-                duplicates=args.duplicates,
-            )
-        except DataError as exc:  # the loader's advice, in the command's options
-            raise DataError(str(exc).replace("drop_invalid=True", "--drop-invalid")) from None
-    for w in caught:
-        if not issubclass(w.category, DataWarning):  # not the loader's: passed on as it was
-            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
-            continue
-        text = str(w.message).replace("pass duplicates='keep'", "pass --duplicates keep")
-        print(f"ogdenfit {command}: warning: {text}", file=sys.stderr)
-    return data, r0, d0
 
 
 def run(args: argparse.Namespace) -> int:
@@ -138,12 +72,7 @@ def run(args: argparse.Namespace) -> int:
     from ogdenfit.fitting.least_squares import fit
 
     data, r0, d0 = load_data(args, "fit")
-    if (
-        args.out
-        and os.path.exists(args.data)
-        and Path(args.out).resolve() == Path(args.data).resolve()
-    ):
-        raise ValueError(f"--out {args.out!r} is the data file; refusing to overwrite the input")
+    refuse_input(args.out, [args.data])
     res = fit(
         args.law,
         data,

@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from ogdenfit.cli.run_command import add_logging_flags
+from ogdenfit.cli.options import add_logging_flags, configure_logging
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -123,9 +123,7 @@ def to_toml(tables: dict[str, Any]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Build the scene of the flags and run it (or print it)."""
-    from ogdenfit.cli.run_command import _configure_logging
-
-    _configure_logging(args)
+    configure_logging(args)
     tables = scene_dict(args)
     if len(tables) == 1:
         print(

@@ -15,6 +15,8 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from ogdenfit.cli.options import add_logging_flags, configure_logging
+
 if TYPE_CHECKING:
     from ogdenfit.pipeline.scene import Scene
 
@@ -54,33 +56,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def add_logging_flags(p: argparse.ArgumentParser) -> None:
-    """``-v``/``-q`` on a subcommand too (``ogdenfit run -q``), without clobbering the
-    top-level flags (``ogdenfit -q run``)."""
-    p.add_argument(
-        "-v",
-        "--verbose",
-        action="count",
-        default=argparse.SUPPRESS,
-        help="more logging (-vv for debug)",
-    )
-    p.add_argument(
-        "-q",
-        "--quiet",
-        action="store_true",
-        default=argparse.SUPPRESS,
-        help="only errors; no progress bars",
-    )
-
-
-def _configure_logging(args: argparse.Namespace) -> None:
-    quiet = getattr(args, "quiet", False)
-    verbose = getattr(args, "verbose", 0) or 0
-    level = logging.ERROR if quiet else logging.WARNING - 10 * min(verbose, 2)
-    logging.getLogger().setLevel(level)
-    logging.getLogger("ogdenfit").setLevel(level)
-
-
 def _list() -> int:
     from ogdenfit.pipeline.scene_loader import (
         DEFAULT_SCENE,
@@ -110,7 +85,7 @@ def _list() -> int:
 
 def run(args: argparse.Namespace) -> int:
     """Run the scene named on the command line; returns the exit status."""
-    _configure_logging(args)
+    configure_logging(args)
     quiet = getattr(args, "quiet", False)
     if args.list:
         return _list()

@@ -14,10 +14,10 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import os
 import sys
-import warnings
 from pathlib import Path
+
+from ogdenfit.cli.options import add_data_options, load_data, name_values, refuse_input
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -64,22 +64,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="branches the model was fitted to (default: as the model file records; give it "
         "for files written before ogdenfit recorded it)",
     )
-    from ogdenfit.cli.fit_command import add_data_options
-
     add_data_options(p)  # --r0, --d0, --kind, --drop-invalid, --duplicates: as for the fit
     p.add_argument("--corner", help="write a corner plot (PNG/PDF/SVG) here")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
-
-
-def _priors(items: list[str]) -> dict[str, str]:
-    out = {}
-    for item in items:
-        name, sep, text = item.partition("=")
-        if not sep or not name.strip() or not text.strip():
-            raise ValueError(f"--prior needs NAME=PRIOR, e.g. 'mu=normal(5e5, 1e5)'; got {item!r}")
-        out[name.strip()] = text.strip()
-    return out
 
 
 def _noise(text: str) -> object:
@@ -91,38 +79,29 @@ def _noise(text: str) -> object:
         raise ValueError(f"--noise must be auto, fit, fixed or a number; got {text!r}") from None
 
 
-def _check_out(path: str | None, inputs: list[str]) -> None:
-    if not path:
-        return
-    out = Path(path).resolve()
-    for p in inputs:
-        if os.path.exists(p) and Path(p).resolve() == out:
-            raise ValueError(f"output {path!r} is an input file; refusing to overwrite it")
-
-
 def run(args: argparse.Namespace) -> int:
     """Sample, print the report, optionally save; 0 converged, 1 not converged, 2 bad input."""
-    from ogdenfit.cli.fit_command import load_data
+    from ogdenfit.core.warn import recorded_warnings
     from ogdenfit.model import load_model
     from ogdenfit.sampling.sampler import ConvergenceWarning, sample
 
-    _check_out(args.out, [args.model, args.data])
-    _check_out(args.corner, [args.model, args.data])
+    refuse_input(args.out, [args.model, args.data])
+    refuse_input(args.corner, [args.model, args.data], "--corner")
+    priors = name_values(args.prior, "--prior", "mu=normal(5e5, 1e5)", "NAME=PRIOR")
     if args.out and Path(args.out).suffix.lower() not in (".npz", ".json"):
         raise ValueError(f"--out must end in .npz or .json; got {args.out!r}")
     model = load_model(args.model)
     data, _, _ = load_data(args, "sample")
     if args.branches is not None:  # else the branches the model records
         model = dataclasses.replace(model, settings={**model.settings, "branches": args.branches})
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", ConvergenceWarning)
+    with recorded_warnings(ConvergenceWarning):  # the report says whether it converged
         try:
             post = sample(
                 model,
                 data,
                 noise=_noise(args.noise),
                 noise_groups=args.noise_groups,
-                priors=_priors(args.prior) or None,
+                priors=priors or None,
                 n_walkers=args.walkers,
                 max_steps=args.max_steps,
                 min_steps=min(args.min_steps, args.max_steps),
@@ -136,9 +115,6 @@ def run(args: argparse.Namespace) -> int:
         except ImportError as exc:
             print(f"ogdenfit sample: error: {exc}", file=sys.stderr)
             return 2
-    for w in caught:
-        if not issubclass(w.category, ConvergenceWarning):
-            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     print(post.report())
     if args.out:
         path = post.save(args.out)

@@ -23,9 +23,10 @@ from __future__ import annotations
 
 import argparse
 import sys
-import warnings
 from pathlib import Path
 from typing import Any
+
+from ogdenfit.cli.options import positive_quantity, refuse_input
 
 PROG = "ogdenfit simulate"
 
@@ -82,23 +83,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 # ---------------------------------------------------------------------------- parsing
-def _quantity(text: str, family: str, option: str) -> float:
-    """A number in SI units or a quantity string such as ``"12 mm"``."""
-    try:
-        return float(text)
-    except ValueError:
-        from ogdenfit.data.units import quantity_to_si
-
-        return quantity_to_si(text, family, option)
-
-
-def _positive(text: str, family: str, option: str) -> float:
-    value = _quantity(text, family, option)
-    if not value > 0:
-        raise ValueError(f"{option} must be > 0; got {text!r}")
-    return value
-
-
 def _numbers(text: str | None, n: int, option: str) -> list[float] | None:
     """One number or ``n`` comma-separated numbers."""
     if text is None:
@@ -133,8 +117,8 @@ def _chambers(args: argparse.Namespace) -> tuple[list[Any], str]:
 
     import ogdenfit as of
 
-    r0 = None if args.r0 is None else _positive(args.r0, "length", "--r0")
-    d0 = None if args.d0 is None else _positive(args.d0, "length", "--d0")
+    r0 = None if args.r0 is None else positive_quantity(args.r0, "length", "--r0")
+    d0 = None if args.d0 is None else positive_quantity(args.d0, "length", "--d0")
     if args.model:
         from ogdenfit.model import load_model
 
@@ -188,7 +172,7 @@ def _protocol(args: argparse.Namespace, chain: Any) -> tuple[Any, str, Path | No
             )
         text = f"inflow of {args.recording} ({len(rec)} samples, linear between them)"
         return of.Protocol.from_recording(rec), text, Path(args.recording)
-    rate = _positive(args.rate or "1e-9", "volume_rate", "--rate")
+    rate = positive_quantity(args.rate or "1e-9", "volume_rate", "--rate")
     proto = of.Protocol.inflate_hold_deflate(chain, rate=rate, hold=args.hold)
     text = (
         f"paper's family: inflate at {rate:g} m^3/s past the last snap, hold {args.hold:g} s, "
@@ -198,14 +182,10 @@ def _protocol(args: argparse.Namespace, chain: Any) -> tuple[Any, str, Path | No
 
 
 # ---------------------------------------------------------------------------- output
-def _write_frame(traj: Any, path: Path, inputs: list[Path]) -> Path:
+def _write_frame(traj: Any, path: Path) -> Path:
     """The trajectory frame as CSV with SI units in the headers, written atomically."""
     from ogdenfit.core.atomic import write_text_atomic
 
-    target = path.resolve()
-    for src in inputs:
-        if src.exists() and src.resolve() == target:
-            raise ValueError(f"--out {str(path)!r} is an input file; refusing to overwrite it")
     frame = traj.frame
     units = {"time": "s", "inflow": "m^3/s", "volume": "m^3", "pressure": "Pa", "flow": "m^3/s"}
     header = []
@@ -225,6 +205,7 @@ def _write_frame(traj: Any, path: Path, inputs: list[Path]) -> Path:
 def run(args: argparse.Namespace) -> int:
     """Build the chain and the protocol, simulate, print; 0 ok, 1 failed or implausible."""
     import ogdenfit as of
+    from ogdenfit.core.warn import recorded_warnings
     from ogdenfit.integrate.rodas4 import IntegrationError
     from ogdenfit.simulation.driver import METHODS, simulate
 
@@ -232,14 +213,14 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--method must be one of {', '.join(METHODS)}; got {args.method!r}")
     chambers, chamber_text = _chambers(args)
     tube = of.Tube(
-        _positive(args.tube_length, "length", "--tube-length"),
-        _positive(args.tube_radius, "length", "--tube-radius"),
+        positive_quantity(args.tube_length, "length", "--tube-length"),
+        positive_quantity(args.tube_radius, "length", "--tube-radius"),
     )
     fluid = of.Fluid(viscosity=args.viscosity, density=args.density)
     chain = of.Chain(chambers, tubes=tube if len(chambers) > 1 else None, fluid=fluid)
     proto, proto_text, rec_path = _protocol(args, chain)
     lam0 = _numbers(args.initial_stretch, chain.n, "--initial-stretch")
-    inputs = [Path(p) for p in (args.model, rec_path) if p]
+    refuse_input(args.out, [args.model, rec_path])  # before any work
 
     print(f"chain: {chamber_text}")
     if chain.n > 1:
@@ -249,8 +230,7 @@ def run(args: argparse.Namespace) -> int:
             f"{fluid.density:g} kg/m^3"
         )
     print(f"protocol: {proto_text}")
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", RuntimeWarning)
+    with recorded_warnings(RuntimeWarning) as caught:
         try:
             traj = simulate(
                 chain,
@@ -284,9 +264,9 @@ def run(args: argparse.Namespace) -> int:
         f"solver: {traj.solver.method}, {traj.solver.n_steps} steps, "
         f"{traj.solver.wall_time * 1e3:.3g} ms; simulated to t = {traj.t_end:.6g} s"
     )
-    for w in caught:
-        print(f"{PROG}: warning: {w.message}", file=sys.stderr)
+    for text in caught:
+        print(f"{PROG}: warning: {text}", file=sys.stderr)
     if args.out:
-        path = _write_frame(traj, Path(args.out), inputs)
+        path = _write_frame(traj, Path(args.out))
         print(f"trajectory ({len(traj.frame)} rows) written to {path}")
     return 0 if traj.plausible else 1
