@@ -53,7 +53,7 @@ def run_scene(
     Parameters
     ----------
     scene : Scene
-        A validated scene (:func:`ogdenfit.pipeline.scene.load_scene`).
+        A validated scene (:func:`ogdenfit.pipeline.scene_loader.load_scene`).
     progress : bool
         Show progress bars (tqdm) for the stages and inside long stages.
     on_stage : callable, optional

@@ -46,7 +46,7 @@ def new_figure(
 def embed(
     fig: Any, *, key: str, caption: str, alt: str, fmt: str = "png", dpi: int = 110
 ) -> Figure:
-    """Encode ``fig`` as a report :class:`~ogdenfit.pipeline.stage.Figure`.
+    """Encode ``fig`` as a report :class:`~ogdenfit.report.sections.Figure`.
 
     Parameters
     ----------

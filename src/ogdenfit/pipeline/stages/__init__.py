@@ -1,9 +1,15 @@
 """Scene stages: one module per stage, registered in :data:`STAGE_NAMES`.
 
-Adding a stage is a local change: write ``ogdenfit/pipeline/stages/<name>_stage.py`` defining a
-:class:`~ogdenfit.pipeline.stage.Stage` subclass instance called ``STAGE``, add the template
-partial ``ogdenfit/report/templates/sections/<name>.html.j2``, and list ``<name>`` below (the
-list order is the run order, so a stage comes after the stages it needs).
+Adding a stage is a local change in three places:
+
+1. ``src/ogdenfit/pipeline/stages/<name>_stage.py``: a :class:`~ogdenfit.pipeline.stage.Stage`
+   subclass (its ``configure`` reads the scene table ``[<name>]`` through a
+   :class:`~ogdenfit.pipeline.scene_reader.TableReader`, its ``run`` returns a
+   :class:`~ogdenfit.report.sections.Section`) and an instance of it called ``STAGE``;
+2. ``src/ogdenfit/report/templates/sections/<name>.html.j2``: the template partial that
+   renders the section;
+3. ``<name>`` in :data:`STAGE_NAMES` below (the list order is the run order, so a stage comes
+   after the stages it needs).
 
 Stage modules are light to import (their heavy imports live inside ``run``), so reading the
 registry to validate a scene costs nothing.
