@@ -283,7 +283,7 @@ def test_validating_every_stage_imports_no_heavy_module():
         "from ogdenfit.pipeline.scene_loader import load_scene\n"
         "[s.get_stage(n) for n in s.STAGE_NAMES]\n"
         "heavy = ['matplotlib', 'jinja2', 'emcee', 'lmfit', 'ogdenfit.simulation.chain', "
-        "'ogdenfit.simulation.driver', 'ogdenfit.sampling.sampler', 'tqdm']\n"
+        "'ogdenfit.simulation.driver', 'ogdenfit.sampling.sampler', 'tqdm', 'pandas', 'pint']\n"
         "print(json.dumps([m for m in heavy if m in sys.modules]))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

@@ -5,8 +5,9 @@ sub-tables, quantities such as ``"10 mm"`` converted to SI by pint) and rejects 
 asked for, with close matches; :class:`Where` says where a value sits (file, table path,
 key), so that every :class:`SceneError` names the file, the table, the key and the value.
 Units and their families come from :mod:`ogdenfit.data.units` (the package's one pint
-registry and unit table). Nothing here knows which stages exist: assembling a scene from the
-stage registry is :mod:`ogdenfit.pipeline.scene_loader`.
+registry and unit table), imported when the first quantity is read, so that reading a scene
+imports neither pandas nor pint before it must. Nothing here knows which stages exist:
+assembling a scene from the stage registry is :mod:`ogdenfit.pipeline.scene_loader`.
 """
 
 from __future__ import annotations
@@ -17,9 +18,6 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
-
-from ogdenfit.data.errors import DataError
-from ogdenfit.data.units import FAMILIES, in_si, kind_of, parse_quantity
 
 
 class SceneError(ValueError):
@@ -99,6 +97,9 @@ def to_si(value: Any, family: str, where: Where) -> float:
         For a value that is not a number, an unknown unit, a unit of the wrong kind or a
         non-finite result.
     """
+    from ogdenfit.data.errors import DataError
+    from ogdenfit.data.units import FAMILIES, in_si, kind_of, parse_quantity
+
     fam = FAMILIES[family]
     dimensionless = family == "dimensionless"
     if isinstance(value, bool) or not isinstance(value, int | float | str):
@@ -404,6 +405,8 @@ class TableReader:
         positive: bool,
         where: Where,
     ) -> float:
+        from ogdenfit.data.units import FAMILIES
+
         number = to_si(value, unit, where)
         si = FAMILIES[unit].si
         suffix = "" if unit == "dimensionless" else f" {si}"

@@ -26,7 +26,6 @@ from dataclasses import dataclass
 from typing import Any
 
 from ogdenfit.core.formatting import fmt, fmt_pm
-from ogdenfit.data.units import family_of_si
 from ogdenfit.pipeline.scene import SceneInfo
 from ogdenfit.pipeline.scene_reader import TableReader
 from ogdenfit.pipeline.stage import Stage, StageContext, scene_errors
@@ -63,6 +62,7 @@ class ChamberValue:
 def law_from_table(reader: TableReader, name: str, params: TableReader | None) -> Any:
     """A law from a registry name and optional parameter table (raising ``SceneError``)."""
     from ogdenfit import Ogden, laws
+    from ogdenfit.data.units import family_of_si
 
     where = reader.where.at("law")
     try:

@@ -34,7 +34,6 @@ import numpy as np
 
 from ogdenfit.core.formatting import fmt
 from ogdenfit.core.warn import recorded_warnings
-from ogdenfit.data.units import FAMILIES as UNIT_FAMILIES
 from ogdenfit.pipeline.scene import SceneInfo
 from ogdenfit.pipeline.scene_reader import SceneError, TableReader, to_si
 from ogdenfit.pipeline.stage import Stage, StageContext, scene_errors
@@ -115,10 +114,9 @@ def _rate(reader: TableReader, key: str) -> tuple[float, str]:
             try:
                 return to_si(value, "mass_rate", where), "mass"
             except SceneError:
-                flows = (
-                    UNIT_FAMILIES["volume_rate"].described,
-                    UNIT_FAMILIES["mass_rate"].described,
-                )
+                from ogdenfit.data.units import FAMILIES
+
+                flows = (FAMILIES["volume_rate"].described, FAMILIES["mass_rate"].described)
                 raise where.error(f"expected {flows[0]} or {flows[1]}", value) from None
     return to_si(value, "volume_rate", where), "volume"
 
@@ -561,7 +559,7 @@ def _family(table: TableReader) -> FamilySpec:
 
 
 def _describe(seg: Any) -> str:
-    """One line for a :class:`ogdenfit.simulation.chain.Segment`."""
+    """One line for a :class:`ogdenfit.simulation.protocol.Segment`."""
     unit, scale = ("mL/min", 6e7) if seg.basis == "volume" else ("g/min", 6e4)
     if seg.kind == "until_volume":
         return (
