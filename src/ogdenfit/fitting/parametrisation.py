@@ -188,10 +188,10 @@ class LawTransform:
         if f == "ogden":
             k = t.shape[-1] // 2
             mu, alpha = t[:, :k], t[:, k:]
-            ok &= np.all(mu * alpha > 0, axis=-1)
-            ok &= np.all(np.abs(alpha) >= ALPHA_MIN, axis=-1)
-            ok &= np.all(np.abs(alpha) <= self.upper[k], axis=-1)
-            ok &= np.all(np.abs(mu) <= math.exp(self.upper[0]), axis=-1)
+            a = np.abs(alpha)
+            each = (mu * alpha > 0) & (a >= ALPHA_MIN) & (a <= self.upper[k])
+            each &= np.abs(mu) <= math.exp(self.upper[0])
+            ok &= np.all(each, axis=-1)
         elif f in ("neo-hookean", "gent"):
             with np.errstate(divide="ignore", invalid="ignore"):
                 ok &= np.all(t > 0, axis=-1) & np.all(np.log(t) <= np.array(self.upper), axis=-1)
