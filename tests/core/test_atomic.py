@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import stat
+from pathlib import Path
 
 import pytest
 
@@ -30,3 +31,14 @@ def test_failed_atomic_write_keeps_the_old_file_and_leaves_no_temporary(tmp_path
         atomic.write_bytes_atomic(target, b"new")
     assert target.read_text() == "old"
     assert [p.name for p in tmp_path.iterdir()] == ["model.json"]
+
+
+def test_overwritten_input_compares_resolved_paths(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "sub").mkdir()
+    data = tmp_path / "data.csv"
+    data.write_text("x\n")
+    assert atomic.overwritten_input("data.csv", [None, tmp_path / "other.csv", data]) == data
+    assert atomic.overwritten_input("sub/../data.csv", ["./data.csv"]) == Path("./data.csv")
+    assert atomic.overwritten_input("out.csv", [data, None]) is None
+    assert atomic.overwritten_input("data.csv", []) is None

@@ -17,8 +17,9 @@ import logging
 import os
 import sys
 from collections.abc import Iterable
-from pathlib import Path
 from typing import Any
+
+from ogdenfit.core.atomic import overwritten_input
 
 __all__ = [
     "add_data_options",
@@ -187,11 +188,7 @@ def refuse_input(
     ``None`` (no output, or an input not given) is skipped; paths are compared resolved, so
     ``./m.json`` and ``m.json`` are one file.
     """
-    if not path:
-        return
-    target = Path(path).expanduser().resolve()
-    for p in inputs:
-        if p and os.path.exists(p) and Path(p).resolve() == target:
-            raise ValueError(
-                f"{option} {str(path)!r} is an input file; refusing to overwrite the input"
-            )
+    if path and overwritten_input(path, [p for p in inputs if p and os.path.exists(p)]):
+        raise ValueError(
+            f"{option} {str(path)!r} is an input file; refusing to overwrite the input"
+        )

@@ -1,16 +1,39 @@
-"""Atomic file writes: a reader never sees half a file, a failed write leaves the old one.
+"""Safe file writes: a reader never sees half a file, a failed write leaves the old one, and
+an output never replaces an input.
 
 :func:`write_text_atomic` and :func:`write_bytes_atomic` write through a temporary file in the
 target's directory, ``fsync`` it and ``os.replace`` it over the target; the file gets the
-usual mode (``0666 & ~umask``).
+usual mode (``0666 & ~umask``). :func:`overwritten_input` says which input an output path
+would replace (the callers refuse it in their own words).
 """
 
 from __future__ import annotations
 
 import os
 import tempfile
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
+
+
+def overwritten_input(
+    path: str | os.PathLike[str], inputs: Iterable[str | os.PathLike[str] | None]
+) -> Path | None:
+    """The first of ``inputs`` that is the file ``path`` names, or None.
+
+    Paths are compared resolved (``./m.json`` and ``m.json`` are one file; ``~`` is
+    expanded); ``None`` entries and inputs that cannot be resolved are skipped.
+    """
+    target = Path(path).expanduser().resolve()
+    for p in inputs:
+        if p is None:
+            continue
+        try:
+            if Path(p).expanduser().resolve() == target:
+                return Path(p)
+        except OSError:  # e.g. a symlink loop: not the target
+            continue
+    return None
 
 
 def current_umask() -> int:

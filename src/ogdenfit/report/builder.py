@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from ogdenfit._version import __version__
-from ogdenfit.core.atomic import write_text_atomic
+from ogdenfit.core.atomic import overwritten_input, write_text_atomic
 from ogdenfit.report.sections import Section
 
 __all__ = [
@@ -170,9 +170,8 @@ def check_output(path: str | Path, protect: Iterable[Path] = ()) -> Path:
         directory, or lies below a file.
     """
     resolved = Path(path).expanduser().resolve()
-    for p in protect:
-        if Path(p).resolve() == resolved:
-            raise OutputError(f"--out {path}: refusing to overwrite an input of the scene")
+    if overwritten_input(resolved, protect) is not None:
+        raise OutputError(f"--out {path}: refusing to overwrite an input of the scene")
     if resolved.is_dir():
         raise OutputError(f"--out {path}: is a directory; give a file name such as report.html")
     blocking = next((p for p in resolved.parents if p.exists() and not p.is_dir()), None)
