@@ -223,43 +223,65 @@ def _brackets(
     """
     top = float(np.max(upper))
     grid = np.geomspace(1.0, top, grid_points)
-    short = upper < top  # rows that stop before the grid's end: their own end point added
+    # last grid point of each row (the others stop before the grid's end: their own end point
+    # ``upper`` is added after it)
+    last = np.minimum(np.searchsorted(grid, upper, side="right") - 1, grid_points - 1)
+    short = grid[last] < upper
     chunk = max(1, _CHUNK_VALUES // grid_points)
+    cols = np.arange(grid_points)
     parts: list[tuple[Array, ...]] = []
     for start in range(0, ev.m, chunk):
         stop = min(start + chunk, ev.m)
+        rows = np.arange(start, stop)
         slope = ev.grid_slope(grid, slice(start, stop))
-        irregular = short[start:stop] | np.any(~np.isfinite(slope) | (slope == 0.0), axis=1)
+        inside = cols[None, :] <= last[rows, None]
+        bad = (~np.isfinite(slope) | (slope == 0.0)) & inside
+        end = np.full(rows.size, np.nan)
+        cut = np.flatnonzero(short[rows])
+        if cut.size:
+            end[cut] = ev.paired(upper[rows[cut]], rows[cut], (1,))[0]
+        irregular = np.any(bad, axis=1) | (short[rows] & ~(np.isfinite(end) & (end != 0.0)))
         regular = np.flatnonzero(~irregular)
-        if regular.size:  # every grid value finite and non-zero: neighbours bracket
-            sub = slope[regular] if regular.size < slope.shape[0] else slope
+        if regular.size:  # every value finite and non-zero: neighbours bracket
+            sub = slope[regular] if regular.size < rows.size else slope
             neg = np.signbit(sub)
-            r, c = np.nonzero(neg[:, 1:] != neg[:, :-1])
-            parts.append((start + regular[r], grid[c], grid[c + 1], sub[r, c], sub[r, c + 1]))
+            change = (neg[:, 1:] != neg[:, :-1]) & inside[regular, 1:]
+            r, c = np.nonzero(change)
+            parts.append((rows[regular[r]], grid[c], grid[c + 1], sub[r, c], sub[r, c + 1]))
+            tail = np.flatnonzero(short[rows[regular]])  # the last grid point to the end point
+            if tail.size:
+                rr = regular[tail]
+                at = last[rows[rr]]
+                s_last, s_end = slope[rr, at], end[rr]
+                flip = np.signbit(s_last) != np.signbit(s_end)
+                rr, at = rr[flip], at[flip]
+                parts.append((rows[rr], grid[at], upper[rows[rr]], s_last[flip], s_end[flip]))
         odd = np.flatnonzero(irregular)
         if odd.size:
-            parts.append(_irregular_brackets(ev, grid, upper, start + odd, slope[odd]))
-    rows = np.concatenate([p[0] for p in parts]).astype(np.intp)
+            parts.append(_irregular_brackets(grid, upper, last, rows[odd], slope[odd], end[odd]))
+    rows_all = np.concatenate([p[0] for p in parts]).astype(np.intp)
     lo, hi, f_lo, f_hi = (np.concatenate([p[k] for p in parts]) for k in range(1, 5))
-    order = np.lexsort((lo, rows))
-    return rows[order], lo[order], hi[order], f_lo[order], f_hi[order]
+    order = np.lexsort((lo, rows_all))
+    return rows_all[order], lo[order], hi[order], f_lo[order], f_hi[order]
 
 
 def _irregular_brackets(
-    ev: _Batch | _LawLike, grid: Array, upper: Array, rows: NDArray[np.intp], slope: Array
+    grid: Array,
+    upper: Array,
+    last: NDArray[np.intp],
+    rows: NDArray[np.intp],
+    slope: Array,
+    end: Array,
 ) -> tuple[Array, ...]:
-    """Brackets of rows with zero or non-finite grid values or their own end point.
+    """Brackets of rows with zero or non-finite values (or a zero or non-finite end value).
 
-    Grid points beyond a row's upper end are left out and the end point is appended; pairs
-    of neighbouring valid (finite, non-zero) values with opposite signs bracket a root, so a
-    root exactly on a grid point is bracketed by the points either side of it.
+    Pairs of neighbouring valid (finite, non-zero) values with opposite signs bracket a
+    root, so a root exactly on a grid point is bracketed by the points either side of it.
     """
     n = grid.size
     ext = np.full((rows.size, n + 1), np.nan)
-    ext[:, :n] = np.where(grid[None, :] > upper[rows, None], np.nan, slope)
-    short = upper[rows] < grid[-1]
-    if short.any():
-        ext[short, n] = ev.paired(upper[rows[short]], rows[short], (1,))[0]
+    ext[:, :n] = np.where(np.arange(n)[None, :] <= last[rows, None], slope, np.nan)
+    ext[:, n] = end
     valid = np.isfinite(ext) & (ext != 0.0)
     r, c = np.nonzero(valid)
     v = ext[r, c]

@@ -2,18 +2,20 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.optimize import brentq
 
 from ogdenfit.core.arguments import finite_scalar, positive_scalar
 from ogdenfit.laws.base import Array, ParamSpec, PathTerms
 from ogdenfit.laws.invariant import InvariantLaw, as_invariant_terms
 from ogdenfit.laws.kinematics import mode_exponents, power_sum_derivative
+
+#: Newton on the lock-up stretch: relative step at which it stops, and its iteration cap
+_LOCK_RTOL = 4.0 * np.finfo(float).eps
+_LOCK_MAX_ITER = 100
 
 
 @dataclass(frozen=True, repr=False)
@@ -76,13 +78,29 @@ class Gent(InvariantLaw):
         return out
 
     def max_stretch(self, mode: str = "equibiaxial") -> float:
-        exps = mode_exponents(mode)
+        return float(self.batch_max_stretch(self.to_vector()[None, :], mode)[0])
 
-        def excess(lam: float) -> float:
-            return float(power_sum_derivative(np.array([lam]), 2.0 * exps, 0)[0]) - 3.0 - self.jm
+    def batch_max_stretch(self, theta: ArrayLike, mode: str = "equibiaxial") -> Array:
+        """Lock-up stretch ``I1(lam) - 3 = jm`` of every row, to about machine precision.
 
-        upper = math.sqrt(self.jm + 3.0) + 1.0  # I1 >= lam**2 on every tension path
-        return float(brentq(excess, 1.0, upper, xtol=1e-15, rtol=4 * np.finfo(float).eps))
+        ``I1 - 3`` is increasing and convex in ``lam > 1`` on every tension path, so Newton's
+        iteration from above (``sqrt(jm + 3) + 1``: ``I1 >= lam**2``) falls monotonically onto
+        the root; it stops at a relative step of 4 eps.
+        """
+        t = np.atleast_2d(np.asarray(theta, dtype=float))
+        powers = 2.0 * mode_exponents(mode)
+        jm = t[:, 1]
+        lam = np.sqrt(jm + 3.0) + 1.0
+        active = np.flatnonzero(np.isfinite(lam))
+        for _ in range(_LOCK_MAX_ITER):
+            if active.size == 0:
+                break
+            x = lam[active]
+            f = power_sum_derivative(x, powers, 0) - 3.0 - jm[active]
+            step = f / power_sum_derivative(x, powers, 1)
+            lam[active] = x - step
+            active = active[~(np.abs(step) <= _LOCK_RTOL * x)]
+        return lam
 
     def _check_domain(self, terms: PathTerms) -> None:
         x = as_invariant_terms(terms).x
