@@ -1,10 +1,14 @@
 """Hyperelastic laws: small frozen objects with vectorised, analytic methods.
 
 Names: ``Ogden`` (any number of terms), ``MooneyRivlin``, ``NeoHookean``, ``Gent``,
-``Yeoh``; the registry :func:`get` / :func:`names` / :func:`from_dict`.
+``Yeoh``; the registry :func:`get` / :func:`names` / :func:`from_dict`. Every law evaluates
+many parameter sets at once (``law.path_terms`` and the ``law.batch_*`` methods,
+:mod:`ogdenfit.laws.batched`); :func:`tension_extrema` is the limit-point search of one law
+or of a batch of parameter rows.
 """
 
-from ogdenfit.laws.base import MODES, HyperelasticLaw, ParamSpec, as_law
+from ogdenfit.laws.base import MODES, HyperelasticLaw, ParamSpec, PathTerms, PowerTerms, as_law
+from ogdenfit.laws.extrema import TensionExtrema, tension_extrema
 from ogdenfit.laws.gent import Gent
 from ogdenfit.laws.mooney_rivlin import MooneyRivlin
 from ogdenfit.laws.neo_hookean import NeoHookean
@@ -20,9 +24,13 @@ __all__ = [
     "NeoHookean",
     "Ogden",
     "ParamSpec",
+    "PathTerms",
+    "PowerTerms",
+    "TensionExtrema",
     "Yeoh",
     "as_law",
     "from_dict",
     "get",
     "names",
+    "tension_extrema",
 ]
