@@ -324,6 +324,7 @@ class SimulateStage(Stage):
         n = chain.n
         t = frame["time"].to_numpy()
         t_unit = "h" if traj.t_end > 3 * 3600 else ("min" if traj.t_end > 180 else "s")
+        per_unit = {"s": 1.0, "min": 60.0, "h": 3600.0}[t_unit]  # seconds
         trans = traj.transitions()
         events = trans["time"].to_numpy() if len(trans) else None
         labels = [f"chamber {i + 1}" for i in range(n)]
@@ -422,7 +423,7 @@ class SimulateStage(Stage):
             )
         rows = [
             (
-                fmt(r.time / {"s": 1, "min": 60, "h": 3600}[t_unit], 5, style="report"),
+                fmt(r.time / per_unit, 5, style="report"),
                 r[1],
                 r[2],
                 str(r.chamber),
@@ -440,13 +441,12 @@ class SimulateStage(Stage):
                 note="states are written with chamber 1 rightmost",
             )
         ]
-        div = {"s": 1, "min": 60, "h": 3600}[t_unit]
         proto_rows = []
         for i, seg in enumerate(protocol.segments):
             pieces = [pc for pc in traj.pieces if pc.segment == i]
-            start = fmt(pieces[0].t0 / div, 5, style="report") if pieces else "–"
-            end = fmt(min(pieces[-1].t1, traj.t_end) / div, 5, style="report") if pieces else "–"
-            proto_rows.append((str(i + 1), _describe(seg), start, end))
+            span = (pieces[0].t0, min(pieces[-1].t1, traj.t_end)) if pieces else (None, None)
+            cells = [fmt(None if x is None else x / per_unit, 5, style="report") for x in span]
+            proto_rows.append((str(i + 1), _describe(seg), *cells))
         caption = "Pump protocol" + (
             f" ({cfg.protocol.family})" if isinstance(cfg.protocol, FamilySpec) else ""
         )
