@@ -5,17 +5,19 @@ its limit points are the extrema of the law's tension ``T``. :func:`tension_extr
 every extremum of ``T`` on ``1 <= lam <= lam_max`` for one law (a chamber) or for a matrix of
 parameter rows (a batch of posterior draws) in one pass:
 
-1. ``dT/dlam`` is evaluated for all rows on one logarithmic grid (batched over the rows by
-   the law, :meth:`~ogdenfit.laws.base.HyperelasticLaw.batch_tension`), only to bracket its
+1. The sign of ``dT/dlam`` is evaluated for all rows on one logarithmic grid (as
+   ``lam**4 dT/dlam``, batched over the rows by the law,
+   :meth:`~ogdenfit.laws.base.HyperelasticLaw.batch_path_combinations`), only to bracket its
    sign changes. Brackets join neighbouring grid points where the slope is non-zero, so that
    a root lying exactly on a grid point is bracketed too, and a touching zero (no change of
    sign) is not. A row whose law locks up (Gent) is searched up to just below its lock-up
    stretch: the grid points beyond it are left out and the row's end point is added.
-2. Every root of every row is then refined at once by a safeguarded Newton iteration
-   (``T''`` analytic; a step that would leave the bracket or does not shrink fast enough is
-   replaced by bisection, Numerical Recipes' ``rtsafe``), vectorised over all brackets, to a
-   relative step of ``4 eps``: about machine precision, as Brent's method with
-   ``rtol = 4 eps``.
+2. Every root of every row is then refined at once by a safeguarded Newton iteration on
+   the law's ``dT/dlam`` (:meth:`~ogdenfit.laws.base.HyperelasticLaw.batch_tension`, each
+   row at its own stretch, ``T''`` analytic): a step that would leave the bracket or does not
+   shrink fast enough is replaced by bisection (Numerical Recipes' ``rtsafe``), vectorised
+   over all brackets, to a relative step of ``4 eps``: about machine precision, as Brent's
+   method with ``rtol = 4 eps``.
 
 A law-like object that is not a :class:`~ogdenfit.laws.base.HyperelasticLaw` (only
 ``tension(lam, order)`` and ``max_stretch(mode)``, e.g. a test's closed form) is searched as
