@@ -8,7 +8,9 @@ import pytest
 from scipy.linalg import expm
 
 import ogdenfit as of
-from ogdenfit.integrate.rodas4 import IntegrationError, OutOfDomain, StepLog, dense_eval, rodas4
+from ogdenfit.integrate.dense_output import dense_eval
+from ogdenfit.integrate.ivp import StepLog, rodas4_solve
+from ogdenfit.integrate.rodas4 import IntegrationError, OutOfDomain
 from testkit.paper import GLYCEROL, PAPER_LAW
 from testkit.paper import TUBE as PAPER_TUBE
 
@@ -44,7 +46,7 @@ class Ramp:
 def fixed_steps(problem, y0, t1, n):
     log = StepLog(t=[0.0], y=[np.array(y0, float)])
     big = np.full(len(y0), 1e30)
-    rodas4(
+    rodas4_solve(
         problem,
         0.0,
         t1,
@@ -96,7 +98,7 @@ def test_adaptive_error_follows_the_tolerance():
     errs = []
     for rtol in (1e-4, 1e-7):
         log = StepLog(t=[0.0], y=[y0])
-        res = rodas4(Linear(), 0.0, 3.0, y0, rtol=rtol, atol=np.full(3, rtol * 1e-3), log=log)
+        res = rodas4_solve(Linear(), 0.0, 3.0, y0, rtol=rtol, atol=np.full(3, rtol * 1e-3), log=log)
         errs.append(np.max(np.abs(res.y_end - exact)))
     assert errs[0] < 1e-3 and errs[1] < 1e-6 and errs[1] < errs[0] / 30
 
@@ -119,7 +121,7 @@ class Wall:
 def test_domain_guard_rejects_and_then_reports_failure():
     log = StepLog(t=[0.0], y=[np.array([1.0])])
     with pytest.raises(IntegrationError) as info:
-        rodas4(Wall(), 0.0, 2.0, np.array([1.0]), rtol=1e-6, atol=np.array([1e-9]), log=log)
+        rodas4_solve(Wall(), 0.0, 2.0, np.array([1.0]), rtol=1e-6, atol=np.array([1e-9]), log=log)
     err = info.value
     assert err.t < 0.8 + 1e-9 and err.y[0] > 0.2  # never an accepted state past the wall
     assert all(y[0] > 0.2 for y in log.y)
@@ -168,14 +170,14 @@ def test_environment_variable_turns_the_compiled_kernel_off(monkeypatch):
 
 def test_compiled_kernel_failure_raises_with_time_state_and_message(monkeypatch):
     pytest.importorskip("numba")
-    from ogdenfit.integrate import rodas4_compiled as _ode_jit
+    from ogdenfit.simulation import chain_kernel
 
-    real = _ode_jit.run_piece
+    real = chain_kernel.run_compiled_piece
 
     def tiny_budget(*args, **kwargs):  # the 8th argument is the step budget
         return real(*args[:7], 20, *args[8:], **kwargs)
 
-    monkeypatch.setattr(_ode_jit, "run_piece", tiny_budget)
+    monkeypatch.setattr(chain_kernel, "run_compiled_piece", tiny_budget)
     chain = paper_chain(2)
     with pytest.raises(IntegrationError, match=r"rodas4 failed at t = .* s .*stretches") as info:
         of.simulate(chain, of.Protocol.inflate_hold_deflate(chain, rate=1e-9), jit=True)
@@ -228,57 +230,70 @@ def _mixed_chain():
 
 def test_compiled_power_sum_is_the_power_sum_to_round_off():
     # the kernel evaluates lam**e as exp(e log lam) and an Ogden pair's second power as
-    # 1 / (w**2 lam**9); against numpy's lam**e term by term, relative to sum |terms|
+    # 1 / (w**2 lam**9); against numpy's lam**e term by term, relative to sum |terms|,
+    # compiled and as plain Python (the same source)
     pytest.importorskip("numba")
-    from ogdenfit.integrate import rodas4_compiled as _ode_jit
+    from numba import njit
+
+    from ogdenfit.simulation import power_sum_kernel as psk
     from ogdenfit.simulation.driver import _ode_for
 
+    compiled_sum = njit(lambda x, c, e, i: psk.power_sum(x, c, e, i))
+    compiled_slope = njit(lambda x, c, e, i: psk.power_sum_slope(x, c, e, i))
     kern = _ode_for(_mixed_chain()).kernel
     C, E = kern._C1, kern._E1
     generic = (np.vstack([C, np.ones((1, 3))]), np.vstack([E, np.full((1, 3), 0.37)]))
     lam = np.geomspace(0.5, 20.0, 301)
     for c0, e0 in [(C, E), generic]:
-        c, e = _ode_jit.pair_form(c0, e0)
+        c, e = psk.pair_form(c0, e0)
         # the Ogden and neo-Hookean terms pair up as they are, the extra term gets a partner
         assert c.shape[0] == (c0.shape[0] if c0 is C else 2 * c0.shape[0])
         for i in range(3):
             terms = c0[:, i, None] * lam ** e0[:, i, None]
             dterms = e0[:, i, None] * terms
-            got = np.array([_ode_jit._power_sum(x, c, e, i) for x in lam**3])
-            both = np.array([_ode_jit._power_sum_slope(x, c, e, i) for x in lam**3])
             scale = np.abs(terms).sum(axis=0)
-            assert np.max(np.abs(got - terms.sum(axis=0)) / scale) < 1e-14
-            assert np.max(np.abs(both[:, 0] - terms.sum(axis=0)) / scale) < 1e-14
             dscale = np.abs(dterms).sum(axis=0)
-            assert np.max(np.abs(both[:, 1] - dterms.sum(axis=0)) / dscale) < 1e-14
+            for p_sum, p_slope in [
+                (compiled_sum, compiled_slope),
+                (psk.power_sum, psk.power_sum_slope),
+            ]:
+                got = np.array([p_sum(x, c, e, i) for x in lam**3])
+                both = np.array([p_slope(x, c, e, i) for x in lam**3])
+                assert np.max(np.abs(got - terms.sum(axis=0)) / scale) < 1e-14
+                assert np.max(np.abs(both[:, 0] - terms.sum(axis=0)) / scale) < 1e-14
+                assert np.max(np.abs(both[:, 1] - dterms.sum(axis=0)) / dscale) < 1e-14
 
 
 def test_compiled_factor_and_solve_match_lapack_dgtsv():
-    # one factorisation, several right-hand sides, rows with and without pivoting
+    # one factorisation, several right-hand sides, rows with and without pivoting; the
+    # compiled functions and the same source as plain Python
     pytest.importorskip("numba")
+    from numba import njit
     from scipy.linalg.lapack import dgtsv
 
-    from ogdenfit.integrate import rodas4_compiled as _ode_jit
+    from ogdenfit.integrate import tridiagonal as tri
 
-    rng = np.random.default_rng(7)
-    for n in (1, 2, 3, 8, 40):
-        dl0, du0 = rng.normal(size=n - 1), rng.normal(size=n - 1)
-        d0 = rng.normal(size=n) * rng.choice([0.1, 3.0], size=n)  # |dl| > |d| in some rows
-        wl, wd, wu, fact = np.empty(n - 1), np.empty(n), np.empty(n - 1), np.empty(n - 1)
-        piv = np.zeros(n - 1, dtype=bool)
-        assert _ode_jit._gttrf(dl0, d0, du0, wl, wd, wu, fact, piv)
-        assert n < 8 or piv.any() and not piv.all()
-        for _ in range(3):
-            b = rng.normal(size=n)
-            x = np.empty(n)
-            _ode_jit._gttrs(wl, wd, wu, fact, piv, b, x)
-            ref = b / d0 if n == 1 else dgtsv(dl0, d0, du0, b)[3]
-            np.testing.assert_allclose(x, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
-    # a singular matrix is reported
-    z = np.zeros(2)
-    assert not _ode_jit._gttrf(
-        np.zeros(1), z, np.zeros(1), *(np.empty(k) for k in (1, 2, 1, 1)), piv[:1]
+    compiled = (
+        njit(lambda dl, d, du, fact, piv: tri.lu_factor(dl, d, du, fact, piv)),
+        njit(lambda dl, d, du, fact, piv, x: tri.lu_solve(dl, d, du, fact, piv, x)),
     )
+    rng = np.random.default_rng(7)
+    for factor, solve in (compiled, (tri.lu_factor, tri.lu_solve)):
+        for n in (1, 2, 3, 8, 40):
+            dl0, du0 = rng.normal(size=n - 1), rng.normal(size=n - 1)
+            d0 = rng.normal(size=n) * rng.choice([0.1, 3.0], size=n)  # |dl| > |d| in some rows
+            wl, wd, wu, fact = dl0.copy(), d0.copy(), du0.copy(), np.empty(n - 1)
+            piv = np.zeros(n - 1, dtype=bool)
+            assert factor(wl, wd, wu, fact, piv)
+            assert n < 8 or piv.any() and not piv.all()
+            for _ in range(3):
+                b = rng.normal(size=n)
+                x = b.copy()
+                solve(wl, wd, wu, fact, piv, x)
+                ref = b / d0 if n == 1 else dgtsv(dl0, d0, du0, b)[3]
+                np.testing.assert_allclose(x, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
+        # a singular matrix is reported
+        assert not factor(np.zeros(1), np.zeros(2), np.zeros(1), np.empty(1), piv[:1])
 
 
 def test_compiled_and_numpy_kernels_agree_on_a_mixed_chain():
@@ -302,7 +317,13 @@ def test_partial_sum_stage_solve_conserves_the_sum_at_any_step():
     # even at h |J| = 1e12, where the shift 1 / (h gamma) is lost against J in the volumes
     from scipy.linalg.lapack import dgtsv
 
-    from ogdenfit.integrate.rodas4 import _GAMMA, sum_form, zero_column_sums
+    from ogdenfit.integrate.rodas4_tableau import GAMMA
+    from ogdenfit.integrate.tridiagonal import (
+        factor_stage_matrix,
+        solve_stage,
+        stage_workspace,
+        zero_column_sums,
+    )
 
     rng = np.random.default_rng(3)
     n = 6
@@ -316,16 +337,18 @@ def test_partial_sum_stage_solve_conserves_the_sum_at_any_step():
     assert not zero_column_sums(lo, di * (1 + 1e-9), up)
     b = rng.normal(size=n)
     for h in (1e-9, 1e-3, 1e4):
-        inv_hg = 1.0 / (h * _GAMMA)
+        inv_hg = 1.0 / (h * GAMMA)
         dense = np.diag(inv_hg - di) - np.diag(up, 1) - np.diag(lo, -1)
-        dl, dd, du = sum_form(inv_hg, lo, up)
-        kw = dgtsv(dl, dd, du, np.cumsum(b))[3]
-        ks = np.diff(kw, prepend=0.0)
+        lu = stage_workspace(n)
+        assert factor_stage_matrix(lo, di, up, inv_hg, True, lu)  # in the partial sums
+        ks = np.empty((1, n))
+        solve_stage(lu, True, b.copy(), ks, 0)
+        ks = ks[0]
         kv = dgtsv(-lo, inv_hg - di, -up, b)[3]
         ref = np.linalg.solve(dense, b) if h * 1e8 < 1e6 else None
         if ref is not None:
             np.testing.assert_allclose(ks, ref, rtol=1e-9, atol=1e-12 * np.abs(ref).max())
-        target = h * _GAMMA * b.sum()
+        target = h * GAMMA * b.sum()
         assert abs(ks.sum() - target) <= 1e-13 * np.abs(ks).max()
         if h == 1e4:  # the volumes' own solve has lost the conservation to eps h |J|
             assert abs(kv.sum() - target) > 1e3 * abs(ks.sum() - target)

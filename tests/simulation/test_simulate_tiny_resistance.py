@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import ogdenfit as of
-from ogdenfit.integrate.rodas4 import StepLog, rodas4
+from ogdenfit.integrate.ivp import StepLog, rodas4_solve
 from testkit.paper import GLYCEROL, PAPER_CHAMBER, PAPER_LAW
 
 LAW = PAPER_LAW
@@ -121,7 +121,9 @@ def test_numpy_rodas4_steps_below_the_ulp_of_t_reach_the_exact_solution(t0):
     t1 = t0 + span
     exact = math.exp(Growth.a * (t1 - t0))  # t1 - t0 is exact (Sterbenz)
     log = StepLog(t=[t0], y=[np.array([1.0])])
-    res = rodas4(Growth(), t0, t1, np.array([1.0]), rtol=1e-10, atol=np.array([1e-12]), log=log)
+    res = rodas4_solve(
+        Growth(), t0, t1, np.array([1.0]), rtol=1e-10, atol=np.array([1e-12]), log=log
+    )
     assert res.t_end == t1
     assert abs(res.y_end[0] / exact - 1.0) < 1e-8
     t = np.array(log.t)

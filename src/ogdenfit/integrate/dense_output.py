@@ -1,8 +1,13 @@
 """Dense output of a Rosenbrock integration: the solution between its step nodes.
 
 Each accepted step stores its end state and two coefficient vectors of the method's
-continuous extension; :class:`RosenbrockDense` evaluates it at any time (vectorised), one
-component at a time (root finding), or at the steps' midpoints.
+continuous extension (:func:`dense_eval`, order 3 for RODAS4); :class:`RosenbrockDense`
+evaluates it at any time (vectorised; compiled for many times when numba is there, see
+:mod:`ogdenfit.integrate.dense_compiled`), one component at a time (root finding), or at the
+steps' midpoints. Build it from a :class:`~ogdenfit.integrate.ivp.StepLog`
+(:meth:`RosenbrockDense.from_log`) or from the arrays that
+:func:`~ogdenfit.integrate.rodas4.rodas4_steps` returns (concatenated over the pieces, with
+the starting node in front).
 """
 
 from __future__ import annotations
@@ -11,13 +16,30 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ogdenfit.integrate import jit
-from ogdenfit.integrate.rodas4 import StepLog, dense_eval
+from ogdenfit.integrate.ivp import StepLog
 
 Array = NDArray[np.float64]
 
 
+def dense_eval(y0: Array, y1: Array, h1: Array, h2: Array, theta: Array | float) -> Array:
+    """RODAS4 continuous extension at fractions ``theta`` of a step (broadcasting):
+    ``(1 - theta) y0 + theta y1 + theta (1 - theta) (h1 + theta h2)``."""
+    th = np.asarray(theta, dtype=float)
+    return (1.0 - th) * y0 + th * y1 + th * (1.0 - th) * (h1 + th * h2)
+
+
 class RosenbrockDense:
-    """Dense output of the RODAS4 steps (nodes + per-step polynomial coefficients)."""
+    """Dense output of the RODAS4 steps (nodes + per-step polynomial coefficients).
+
+    Parameters
+    ----------
+    t : ndarray, shape (S + 1,)
+        Node times, strictly increasing.
+    y : ndarray, shape (S + 1, N)
+        States at the nodes.
+    h1, h2 : ndarray, shape (S, N)
+        Dense-output coefficients of each step (zero: the chord).
+    """
 
     def __init__(self, t: Array, y: Array, h1: Array, h2: Array):
         self.t = t

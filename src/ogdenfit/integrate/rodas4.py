@@ -1,179 +1,113 @@
-"""A small adaptive Rosenbrock integrator (RODAS4) for tridiagonal stiff systems.
+"""RODAS4, the adaptive Rosenbrock method, for stiff systems with a tridiagonal Jacobian: one
+source, compiled or not.
 
-Written for the chamber chain, whose Jacobian is tridiagonal and whose state dimension is
-small (2-5 chambers in the paper, up to a few hundred in the stability suite): there the cost
-of a step in ``scipy.integrate.solve_ivp`` is mostly Python overhead, not arithmetic. One
-RODAS4 step here is one Jacobian, six right-hand sides and six tridiagonal solves
-(LAPACK ``dgtsv``, O(N) each), with no Newton iteration to converge and nothing else.
+:func:`rodas4_steps` is the whole algorithm: step-size control, the six stages, the embedded
+error estimate, rejections (error, domain, singular stage matrix), the time carried as
+``t + t_lo``, merged nodes, the step floor, the stop test, the dense-output coefficients and
+the counters. It is written in the subset of Python that numba compiles and is
+:func:`~ogdenfit.integrate.jit.jitable`:
+
+* called from Python, it runs as plain Python: the uncompiled reference, and the path for
+  problems that have no compiled form (:func:`ogdenfit.integrate.ivp.rodas4_solve` drives it
+  for any :class:`~ogdenfit.integrate.ivp.TridiagonalProblem` object);
+* called from a function compiled with ``numba.njit``, it is compiled for that caller,
+  specialised on the problem's callbacks (jitable functions too, passed as arguments), which
+  are then called directly, not through pointers. Such a caller may be cached on disk
+  (``cache=True``): see :mod:`ogdenfit.simulation.chain_kernel` for the chain's.
 
 Method
 ------
-RODAS4 of Hairer & Wanner (*Solving ODEs II*, 2nd ed., Sec. IV.7, 1996): six stages, order 4,
-an embedded order-3 solution for the error estimate, L-stable and stiffly accurate, with a
-continuous extension of order 3 used for dense output (events, output grids). The stage
-equations, in the form of the book's code ``RODAS``, are::
+RODAS4 of Hairer & Wanner (*Solving ODEs II*, 2nd ed., Sec. IV.7, 1996), coefficients in
+:mod:`ogdenfit.integrate.rodas4_tableau`. One step is one Jacobian, one factorisation of the
+stage matrix (:mod:`ogdenfit.integrate.tridiagonal`; in the partial sums of ``y`` whenever
+``J`` has zero column sums, which conserves ``sum(y)`` to round-off at any step), six
+right-hand sides and six O(N) solves, with no Newton iteration. Step-size control, the step
+floor and the time as ``t + t_lo``: :mod:`ogdenfit.integrate.step_control`.
 
-    (I/(h gamma) - J) k_i = f(t + c_i h, y + sum_j a_ij k_j) + sum_j (C_ij / h) k_j
-                            + h d_i df/dt,           i = 1..6
-    y_new = y + sum_{j<=5} a_6j k_j + k_6 ... (the last two stages are the solution updates)
+Compiled speed
+--------------
+numba does not inline one compiled function into another at the LLVM level, and a call
+costs tens of nanoseconds (the arguments go through memory, the caller's registers are
+spilled), which matters on short chains where a whole step costs ~1.5 us. The small
+functions called once or a few times per stage are therefore ``jitable(inline="always")``
+(inlined at numba's IR level): the problem's stage right-hand side, domain, stop and time
+callbacks, the stage solve and its substitution, the column-sum test and the scaled norm.
+Larger or rarer ones (the problem's ``rhs_jac``, the factorisation, the power sums, the
+scalar step control) stay calls, as compiling many inlined copies costs seconds. A function
+inlined at two sites may make numba's inliner warn (``NumbaIRAssumptionWarning``, harmless),
+so those with loop-carried variables are called from one site only.
 
-The coefficients are the published RODAS4 set (also used by OrdinaryDiffEq.jl's
-``Rodas4``); their order is checked in ``tests/test_simulate_integrator.py`` by
-convergence on problems with known solutions (local order 5 / global order 4 for the
-solution, order 3 for the dense output).
+The problem
+-----------
+``problem`` is a tuple of five functions, ``args`` the problem's data, passed to each as
+its first argument (any object when run from Python; in compiled code a tuple of arrays and
+numbers). The time is passed as an unevaluated sum ``t + dt`` (``t`` a time stamp, ``dt``
+small: ``t_lo`` plus a stage's offset), so that a problem whose right-hand side depends on
+time can resolve steps below the ulp of ``t``. None of them may keep a reference to the
+arrays it is given.
 
-Guards
-------
-A problem may refuse a stage value by raising :class:`OutOfDomain` from ``rhs``; the step is
-then rejected and retried with a quarter of the step, so that an accepted state is always in
-the physical domain. Non-finite stage values, and a singular or numerically singular stage
-matrix (huge steps on a problem with a conserved quantity), are treated the same way. A
-problem can also cap the step size (``rhs_jac`` returns ``h_cap``): the chain uses it to
-resolve the growth of an unstable mode instead of letting the L-stable method damp it.
+``rhs_jac(args, t, dt, y, f, lo, di, up) -> (ok, h_cap)``
+    ``f(t + dt, y)`` into ``f`` and the sub-, main and super-diagonal of ``J = df/dy``
+    into ``lo``, ``di``, ``up``, at a state that passed ``in_domain`` (the start and each
+    state about to be accepted). ``ok`` False rejects the step (a domain rejection: ``f``
+    or ``J`` not finite, or outside the domain). ``h_cap``: the largest step from this
+    state (``inf`` for none), e.g. to resolve the growth of an unstable mode instead of
+    letting the L-stable method damp it.
+``stage_rhs(args, t, dt, y, f) -> ok``
+    ``f(t + dt, y)`` into ``f`` at a stage value; False when ``y`` is outside the domain or
+    ``f`` is not finite there (the step is rejected and retried with a quarter of it, so
+    that an accepted state is always in the domain).
+``time_slope(args, t, dt, out) -> nonzero``
+    ``df/dt`` at ``t + dt`` into ``out``; False when it is zero (then ``out`` is not read).
+``in_domain(args, y) -> ok``
+    Whether the state ``y`` is in the domain (the start, and each new state before its
+    error is tested).
+``stop(args, y) -> bool``
+    Evaluated on each accepted state; True ends the integration after that step with
+    :data:`STATUS_STOPPED` (the caller locates the crossing on the dense output).
 
-Nothing here knows about chambers: the chain's right-hand side lives in
-:mod:`ogdenfit.simulation.driver`.
+Returns
+-------
+``(ts, ys, h1s, h2s, status, h, t, y, counters)``: the new nodes (times, states and the
+dense-output coefficients of the steps that end there: ``y(theta) = (1 - theta) y0 + theta
+y1 + theta (1 - theta) (h1 + theta h2)``, zero for a chord after merged steps), the status
+(:data:`STATUS_DONE`, :data:`STATUS_STOPPED`, or a failure: :data:`STATUS_UNDERFLOW`,
+:data:`STATUS_BUDGET`, :data:`STATUS_BAD_START`), the next step (after a failure: the last
+trial step), the time stamp and state reached (the last accepted), and the counters
+``[rejected, domain_rejected, rhs, jac, tries]`` (int64; right-hand sides and Jacobians
+counted when they succeed).
 """
 
 from __future__ import annotations
 
-import logging
 import math
-from dataclasses import dataclass, field
-from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg.lapack import dgtsv
 
-logger = logging.getLogger(__name__)
-
-Array = NDArray[np.float64]
-
-# ---------------------------------------------------------------- RODAS4 coefficients
-# Hairer & Wanner (1996), Solving ODEs II, RODAS4 (gamma = 1/4); C_ij here are the book's
-# c_ij (divided by h in the stage equations), d_i the time-derivative weights gamma_i.
-_GAMMA = 0.25
-_A = (
-    (),
-    (1.544,),
-    (0.9466785280815826, 0.2557011698983284),
-    (3.314825187068521, 2.896124015972201, 0.9986419139977817),
-    (1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950),
+from ogdenfit.integrate.jit import jitable
+from ogdenfit.integrate.rodas4_tableau import CT, GAMMA, H1, H2, A, C, D
+from ogdenfit.integrate.step_control import (
+    ILL_CONDITIONED,
+    accept_factor,
+    advance_time,
+    cap_reference,
+    initial_step,
+    reject_factor,
+    scaled_norm,
+    step_too_small,
 )
-_C = (
-    (),
-    (-5.6688,),
-    (-2.430093356833875, -0.2063599157091915),
-    (-0.1073529058151375, -9.594562251023355, -20.47028614809616),
-    (7.496443313967647, -10.24680431464352, -33.99990352819905, 11.70890893206160),
-    (
-        8.083246795921522,
-        -7.981132988064893,
-        -31.52159432874371,
-        16.31930543123136,
-        -6.058818238834054,
-    ),
+from ogdenfit.integrate.tridiagonal import (
+    factor_stage_matrix,
+    solve_stage,
+    stage_workspace,
+    zero_column_sums,
 )
-_CT = (0.0, 0.386, 0.21, 0.63, 1.0, 1.0)  # stage times c_i
-_D = (0.25, -0.1043, 0.1035, -0.03620000000000023, 0.0, 0.0)  # gamma_i (df/dt weights)
-# dense output: y(theta) = (1-theta) y0 + theta y1 + theta (1-theta) (H1 + theta H2)
-_H1 = (
-    10.12623508344586,
-    -7.487995877610167,
-    -34.80091861555747,
-    -7.992771707568823,
-    1.025137723295662,
-)
-_H2 = (
-    -0.6762803392801253,
-    6.087714651680015,
-    16.43084320892478,
-    24.76722511418386,
-    -6.594389125716872,
-)
-
-_SAFETY = 0.9
-_FAC_MIN = 0.2
-_FAC_MAX = 6.0
-_ORDER_EXPONENT = 0.25  # the error estimate is O(h^4)
-
-
-# Time and the smallest step. Within a piece the right-hand side depends on time only
-# through the inflow, so a step shorter than a unit in the last place (ulp) of a large ``t``
-# can be meaningful for the state: a snap through tubes of tiny resistance lives on ~1e-8 s
-# at t = 1e7 s, where the ulp of t is 1.9e-9 s. The integrators therefore carry the time as
-# an unevaluated sum ``t + t_lo`` (:func:`advance_time`, exact to ~1e-32 relative) and step
-# by any ``h``; the recorded time stamps are ``t``, rounded to double precision. Steps that
-# end at the same stamp as the last recorded node are merged into the next node that
-# advances the stamp, whose dense output is then the chord between the two nodes (within a
-# few ulps of time nothing finer is representable).
-# A step is too small ("step size too small") when a rejection has cut it below
-# ``STEP_FLOOR_REL * max(|t|, interval)``: a stuck integration (a wall, a lock-up, a singular
-# right-hand side) ends there as before, unless the step is physics: one that moves the
-# state by more than its error scale (``h ||f / sc|| > 1``, ``sc = atol + rtol |y|``: a
-# collapse through tubes of tiny resistance), or one set by the problem's step cap (the
-# chain's unstable-mode cap: a snap), down to ``CAP_FRACTION`` of the cap that last limited a
-# step, until the steps are back above the floor. Steps that grow back after such a phase
-# (no rejection) are never too small. Any step must exceed ``STEP_FLOOR * |t|``, where even
-# ``t + t_lo`` stops advancing.
-STEP_FLOOR_REL = 1e-13
-STEP_FLOOR = 2.0**-100
-CAP_FRACTION = 1e-3
-
-
-def step_too_small(
-    h: float, t: float, span: float, rejected: bool, cap_ref: float, f_scaled: float
-) -> bool:
-    """The floor test above (``rejected``: ``h`` follows a rejection; ``cap_ref``: the cap
-    that last limited a step below the floor, ``inf`` when none did since the steps were
-    last above it; ``f_scaled = ||f / sc||``, RMS, at the step's start).
-
-    Scalar arithmetic only: :mod:`ogdenfit.integrate.rodas4_compiled` compiles this same function.
-    """
-    if not h > STEP_FLOOR * abs(t):
-        return True
-    if not rejected or h > STEP_FLOOR_REL * max(abs(t), span) or h * f_scaled > 1.0:
-        return False
-    return h <= CAP_FRACTION * cap_ref
-
-
-def cap_reference(h: float, hcap: float, t: float, span: float, cap_ref: float) -> float:
-    """The ``cap_ref`` of :func:`step_too_small` for a trial step ``h = min(h, ..., hcap)``.
-
-    Scalar arithmetic only: :mod:`ogdenfit.integrate.rodas4_compiled` compiles this same function.
-    """
-    if h > STEP_FLOOR_REL * max(abs(t), span):
-        return math.inf
-    return hcap if h == hcap else cap_ref
-
-
-def advance_time(t: float, t_lo: float, h: float) -> tuple[float, float]:
-    """``(t + t_lo) + h`` as a new pair ``(t', t_lo')``, ``t'`` the nearest double (TwoSum).
-
-    Scalar arithmetic only: :mod:`ogdenfit.integrate.rodas4_compiled` compiles this same function.
-    """
-    s = t + h
-    bb = s - t
-    err = (t - (s - bb)) + (h - bb)
-    lo = t_lo + err
-    hi = s + lo
-    return hi, lo - (hi - s)
-
-
-# A stage matrix ``I / (h gamma) - J`` with ``1 / (h gamma)`` below the unit round-off
-# times ``max |J_ii|`` has lost the shift to rounding: it is numerically ``-J``, singular
-# whenever ``J`` has a zero eigenvalue (the chain's conserved total volume). Such a step is
-# rejected and retried with a quarter of it, like an exactly singular solve (dgtsv info != 0).
-ILL_CONDITIONED = 2.0**-53
-
-
-class _SingularStage(Exception):
-    """The stage matrix of a step is singular or numerically singular (step rejected)."""
 
 
 class OutOfDomain(Exception):
-    """Raised by a problem's ``rhs`` for a stage value outside the physical domain."""
+    """Raised by a Python problem's right-hand side for a state outside its domain
+    (:class:`~ogdenfit.integrate.ivp.TridiagonalProblem`; the step is rejected)."""
 
 
 class IntegrationError(RuntimeError):
@@ -186,373 +120,301 @@ class IntegrationError(RuntimeError):
     y : ndarray
         State at ``t`` (the last accepted one).
     solver_message : str
-        What the integrator said.
+        What the integrator said (for RODAS4 one of :data:`STATUS_MESSAGES`).
     """
 
-    def __init__(self, message: str, t: float, y: Array, solver_message: str):
+    def __init__(self, message: str, t: float, y: NDArray[np.float64], solver_message: str):
         super().__init__(message)
         self.t = float(t)
         self.y = np.array(y, dtype=float)
         self.solver_message = solver_message
 
 
-class TridiagonalProblem(Protocol):
-    """What :func:`rodas4` needs from a problem ``dy/dt = f(t, y)`` with a tridiagonal J."""
+#: the interval was integrated to its end
+STATUS_DONE = 0
+#: the stop test fired on the last accepted state
+STATUS_STOPPED = 1
+#: the step size fell below the floor (:func:`ogdenfit.integrate.step_control.step_too_small`)
+STATUS_UNDERFLOW = -1
+#: the budget of step attempts was used up
+STATUS_BUDGET = -2
+#: the initial state is outside the domain, or ``f`` or ``J`` is not finite there
+STATUS_BAD_START = -3
 
-    def rhs(self, t: float, y: Array) -> Array:
-        """f(t, y); raise :class:`OutOfDomain` for a state outside the domain."""
-        ...
-
-    def rhs_jac(self, t: float, y: Array) -> tuple[Array, Array, Array, Array, float]:
-        """f, the sub-, main and super-diagonal of J = df/dy, and a step cap (``inf``)."""
-        ...
-
-    def dfdt(self, t: float) -> Array | None:
-        """Partial derivative of f in t (None when f does not depend on t explicitly)."""
-        ...
-
-
-@dataclass
-class StepLog:
-    """The accepted steps of one integration, kept for dense output and events.
-
-    ``t`` has one more entry than the per-step arrays: step ``i`` goes from ``t[i]`` to
-    ``t[i+1]``, from ``y[i]`` to ``y[i+1]``, with dense-output coefficients ``h1[i]``,
-    ``h2[i]``. The times are strictly increasing: steps that end within the ulp of the
-    previous node's time stamp are merged into the next node, whose ``h1``, ``h2`` are then
-    zero (the chord; see :data:`STEP_FLOOR`).
-    """
-
-    t: list[float] = field(default_factory=list)
-    y: list[Array] = field(default_factory=list)
-    h1: list[Array] = field(default_factory=list)
-    h2: list[Array] = field(default_factory=list)
-    n_rejected: int = 0
-    n_domain_rejected: int = 0
-    n_rhs: int = 0
-    n_jac: int = 0
+#: the message of each failure status
+STATUS_MESSAGES = {
+    STATUS_UNDERFLOW: "step size too small",
+    STATUS_BUDGET: "step budget exhausted",
+    STATUS_BAD_START: "initial state outside the domain",
+}
 
 
-@dataclass(frozen=True)
-class SegmentResult:
-    """Outcome of :func:`rodas4` on one interval."""
-
-    t_end: float
-    y_end: Array
-    h_next: float
-    stopped: bool  # the ``stop`` test fired on the last accepted step
-
-
-def _norm(x: Array) -> float:
-    return math.sqrt(float(np.dot(x, x)) / x.size)
-
-
-def initial_step(f0: Array, y0: Array, atol: Array, rtol: float, span: float) -> float:
-    """Hairer's simple starting-step guess, ``0.01 ||y0|| / ||f0||``, capped by ``span``.
-
-    Plain numpy on 1-D arrays, so that :mod:`ogdenfit.integrate.rodas4_compiled` compiles this
-    same function.
-    """
-    sc = atol + rtol * np.abs(y0)
-    d0 = math.sqrt(np.sum((y0 / sc) ** 2) / y0.size)
-    d1 = math.sqrt(np.sum((f0 / sc) ** 2) / y0.size)
-    h = 1e-6 * span if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
-    return min(h, span)
-
-
-def reject_factor(err: float, prev_reject: bool) -> float:
-    """Step-size factor after a step rejected with scaled error ``err > 1``.
-
-    Scalar arithmetic only: :mod:`ogdenfit.integrate.rodas4_compiled` compiles this same function.
-    """
-    fac = max(_FAC_MIN, _SAFETY * err**-_ORDER_EXPONENT)
-    return min(fac, 0.5) if prev_reject else fac
-
-
-def accept_factor(err: float, h: float, h_acc: float, err_acc: float, prev_reject: bool) -> float:
-    """Step-size factor after an accepted step ``h`` with scaled error ``err``.
-
-    Gustafsson's predictive control (as in Hairer's RODAS): with the previous accepted step
-    ``h_acc`` and its error ``err_acc``, a shrinking error history shrinks the next step
-    before it is rejected. No growth right after a rejection. Scalar arithmetic only:
-    :mod:`ogdenfit.integrate.rodas4_compiled` compiles this same function.
-    """
-    err_c = max(err, 1e-10)
-    fac = _SAFETY * err_c**-_ORDER_EXPONENT
-    if h_acc > 0.0:
-        fac = min(fac, _SAFETY * (h / h_acc) * (err_c * err_c / err_acc) ** -_ORDER_EXPONENT)
-    fac = min(_FAC_MAX, max(_FAC_MIN, fac))
-    if prev_reject:
-        fac = min(fac, 1.0)
-    return fac
-
-
-def rodas4(
-    problem: TridiagonalProblem,
-    t0: float,
-    t1: float,
-    y0: Array,
-    *,
-    rtol: float,
-    atol: Array,
-    log: StepLog,
-    h0: float | None = None,
-    max_step: float = math.inf,
-    max_steps: int = 1_000_000,
-    stop: object = None,
-) -> SegmentResult:
-    """Integrate ``problem`` from ``t0`` to ``t1`` with adaptive RODAS4 steps.
+@jitable
+def rodas4_steps(problem, args, t0, t1, y0, rtol, atol, h0, max_step, max_steps):  # noqa: C901
+    """Integrate from ``t0`` to ``t1 > t0`` with adaptive RODAS4 steps (see the module).
 
     Parameters
     ----------
-    problem : TridiagonalProblem
-        Right-hand side, tridiagonal Jacobian and time derivative.
+    problem : tuple
+        ``(rhs_jac, stage_rhs, time_slope, in_domain, stop)``, see the module notes.
+    args : object
+        The problem's data, first argument of each of its functions.
     t0, t1 : float
-        Interval, ``t1 > t0``.
-    y0 : ndarray
-        Initial state.
+        Interval, s (or the problem's unit of time).
+    y0 : ndarray, shape (N,)
+        Initial state (not modified).
     rtol : float
-        Relative tolerance of the local error (embedded order-3 estimate).
-    atol : ndarray
+        Relative tolerance of the local error (embedded order-3 estimate, RMS norm).
+    atol : ndarray, shape (N,)
         Absolute tolerance per component.
-    log : StepLog
-        Accepted steps are appended here (``log.t``/``log.y`` must already end with
-        ``t0``/``y0``).
-    h0 : float, optional
-        First trial step (default: a guess from ``f(t0, y0)``).
+    h0 : float
+        First trial step; ``<= 0`` for a guess from ``f(t0, y0)``.
     max_step : float
-        Upper bound on the step.
+        Upper bound on the step (``inf`` for none).
     max_steps : int
-        Hard limit on accepted + rejected steps.
-    stop : callable, optional
-        ``stop(y) -> bool`` evaluated on each accepted state; when true, the integration
-        ends after that step with ``stopped=True`` (the caller locates the crossing on the
-        dense output).
+        Budget of step attempts (accepted and rejected).
 
     Returns
     -------
-    SegmentResult
-
-    Raises
-    ------
-    IntegrationError
-        When the step size underflows (:func:`step_too_small`: below 1e-13 of the time
-        without moving the state or following the step cap, or no longer advancing the
-        time) or the step budget is exhausted; the error carries the last accepted time and
-        state. A singular (or numerically singular, see :data:`ILL_CONDITIONED`) stage
-        matrix rejects the step and retries a quarter of it.
+    tuple
+        ``(ts, ys, h1s, h2s, status, h, t, y, counters)``, see the module notes.
     """
-    t = float(t0)  # the time is t + t_lo (see advance_time); t is the time stamp
+    rhs_jac, stage_rhs, time_slope, in_domain, stop = problem
+    n = y0.size
+    m = max(n - 1, 0)
+    cap = 64
+    ts = np.empty(cap)
+    ys = np.empty((cap, n))
+    h1s = np.empty((cap, n))
+    h2s = np.empty((cap, n))
+    count = 0  # nodes recorded by this call
+    n_rej = 0
+    n_dom = 0
+    n_rhs = 0
+    n_jac = 0
+    tries = 0
+    y = y0.copy()
+    t = t0  # the time is t + t_lo (step_control.advance_time); t is the time stamp
     t_lo = 0.0
-    stamp = t  # the last recorded time stamp (log.t[-1])
+    stamp = t0  # the last recorded time stamp (the caller's node at t0 before any)
     merged = False  # accepted steps since that node that did not advance the stamp
-    n_nodes = 0  # nodes appended by this call
-    y = np.array(y0, dtype=float)
     span = t1 - t0
-    scalar = y.size == 1  # LAPACK's dgtsv wrapper rejects n = 1
-    a_rows = _A
-    c_rows = _C
-    n_tries = 0
-
-    f0, lo, di, up, hcap = problem.rhs_jac(t, y)
-    log.n_rhs += 1
-    log.n_jac += 1
-    cap_ref = math.inf  # the step cap that last set a step below the floor (STEP_FLOOR)
-    f_scaled = _norm(f0 / (atol + rtol * np.abs(y)))  # for the floor test
-    conserving = zero_column_sums(lo, di, up)
-    h = initial_step(f0, y, atol, rtol, span) if h0 is None else float(h0)
+    f0 = np.empty(n)
+    lo = np.empty(m)
+    di = np.empty(n)
+    up = np.empty(m)
+    f_n = np.empty(n)
+    lo_n = np.empty(m)
+    di_n = np.empty(n)
+    up_n = np.empty(m)
+    K = np.empty((6, n))  # the stage increments k_1 .. k_6
+    b = np.empty(n)
+    ystage = np.empty(n)
+    yemb = np.empty(n)  # the fifth stage value, then the embedded solution y5 + k5
+    ynew = np.empty(n)
+    dfdt = np.empty(n)
+    aco = np.empty(6)
+    cco = np.empty(6)
+    lu = stage_workspace(n)
+    status = STATUS_DONE
+    hcap = math.inf
+    ok = in_domain(args, y)
+    if ok:
+        ok, hcap = rhs_jac(args, t, 0.0, y, f0, lo, di, up)
+    if ok:
+        n_rhs += 1
+        n_jac += 1
+    else:
+        status = STATUS_BAD_START
+    cap_ref = math.inf  # the step cap that last set a step below the floor
+    fresh = True  # a new state (the start, or just accepted): f_scaled and J's form to find
+    f_scaled = 0.0  # ||f / sc|| at the state, for the floor test
+    partial_sums = False  # J has zero column sums: stages in the partial sums of y
+    h = h0 if (h0 > 0.0 or not ok) else initial_step(f0, y, atol, rtol, span)
     h = min(h, max_step, span)
-    fac_prev_reject = False
-    h_acc = 0.0  # last accepted step and its error (predictive control)
+    prev_reject = False
+    h_acc = 0.0  # the last accepted step and its error (predictive control)
     err_acc = 1.0
-
-    while (t1 - t) - t_lo > 0.0:  # t + t_lo < t1 (t may round to t1 before the end)
-        if n_tries >= max_steps:
-            raise IntegrationError(
-                f"RODAS4 stopped at t = {t:.9g} s after {max_steps} step attempts",
-                t,
-                y,
-                "step budget exhausted",
-            )
+    # t + t_lo < t1 (t may round to t1 before the end)
+    while status == STATUS_DONE and (t1 - t) - t_lo > 0.0:
+        if fresh:
+            f_scaled = scaled_norm(f0, y, atol, rtol)
+            partial_sums = zero_column_sums(lo, di, up)
+            fresh = False
+        if tries >= max_steps:
+            status = STATUS_BUDGET
+            break
         h = min(h, max_step, hcap)
         last = False
         if 1.01 * h >= (t1 - t) - t_lo:
             h = (t1 - t) - t_lo
             last = True
+        # steps below the ulp of t are fine when they move the state or follow the cap
         cap_ref = cap_reference(h, hcap, t, span, cap_ref)
-        if step_too_small(h, t, span, fac_prev_reject, cap_ref, f_scaled):  # STEP_FLOOR
-            raise IntegrationError(
-                f"RODAS4 step size underflow at t = {t:.9g} s (h = {h:.3g} s)",
-                t,
-                y,
-                "step size too small",
-            )
-        n_tries += 1
-        inv_hg = 1.0 / (h * _GAMMA)
-        if conserving:  # the stage matrix in the partial sums of y (see sum_form)
-            dl, dd, du = sum_form(inv_hg, lo, up)
-        else:
-            dl = -lo
-            dd = inv_hg - di
-            du = -up
-        dfdt = problem.dfdt(t)
-        ks: list[Array] = []
-        y5 = y_emb = y
+        if step_too_small(h, t, span, prev_reject, cap_ref, f_scaled):
+            status = STATUS_UNDERFLOW
+            break
+        tries += 1
+        inv_hg = 1.0 / (h * GAMMA)
+        dmax = 0.0
+        for i in range(n):
+            dmax = max(dmax, abs(di[i]))
+        # a numerically singular stage matrix (ILL_CONDITIONED) or a singular one rejects
+        # the step, not the integration: the matrix tends to I / (h gamma) as h shrinks
+        if inv_hg < ILL_CONDITIONED * dmax or not factor_stage_matrix(
+            lo, di, up, inv_hg, partial_sums, lu
+        ):
+            n_rej += 1
+            h *= 0.25
+            prev_reject = True
+            continue
+        sloped = time_slope(args, t, t_lo, dfdt)
         ok = True
-        try:
-            if inv_hg < ILL_CONDITIONED * float(np.max(np.abs(di))):
-                raise _SingularStage  # I / (h gamma) - J rounds to -J (singular)
-            for i in range(6):
-                if i == 0:
-                    b = f0.copy()
-                else:
-                    if i < 5:
-                        yi = y.copy()
-                        for aij, kj in zip(a_rows[i], ks, strict=False):
-                            yi += aij * kj
-                    else:
-                        yi = y_emb
-                    if not np.all(np.isfinite(yi)):
-                        raise OutOfDomain("non-finite stage value")
-                    b = problem.rhs(t + _CT[i] * h, yi)
-                    log.n_rhs += 1
-                    if i == 4:
-                        y5 = yi
-                    for cij, kj in zip(c_rows[i], ks, strict=False):
-                        b += (cij / h) * kj
-                if dfdt is not None and _D[i] != 0.0:
-                    b += (h * _D[i]) * dfdt
-                if scalar:
-                    ki = b / dd
-                    info = 0 if dd[0] != 0.0 else 1
-                elif conserving:  # solve for the partial sums of k, then difference them
-                    _, _, _, kw, info = dgtsv(dl, dd, du, np.cumsum(b))
-                    ki = np.diff(kw, prepend=0.0)
-                else:
-                    _, _, _, ki, info = dgtsv(dl, dd, du, b)
-                if info != 0:
-                    raise _SingularStage
-                ks.append(ki)
-                if i == 4:
-                    y_emb = y5 + ki
-        except OutOfDomain:
-            ok = False
-            log.n_domain_rejected += 1
-        except _SingularStage:
-            ok = False  # a rejected step: shrink h (the matrix tends to I / (h gamma))
-        if ok:
-            k6 = ks[5]
-            y_new = y_emb + k6
-            if not np.all(np.isfinite(y_new)):
-                ok = False
-                log.n_domain_rejected += 1
-        if not ok:
-            log.n_rejected += 1
-            h *= 0.25
-            fac_prev_reject = True
-            continue
-        sc = atol + rtol * np.maximum(np.abs(y), np.abs(y_new))
-        err = _norm(k6 / sc)
-        if err > 1.0:
-            log.n_rejected += 1
-            h *= reject_factor(err, fac_prev_reject)
-            fac_prev_reject = True
-            continue
-        # accept: validate the new state with the problem (domain) before committing
-        t_new, lo_new = (t1, 0.0) if last else advance_time(t, t_lo, h)
-        try:
-            f_new, lo_n, di_n, up_n, hcap_n = problem.rhs_jac(t_new + lo_new, y_new)
-        except OutOfDomain:
-            log.n_rejected += 1
-            log.n_domain_rejected += 1
-            h *= 0.25
-            fac_prev_reject = True
-            continue
-        log.n_rhs += 1
-        log.n_jac += 1
-        t, t_lo = t_new, lo_new
-        y = y_new
-        if t > stamp:  # a new node; after merged steps its dense output is the chord
-            if merged:
-                h1 = h2 = np.zeros_like(y)
+        for s in range(6):
+            if s == 0:
+                for i in range(n):
+                    b[i] = f0[i]
             else:
-                k1, k2, k3, k4, k5 = ks[0], ks[1], ks[2], ks[3], ks[4]
-                h1 = _H1[0] * k1 + _H1[1] * k2 + _H1[2] * k3 + _H1[3] * k4 + _H1[4] * k5
-                h2 = _H2[0] * k1 + _H2[1] * k2 + _H2[2] * k3 + _H2[3] * k4 + _H2[4] * k5
-            log.t.append(t)
-            log.y.append(y)
-            log.h1.append(h1)
-            log.h2.append(h2)
-            stamp = t
+                # the stage value y + sum_j a_sj k_j (the sixth stage is at y5 + k5)
+                for j in range(s):
+                    aco[j] = A[s, j]
+                for i in range(n):
+                    if s < 5:
+                        v = y[i]
+                        for j in range(s):
+                            v += aco[j] * K[j, i]
+                        if s == 4:
+                            yemb[i] = v
+                    else:
+                        v = yemb[i]
+                    ystage[i] = v
+                    if not math.isfinite(v):
+                        ok = False
+                if not ok:
+                    break
+                if not stage_rhs(args, t, t_lo + CT[s] * h, ystage, b):
+                    ok = False
+                    break
+                n_rhs += 1
+                for j in range(s):
+                    cco[j] = C[s, j] / h
+                for i in range(n):
+                    acc = b[i]
+                    for j in range(s):
+                        acc += cco[j] * K[j, i]
+                    b[i] = acc
+            if sloped and D[s] != 0.0:
+                hd = h * D[s]
+                for i in range(n):
+                    b[i] += hd * dfdt[i]
+            solve_stage(lu, partial_sums, b, K, s)
+            if s == 4:
+                for i in range(n):
+                    yemb[i] += K[4, i]  # the embedded solution
+        err = 0.0
+        if ok:
+            for i in range(n):
+                yn = yemb[i] + K[5, i]
+                ynew[i] = yn
+                if not math.isfinite(yn):
+                    ok = False
+                sc = atol[i] + rtol * max(abs(y[i]), abs(yn))
+                err += (K[5, i] / sc) ** 2
+            if ok:
+                ok = in_domain(args, ynew)
+        if ok:
+            err = math.sqrt(err / n)
+            ok = math.isfinite(err)
+        if not ok:  # a stage or the new state outside the domain
+            n_rej += 1
+            n_dom += 1
+            h *= 0.25
+            prev_reject = True
+            continue
+        if err > 1.0:
+            n_rej += 1
+            h *= reject_factor(err, prev_reject)
+            prev_reject = True
+            continue
+        if last:
+            t_new, lo_new = t1, 0.0
+        else:
+            t_new, lo_new = advance_time(t, t_lo, h)
+        ok, hcap_n = rhs_jac(args, t_new, lo_new, ynew, f_n, lo_n, di_n, up_n)
+        if not ok:
+            n_rej += 1
+            n_dom += 1
+            h *= 0.25
+            prev_reject = True
+            continue
+        n_rhs += 1
+        n_jac += 1
+        if t_new > stamp:
+            # a new node; after merged steps its dense output is the chord
+            if count == cap:  # twice the room
+                ts = np.concatenate((ts, np.empty(cap)))
+                ys = np.concatenate((ys, np.empty((cap, n))))
+                h1s = np.concatenate((h1s, np.empty((cap, n))))
+                h2s = np.concatenate((h2s, np.empty((cap, n))))
+                cap *= 2
+            ts[count] = t_new
+            for i in range(n):
+                ys[count, i] = ynew[i]
+                a1 = 0.0
+                a2 = 0.0
+                if not merged:
+                    for j in range(5):
+                        a1 += H1[j] * K[j, i]
+                        a2 += H2[j] * K[j, i]
+                h1s[count, i] = a1
+                h2s[count, i] = a2
+            count += 1
+            stamp = t_new
             merged = False
-            n_nodes += 1
         else:
             merged = True  # the step ended within the ulp of the last node's stamp
-        f0, lo, di, up, hcap = f_new, lo_n, di_n, up_n, hcap_n
-        f_scaled = _norm(f0 / (atol + rtol * np.abs(y)))
-        conserving = zero_column_sums(lo, di, up)
-        h_next = h * accept_factor(err, h, h_acc, err_acc, fac_prev_reject)
-        fac_prev_reject = False
+        t = t_new
+        t_lo = lo_new
+        # the new state and its f, J become the current ones (buffers swapped, not copied)
+        y, ynew = ynew, y
+        f0, f_n = f_n, f0
+        lo, lo_n = lo_n, lo
+        di, di_n = di_n, di
+        up, up_n = up_n, up
+        hcap = hcap_n
+        fresh = True
+        fac = accept_factor(err, h, h_acc, err_acc, prev_reject)
+        prev_reject = False
         h_acc = h
         err_acc = max(1e-2, err)
-        if stop is not None and stop(y):
+        h = h * fac
+        if stop(args, y):
             if merged:
                 # the stopping state must be a node: it replaces the last node of this call
                 # (the chord from the one before), or one ulp later when there is none
-                if n_nodes == 0:
-                    log.t.append(math.nextafter(stamp, math.inf))
-                    log.y.append(y)
-                    log.h1.append(np.zeros_like(y))
-                    log.h2.append(np.zeros_like(y))
-                else:
-                    log.y[-1] = y
-                    log.h1[-1] = np.zeros_like(y)
-                    log.h2[-1] = np.zeros_like(y)
-            return SegmentResult(t, y, h_next, True)
-        h = h_next
-    return SegmentResult(t, y, h, False)
-
-
-def zero_column_sums(lo: Array, di: Array, up: Array) -> bool:
-    """Whether the tridiagonal Jacobian's columns sum to zero, to round-off.
-
-    Then ``sum(y)`` changes at a rate independent of ``y`` (the chain: each tube moves volume
-    between neighbours) and :func:`rodas4` solves its stages in the partial sums of ``y``
-    (:func:`sum_form`), which conserve ``sum(y)`` to round-off at any step size.
-    """
-    col = di.copy()
-    mag = np.abs(di)
-    col[:-1] += lo
-    col[1:] += up
-    mag[:-1] += np.abs(lo)
-    mag[1:] += np.abs(up)
-    return bool(np.all(np.abs(col) <= 8 * 2.0**-52 * mag))
-
-
-def sum_form(inv_hg: float, lo: Array, up: Array) -> tuple[Array, Array, Array]:
-    """The stage matrix ``I / (h gamma) - J`` in the partial sums ``w_i = y_1 + ... + y_i``.
-
-    For a tridiagonal ``J`` with zero column sums and ``T`` the partial-sum matrix,
-    ``T J T^-1`` is tridiagonal with row ``i`` ``(lo_i, -(lo_i + up_i), up_i)`` (``lo_i =
-    J[i+1, i]``, ``up_i = J[i, i+1]``) and a zero last row: ``w_N = sum(y)`` changes by a
-    rate that does not depend on ``y``. Solving for ``T k`` with the right-hand side ``T b``
-    gives the same stage increments ``k``, but the one of ``sum(y)`` comes from the exact last
-    row ``(T k)_N / (h gamma) = sum(b)``. In ``y`` itself, ``1 / (h gamma)`` is lost to
-    rounding against ``|J|`` on long stiff steps (``h |J|`` up to 1e12 in a hold through
-    tubes of tiny resistance), and with it the conservation of ``sum(y)``, to a relative
-    ``eps h |J|`` per step. Returns (sub-, main, super-diagonal); ``n >= 2``. The numba
-    kernel (:mod:`ogdenfit.integrate.rodas4_compiled`) builds the same matrix.
-    """
-    n = lo.size + 1
-    dd = np.empty(n)
-    dd[:-1] = inv_hg + (lo + up)
-    dd[-1] = inv_hg
-    dl = np.zeros(n - 1)
-    dl[:-1] = -lo[1:]
-    return dl, dd, -up
-
-
-def dense_eval(y0: Array, y1: Array, h1: Array, h2: Array, theta: Array | float) -> Array:
-    """RODAS4 continuous extension at fractions ``theta`` of a step (broadcasting)."""
-    th = np.asarray(theta, dtype=float)
-    return (1.0 - th) * y0 + th * y1 + th * (1.0 - th) * (h1 + th * h2)
+                if count == 0:
+                    ts[0] = np.nextafter(stamp, np.inf)
+                    count = 1
+                for i in range(n):
+                    ys[count - 1, i] = y[i]
+                    h1s[count - 1, i] = 0.0
+                    h2s[count - 1, i] = 0.0
+            status = STATUS_STOPPED
+            break
+    counters = np.empty(5, dtype=np.int64)
+    counters[0] = n_rej
+    counters[1] = n_dom
+    counters[2] = n_rhs
+    counters[3] = n_jac
+    counters[4] = tries
+    return (
+        ts[:count].copy(),
+        ys[:count].copy(),
+        h1s[:count].copy(),
+        h2s[:count].copy(),
+        status,
+        h,
+        t,
+        y,
+        counters,
+    )

@@ -7,10 +7,11 @@ states and their transitions found by event location, the volume invariant, the 
 used and why, and a plausibility check.
 
 Default solver: ``method="rodas4"``, a six-stage, order-4, L-stable Rosenbrock method with
-the analytic tridiagonal Jacobian (:mod:`ogdenfit.integrate.rodas4`), chosen by measurement (see
-``benchmarks/README.md``). Any ``scipy.integrate.solve_ivp`` method ("RK45", "DOP853",
-"Radau", "BDF", "LSODA", ...) and ``"odeint"`` can be asked for instead, with or without the
-analytic Jacobian (``jacobian=False``), e.g. for benchmarks.
+the analytic tridiagonal Jacobian (:mod:`ogdenfit.integrate.rodas4`; the chain as its
+problem: :mod:`ogdenfit.simulation.chain_kernel`, compiled by numba for power-sum laws),
+chosen by measurement (see ``benchmarks/README.md``). Any ``scipy.integrate.solve_ivp``
+method ("RK45", "DOP853", "Radau", "BDF", "LSODA", ...) and ``"odeint"`` can be asked for
+instead, with or without the analytic Jacobian (``jacobian=False``), e.g. for benchmarks.
 
 Low-level access for other solvers: :class:`ChainODE` (``rhs``, ``jacobian_banded``, ...),
 :func:`default_tolerance`.
@@ -29,14 +30,15 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ogdenfit.core.warn import warn_caller
+from ogdenfit.integrate import jit as _jit
 from ogdenfit.integrate.dense_output import RosenbrockDense
-from ogdenfit.integrate.rodas4 import IntegrationError, OutOfDomain, StepLog, rodas4
-from ogdenfit.simulation.chain import Chain
-from ogdenfit.simulation.chain_ode import (
-    ChainODE,
-    growth_rate_bound,
-    stability_indicator,
+from ogdenfit.integrate.rodas4 import (
+    STATUS_MESSAGES,
+    STATUS_STOPPED,
+    IntegrationError,
 )
+from ogdenfit.simulation.chain import Chain
+from ogdenfit.simulation.chain_ode import ChainODE
 from ogdenfit.simulation.protocol import Piece, Protocol
 from ogdenfit.simulation.scipy_methods import run_scipy
 from ogdenfit.simulation.tolerance import Tolerance, resolve_tolerance
@@ -66,55 +68,6 @@ class ChamberEmptied(IntegrationError):
     """A chamber was deflated below ``min_stretch`` (raised with ``on_empty="raise"``)."""
 
 
-# ---------------------------------------------------------------------------- problem
-class _PieceProblem:
-    """The chain on one protocol piece, in the interface of
-    :func:`ogdenfit.integrate.rodas4.rodas4`."""
-
-    def __init__(self, ode: ChainODE, piece: Piece):
-        self.ode = ode
-        self.t0 = piece.t0
-        self.q0 = piece.q0
-        self.slope = piece.slope
-        self.vmax = ode.volume_max
-        self.bounded = bool(np.any(np.isfinite(ode.volume_max)))
-        gsum = np.zeros(ode.n)
-        if ode.n > 1:
-            gsum[:-1] += ode.conductances
-            gsum[1:] += ode.conductances
-        self.gsum = gsum
-        if self.slope != 0.0:
-            d = np.zeros(ode.n)
-            d[0] = self.slope
-            self._dfdt: Array | None = d
-        else:
-            self._dfdt = None
-
-    def _check(self, y: Array) -> None:
-        if not (y > 0.0).all():
-            raise OutOfDomain("volume <= 0")
-        if self.bounded and not (y < self.vmax).all():
-            raise OutOfDomain("beyond lock-up")
-
-    def rhs(self, t: float, y: Array) -> Array:
-        self._check(y)
-        return self.ode.rhs(t, y, self.q0 + self.slope * (t - self.t0))
-
-    def rhs_jac(self, t: float, y: Array) -> tuple[Array, Array, Array, Array, float]:
-        self._check(y)
-        f, lo, di, up, k = self.ode.rhs_jacobian(t, y, self.q0 + self.slope * (t - self.t0))
-        cap = math.inf
-        if (k < 0).any() and float(stability_indicator(k)) < 0:
-            mu = growth_rate_bound(k, self.gsum)
-            if mu > 0:
-                cap = UNSTABLE_STEP / mu
-        return f, lo, di, up, cap
-
-    def dfdt(self, t: float) -> Array | None:
-        return self._dfdt
-
-
-# ---------------------------------------------------------------------------- dense solution
 # ---------------------------------------------------------------------------- driver
 _ODE_CACHE: weakref.WeakKeyDictionary[Chain, ChainODE] = weakref.WeakKeyDictionary()
 
@@ -295,9 +248,7 @@ def simulate(
 def _use_jit(jit: bool | None, ode: ChainODE) -> bool:
     if jit is False or (jit is None and os.environ.get("OGDENFIT_JIT") == "0"):
         return False
-    from ogdenfit.integrate import rodas4_compiled as _ode_jit
-
-    ok = _ode_jit.AVAILABLE and ode.kernel.all_power
+    ok = _jit.AVAILABLE and ode.kernel.all_power
     if jit and not ok:
         raise ValueError(
             "jit=True needs numba installed and power-sum laws (Ogden, Mooney-Rivlin, "
@@ -344,6 +295,10 @@ def _locate_floor(dense: RosenbrockDense, vmin: Array, v_detect: Array) -> tuple
     return best_t, best_j
 
 
+#: budget of step attempts per protocol piece
+MAX_STEPS = 1_000_000
+
+
 def _run_rodas(
     ode: ChainODE,
     pieces: tuple[Piece, ...],
@@ -354,20 +309,24 @@ def _run_rodas(
     max_step: float | None,
     use_jit: bool,
 ) -> tuple[RosenbrockDense, SolverStats, StopInfo | None]:
-    atol = np.asarray(tol.atol)
-    hmax = math.inf if max_step is None else float(max_step)
-    stop_info = None
-    if use_jit:
-        from ogdenfit.integrate import rodas4_compiled as _ode_jit
+    """RODAS4 over the protocol's pieces (restarting at each), compiled or as numpy; the
+    dense solution, the solver's counters and the deflation floor's crossing."""
+    from ogdenfit.simulation import chain_kernel
 
-        c_pair, e_pair = _ode_jit.pair_form(ode.kernel._C1, ode.kernel._E1)  # once per run
+    atol = np.asarray(tol.atol, dtype=float)
+    hmax = math.inf if max_step is None else float(max_step)
+    if use_jit:
+        from ogdenfit.simulation.power_sum_kernel import pair_form
+
+        c_pair, e_pair = pair_form(ode.kernel._C1, ode.kernel._E1)  # once per run
         kern = (c_pair, e_pair, ode._inv_v0, ode.conductances, ode._gsum)
-        ts, ys, h1s, h2s = [np.array([0.0])], [v0[None, :].copy()], [], []
-        y = v0.copy()
-        h = 0.0
-        counters = np.zeros(5, dtype=np.int64)
-        for piece in pieces:
-            out = _ode_jit.run_piece(
+    ts, ys, h1s, h2s = [np.array([0.0])], [v0[None, :].copy()], [], []
+    y = v0.copy()
+    h = 0.0
+    counters = np.zeros(5, dtype=np.int64)
+    for piece in pieces:
+        if use_jit:
+            out = chain_kernel.run_compiled_piece(
                 piece.t0,
                 piece.t1,
                 y,
@@ -375,67 +334,36 @@ def _run_rodas(
                 atol,
                 h,
                 hmax,
-                1_000_000,
+                MAX_STEPS,
                 kern,
                 piece.q0,
                 piece.slope,
                 v_detect,
                 ode.volume_max,
                 UNSTABLE_STEP,
-                paired=True,
             )
-            t_s, y_s, a1, a2, status, h, t_reached, y_reached, cnt = out
-            counters += cnt
-            ts.append(t_s)
-            ys.append(y_s)
-            h1s.append(a1)
-            h2s.append(a2)
-            if status < 0:
-                why = {
-                    _ode_jit.STATUS_UNDERFLOW: "step size too small",
-                    _ode_jit.STATUS_BUDGET: "step budget exhausted",
-                    _ode_jit.STATUS_SINGULAR: "singular iteration matrix",
-                }[int(status)]
-                raise _rodas_failure(ode, piece, float(t_reached), y_reached, why)
-            y = y_reached.copy()
-            if status == _ode_jit.STATUS_STOPPED:
-                break
-        dense = RosenbrockDense(
-            np.concatenate(ts), np.concatenate(ys), np.concatenate(h1s), np.concatenate(h2s)
-        )
-        n_rej, _, n_rhs, n_jac, _ = (int(c) for c in counters)
-        label = "rodas4 (numba)"
-    else:
-        log = StepLog(t=[0.0], y=[v0.copy()])
-        y = v0.copy()
-        h0 = None
-        status = 0
-        stop_fn = lambda yy: bool((yy < v_detect).any())  # noqa: E731
-        for piece in pieces:
-            prob = _PieceProblem(ode, piece)
-            try:
-                res = rodas4(
-                    prob,
-                    piece.t0,
-                    piece.t1,
-                    y,
-                    rtol=tol.rtol,
-                    atol=atol,
-                    log=log,
-                    h0=h0,
-                    max_step=hmax,
-                    stop=stop_fn,
-                )
-            except IntegrationError as err:
-                raise _rodas_failure(ode, piece, err.t, err.y, err.solver_message) from err
-            y = res.y_end
-            h0 = res.h_next
-            if res.stopped:
-                status = 1
-                break
-        dense = RosenbrockDense.from_log(log)
-        n_rej, n_rhs, n_jac = log.n_rejected, log.n_rhs, log.n_jac
-        label = "rodas4 (numpy)"
+        else:
+            out = chain_kernel.run_numpy_piece(
+                ode, piece, y, tol.rtol, atol, h, hmax, MAX_STEPS, v_detect, UNSTABLE_STEP
+            )
+        t_s, y_s, a1, a2, status, h, t_reached, y_reached, cnt = out
+        counters += cnt
+        ts.append(t_s)
+        ys.append(y_s)
+        h1s.append(a1)
+        h2s.append(a2)
+        if status < 0:
+            why = STATUS_MESSAGES[int(status)]
+            raise _rodas_failure(ode, piece, float(t_reached), y_reached, why)
+        y = np.array(y_reached, dtype=float)
+        if status == STATUS_STOPPED:
+            break
+    dense = RosenbrockDense(
+        np.concatenate(ts), np.concatenate(ys), np.concatenate(h1s), np.concatenate(h2s)
+    )
+    n_rej, _, n_rhs, n_jac, _ = (int(c) for c in counters)
+    label = "rodas4 (numba)" if use_jit else "rodas4 (numpy)"
+    stop_info = None
     if dense.t.size >= 2 and bool((dense.y[-1] < v_detect).any()):
         t_stop, j = _locate_floor(dense, vmin, v_detect)
         stop_info = StopInfo(t_stop, j + 1, "deflation would shrink it below its floor")

@@ -1,11 +1,11 @@
 """Compiled event location on RODAS4 dense output (numba, optional).
 
-The analysis after an integration (:func:`ogdenfit.simulation.driver._analyse`) looks for sign
-changes of event functions at the step nodes *and* at the middle of every step, then locates
-each bracketed crossing on the dense output. On the RODAS4 dense output the per-step
-polynomial is known in closed form, so both jobs are done here in one compiled pass over the
-steps instead of building (samples x chambers) arrays and calling a Python root finder per
-crossing:
+The analysis after an integration (:func:`ogdenfit.simulation.trajectory_analysis.analyse`)
+looks for sign changes of event functions at the step nodes *and* at the middle of every
+step, then locates each bracketed crossing on the dense output. On the RODAS4 dense output
+the per-step polynomial is known in closed form, so both jobs are done here in one compiled
+pass over the steps instead of building (samples x chambers) arrays and calling a Python
+root finder per crossing:
 
 * :func:`threshold_crossings` - the crossings of a volume threshold by every chamber
   (``lam_A``, ``lam_B`` expressed as volumes), located by a bracketing Illinois iteration on
@@ -32,7 +32,7 @@ import numpy as np
 
 from ogdenfit.integrate.dense_compiled import dense_step as _dense
 from ogdenfit.integrate.jit import AVAILABLE, njit  # noqa: F401
-from ogdenfit.integrate.rodas4_compiled import _power_sum_slope
+from ogdenfit.simulation.power_sum_kernel import power_sum_slope
 
 
 @njit(cache=True)
@@ -241,7 +241,7 @@ def fine_samples(t, y, h1, h2, t_end):  # pragma: no cover - compiled
 def _indicator(y, C, E, inv_v0):  # pragma: no cover - compiled
     """:func:`ogdenfit.simulation.chain_ode.stability_indicator` of ``k_i = dF_i/dV_i`` at
     volumes y, with ``p_i = sum_k C[k, i] lam_i**E[k, i]`` in
-    :func:`ogdenfit.integrate.rodas4_compiled.pair_form` (the integrator's own evaluation); NaN
+    :func:`ogdenfit.simulation.power_sum_kernel.pair_form` (the integrator's own evaluation); NaN
     when a volume is outside the domain."""
     n = y.size
     nneg = 0
@@ -251,7 +251,7 @@ def _indicator(y, C, E, inv_v0):  # pragma: no cover - compiled
         v = y[i]
         if not (math.isfinite(v) and v > 0.0):
             return math.nan
-        _, ds = _power_sum_slope(v * inv_v0[i], C, E, i)
+        _, ds = power_sum_slope(v * inv_v0[i], C, E, i)
         kk = ds / (3.0 * v)  # dp/dV, as the integrator's Jacobian has it
         if kk < 0.0:
             nneg += 1

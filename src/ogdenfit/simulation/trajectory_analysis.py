@@ -195,7 +195,7 @@ def _events_numpy(
 def _events_compiled(
     ode: ChainODE, dense: RosenbrockDense, t_end: float, lam_a: Array, lam_b: Array, xtol: float
 ) -> tuple[Array, Array, Array, list[Crossing]]:
-    """:func:`_events_numpy` on the RODAS4 dense output, compiled (:mod:`._analysis_jit`):
+    """:func:`_events_numpy` on the RODAS4 dense output, compiled (:mod:`.event_kernels`):
     the same samples, the same crossings (to the root finder's ``xtol``)."""
     from ogdenfit.simulation import event_kernels as aj
 
@@ -205,7 +205,7 @@ def _events_compiled(
         h1 = h2 = np.zeros((0, y.shape[1]))
     kern = ode.kernel
     if kern.all_power:
-        from ogdenfit.integrate.rodas4_compiled import pair_form
+        from ogdenfit.simulation.power_sum_kernel import pair_form
 
         c_pair, e_pair = pair_form(kern._C1, kern._E1)  # the integrator's power sum
         t_fine, s_fine, bad = aj.stability_samples(

@@ -1,0 +1,354 @@
+"""The chain on one protocol piece as a RODAS4 problem: the callbacks of
+:func:`ogdenfit.integrate.rodas4.rodas4_steps`, compiled or not.
+
+The state is the chamber volumes ``V``; tube ``i`` carries ``G_i (p_i - p_(i+1))``, the pump
+``q(t) = q0 + slope (t - t0)`` flows into chamber 1 (:mod:`ogdenfit.simulation.chain_ode`).
+The domain is ``0 < V_i < V_max,i`` (``V_max`` the Gent lock-up, ``inf`` otherwise); the run
+stops when a chamber falls below its floor ``V_stop``; the step is capped at ``unstable_step
+/ mu`` while the chain is unstable, ``mu`` the Gershgorin bound on its growth rate
+(:func:`step_cap`), so that RODAS4 resolves the growth of an unstable mode (a snap) instead of
+damping it.
+
+Two forms of the same problem:
+
+* compiled (:func:`run_compiled_piece`), for chains whose laws are all power sums of the
+  stretch (Ogden, Mooney-Rivlin, neo-Hookean): the pressures are
+  :func:`~ogdenfit.simulation.power_sum_kernel.power_sum` of the
+  :class:`~ogdenfit.simulation.chain_ode.TensionKernel`'s ``C``, ``E`` in pair form, the
+  tube balance and the Jacobian written out per chamber; numba compiles the method with
+  these callbacks into one kernel, cached on disk (its cache key covers the source of the
+  method's modules, :func:`~ogdenfit.integrate.jit.source_fingerprint`);
+* numpy (:func:`run_numpy_piece`), for any law: the right-hand side and Jacobian of
+  :class:`~ogdenfit.simulation.chain_ode.ChainODE` (``Chamber.pressure`` for Gent, Yeoh,
+  ...), with the method run as plain Python. It is also the reference the compiled kernel is
+  tested against (the same method, the chain's physics evaluated independently).
+
+Both return what :func:`~ogdenfit.integrate.rodas4.rodas4_steps` returns.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ogdenfit.integrate.jit import jitable, njit, source_fingerprint
+from ogdenfit.integrate.rodas4 import rodas4_steps
+from ogdenfit.simulation.chain_ode import ChainODE
+from ogdenfit.simulation.power_sum_kernel import power_sum, power_sum_slope
+from ogdenfit.simulation.protocol import Piece
+
+Array = NDArray[np.float64]
+
+
+@jitable(inline="always")
+def step_cap(kk: Array, gsum: Array, unstable_step: float) -> float:
+    """The largest step while the chain is unstable, ``unstable_step / mu``; ``inf`` when it
+    is stable.
+
+    ``kk = dF/dV`` per chamber (Pa/m^3), ``gsum`` the conductance sum at each chamber. The
+    chain is unstable when two or more ``kk`` are negative, or one is and ``1 - |k_m|
+    sum_(i != m) 1 / k_i < 0`` (a zero ``kk`` counts as ``1 / k = inf``), see
+    :func:`~ogdenfit.simulation.chain_ode.stability_indicator`; ``mu = max(-2 kk_i
+    gsum_i)`` over the negative ``kk_i`` bounds its growth rate (column Gershgorin discs,
+    :func:`~ogdenfit.simulation.chain_ode.growth_rate_bound`).
+    """
+    n = kk.size
+    nneg = 0
+    sneg = 0.0
+    sinv = 0.0
+    mu = 0.0
+    for i in range(n):
+        if kk[i] < 0:
+            nneg += 1
+            sneg += -kk[i]
+            m = -2.0 * kk[i] * gsum[i]
+            if m > mu:
+                mu = m
+        elif kk[i] > 0:
+            sinv += 1.0 / kk[i]
+        else:
+            sinv = math.inf
+    if nneg == 0:
+        return math.inf
+    unstable = nneg >= 2 or (1.0 - sneg * sinv) < 0.0
+    if unstable and mu > 0.0:
+        return unstable_step / mu
+    return math.inf
+
+
+# ------------------------------------------------------------------ compiled form
+# args = (C, E, inv_v0, G, gsum, q0, slope, t0, vstop, vmax, unstable_step, p, kk): the
+# pair-form power sums, 1 / V0, the tube conductances and their sums per chamber, the
+# piece's pump, the floor and lock-up volumes, the cap's e-folds per step, scratch arrays
+
+
+@jitable
+def _rhs_jac(args, t, dt, y, f, lo, di, up):  # pragma: no cover - compiled
+    C, E, inv_v0, G, gsum, q0, slope, t0, vstop, vmax, unstable_step, p, kk = args
+    n = y.size
+    ok = True
+    for i in range(n):
+        s, ds = power_sum_slope(y[i] * inv_v0[i], C, E, i)
+        p[i] = s
+        kk[i] = ds / (3.0 * y[i])  # dp/dlam * lam / (3 V), with ds = lam dp/dlam
+        if not (math.isfinite(s) and math.isfinite(ds)):
+            ok = False
+    q_in = q0 + slope * ((t - t0) + dt)
+    for i in range(n):
+        q_out = (p[i] - p[i + 1]) * G[i] if i < n - 1 else 0.0
+        f[i] = q_in - q_out
+        q_in = q_out
+        di[i] = -kk[i] * gsum[i]
+        if i < n - 1:
+            lo[i] = G[i] * kk[i]
+            up[i] = G[i] * kk[i + 1]
+    return ok, step_cap(kk, gsum, unstable_step)
+
+
+@jitable(inline="always")
+def _stage_rhs(args, t, dt, y, f):  # pragma: no cover - compiled
+    C, E, inv_v0, G, gsum, q0, slope, t0, vstop, vmax, unstable_step, p, kk = args
+    n = y.size
+    fine = True
+    for i in range(n):  # the domain and the pressures, chamber by chamber
+        v = y[i]
+        if not (v > 0.0 and v < vmax[i]):
+            return False
+        pi = power_sum(v * inv_v0[i], C, E, i)
+        p[i] = pi
+        if not math.isfinite(pi):
+            fine = False
+    if not fine:
+        return False
+    q_in = q0 + slope * ((t - t0) + dt)
+    for i in range(n):  # the tube balance
+        q_out = (p[i] - p[i + 1]) * G[i] if i < n - 1 else 0.0
+        f[i] = q_in - q_out
+        q_in = q_out
+    return True
+
+
+@jitable(inline="always")
+def _time_slope(args, t, dt, out):  # pragma: no cover - compiled
+    slope = args[6]
+    if slope == 0.0:
+        return False
+    for i in range(out.size):
+        out[i] = 0.0
+    out[0] = slope
+    return True
+
+
+@jitable(inline="always")
+def _in_domain(args, y):  # pragma: no cover - compiled
+    vmax = args[9]
+    for i in range(y.size):
+        if not (y[i] > 0.0 and y[i] < vmax[i]):
+            return False
+    return True
+
+
+@jitable(inline="always")
+def _stop(args, y):  # pragma: no cover - compiled
+    vstop = args[8]
+    for i in range(y.size):
+        if y[i] < vstop[i]:
+            return True
+    return False
+
+
+#: the compiled form's callbacks (plain Python when Python calls them)
+COMPILED_CALLBACKS = (_rhs_jac, _stage_rhs, _time_slope, _in_domain, _stop)
+
+#: the modules compiled into the kernel besides this one (its cache key covers them)
+KERNEL_SOURCES = (
+    "ogdenfit.integrate.rodas4",
+    "ogdenfit.integrate.rodas4_tableau",
+    "ogdenfit.integrate.step_control",
+    "ogdenfit.integrate.tridiagonal",
+    "ogdenfit.simulation.power_sum_kernel",
+)
+
+
+def _build_kernel(fingerprint: int) -> Any:
+    def chain_piece_kernel(
+        t0, t1, y0, rtol, atol, h0, max_step, max_steps,
+        C, E, inv_v0, G, gsum, q0, slope, vstop, vmax, unstable_step,
+    ):  # fmt: skip  # pragma: no cover - compiled
+        if fingerprint < 0:  # never: ties numba's cache key to the sources compiled in
+            h0 = -1.0
+        n = y0.size
+        args = (C, E, inv_v0, G, gsum, q0, slope, t0, vstop, vmax, unstable_step,
+                np.empty(n), np.empty(n))  # fmt: skip
+        problem = (_rhs_jac, _stage_rhs, _time_slope, _in_domain, _stop)
+        return rodas4_steps(problem, args, t0, t1, y0, rtol, atol, h0, max_step, max_steps)
+
+    return njit(cache=True)(chain_piece_kernel)
+
+
+_KERNEL: Any = None
+
+
+def compiled_kernel() -> Any:
+    """The compiled chain kernel (built on first use; numba compiles it on its first call,
+    or loads it from its on-disk cache)."""
+    global _KERNEL
+    if _KERNEL is None:
+        _KERNEL = _build_kernel(source_fingerprint(*KERNEL_SOURCES))
+    return _KERNEL
+
+
+def run_compiled_piece(
+    t0: float,
+    t1: float,
+    y0: Array,
+    rtol: float,
+    atol: Array,
+    h0: float,
+    max_step: float,
+    max_steps: int,
+    kern: tuple[Array, Array, Array, Array, Array],
+    q0: float,
+    slope: float,
+    vstop: Array,
+    vmax: Array,
+    unstable_step: float,
+) -> tuple[Any, ...]:
+    """One protocol piece through the compiled kernel.
+
+    Parameters
+    ----------
+    t0, t1 : float
+        The piece, s.
+    y0 : ndarray, shape (N,)
+        Volumes at ``t0``, m^3.
+    rtol, atol : float, ndarray
+        Tolerances (``atol`` per chamber, m^3).
+    h0, max_step : float
+        First trial step (``<= 0``: a guess) and the largest step, s.
+    max_steps : int
+        Budget of step attempts.
+    kern : tuple
+        ``(C, E, inv_v0, G, gsum)``: the power sums ``p_i = sum_k C[k, i] lam_i**E[k, i]``
+        in :func:`~ogdenfit.simulation.power_sum_kernel.pair_form`, ``1 / V0``, the tube
+        conductances and their sums per chamber.
+    q0, slope : float
+        The pump's inflow at ``t0`` (m^3/s) and its rate of change (m^3/s^2).
+    vstop, vmax : ndarray, shape (N,)
+        Stop below ``vstop``; the domain ends at ``vmax`` (m^3).
+    unstable_step : float
+        e-folds of the growth bound allowed per step while the chain is unstable.
+
+    Returns
+    -------
+    tuple
+        What :func:`~ogdenfit.integrate.rodas4.rodas4_steps` returns.
+    """
+    return compiled_kernel()(
+        float(t0),
+        float(t1),
+        np.ascontiguousarray(y0, dtype=float),
+        float(rtol),
+        np.ascontiguousarray(atol, dtype=float),
+        float(h0),
+        float(max_step),
+        int(max_steps),
+        kern[0],
+        kern[1],
+        kern[2],
+        kern[3],
+        kern[4],
+        float(q0),
+        float(slope),
+        np.ascontiguousarray(vstop, dtype=float),
+        np.ascontiguousarray(vmax, dtype=float),
+        float(unstable_step),
+    )
+
+
+# ------------------------------------------------------------------ numpy form
+# args = (ode, q0, slope, t0, vstop, vmax, bounded, unstable_step)
+
+
+def _np_rhs_jac(args, t, dt, y, f, lo, di, up):
+    ode, q0, slope, t0, vstop, vmax, bounded, unstable_step = args
+    f_, lo_, di_, up_, k = ode.rhs_jacobian(t, y, q0 + slope * ((t - t0) + dt))
+    if not (np.isfinite(f_).all() and np.isfinite(k).all()):
+        return False, math.inf
+    f[:] = f_
+    lo[:] = lo_
+    di[:] = di_
+    up[:] = up_
+    return True, step_cap(k, ode._gsum, unstable_step)
+
+
+def _np_in_domain(args, y):
+    vmax, bounded = args[5], args[6]
+    return bool((y > 0.0).all() and (not bounded or (y < vmax).all()))
+
+
+def _np_stage_rhs(args, t, dt, y, f):
+    if not _np_in_domain(args, y):
+        return False
+    ode, q0, slope, t0 = args[0], args[1], args[2], args[3]
+    f[:] = ode.rhs(t, y, q0 + slope * ((t - t0) + dt))
+    return bool(np.isfinite(f).all())
+
+
+def _np_time_slope(args, t, dt, out):
+    slope = args[2]
+    if slope == 0.0:
+        return False
+    out[:] = 0.0
+    out[0] = slope
+    return True
+
+
+def _np_stop(args, y):
+    return bool((y < args[4]).any())
+
+
+#: the numpy form's callbacks
+NUMPY_CALLBACKS = (_np_rhs_jac, _np_stage_rhs, _np_time_slope, _np_in_domain, _np_stop)
+
+
+def run_numpy_piece(
+    ode: ChainODE,
+    piece: Piece,
+    y0: Array,
+    rtol: float,
+    atol: Array,
+    h0: float,
+    max_step: float,
+    max_steps: int,
+    vstop: Array,
+    unstable_step: float,
+) -> tuple[Any, ...]:
+    """One protocol piece of ``ode``'s chain, any law, with the method run as plain Python
+    (arguments as :func:`run_compiled_piece`; the lock-up volumes are ``ode.volume_max``)."""
+    vmax = ode.volume_max
+    args = (
+        ode,
+        float(piece.q0),
+        float(piece.slope),
+        float(piece.t0),
+        np.asarray(vstop, dtype=float),
+        vmax,
+        bool(np.any(np.isfinite(vmax))),
+        float(unstable_step),
+    )
+    return rodas4_steps(
+        NUMPY_CALLBACKS,
+        args,
+        float(piece.t0),
+        float(piece.t1),
+        np.array(y0, dtype=float),
+        float(rtol),
+        np.ascontiguousarray(atol, dtype=float),
+        float(h0),
+        float(max_step),
+        int(max_steps),
+    )
