@@ -129,6 +129,14 @@ def test_domain_guard_rejects_and_then_reports_failure():
     assert log.n_domain_rejected > 0
 
 
+def test_a_start_outside_the_domain_is_an_integration_error():
+    log = StepLog(t=[0.0], y=[np.array([0.1])])
+    with pytest.raises(IntegrationError, match="initial state") as info:
+        rodas4_solve(Wall(), 0.0, 1.0, np.array([0.1]), rtol=1e-6, atol=np.array([1e-9]), log=log)
+    assert info.value.solver_message == "initial state outside the domain"
+    assert info.value.t == 0.0 and info.value.y[0] == 0.1 and len(log.t) == 1
+
+
 def paper_chain(n):
     law = PAPER_LAW
     ch = of.Chamber(law, r0=0.01, d0=3e-4)
