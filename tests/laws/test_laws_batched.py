@@ -10,7 +10,7 @@ import pytest
 
 import ogdenfit as of
 from ogdenfit.laws.base import HyperelasticLaw, ParamSpec
-from ogdenfit.laws.kinematics import MODES, SHARE
+from ogdenfit.laws.kinematics import MODES, SHARE, power_sum_derivative
 
 MODE_NAMES = sorted(MODES)
 
@@ -234,9 +234,6 @@ class _SingleSetNeoHookean(HyperelasticLaw):
     def stability_violations(self):
         return []
 
-    def _shear_modulus(self):
-        return self.mu
-
     def _path_w(self, lam, exps, order):
         # w = mu/2 (sum_i lam**(2 e_i) - 3), differentiated term by term
         out = np.zeros_like(lam)
@@ -295,7 +292,56 @@ def test_a_law_with_neither_form_says_what_to_implement():
         def stability_violations(self):
             return []
 
-    with pytest.raises(NotImplementedError, match="neither batch_path_derivatives nor _path_w"):
-        Empty().tension(1.5)
-    with pytest.raises(NotImplementedError, match="neither batch_shear_modulus nor _shear_modulus"):
-        _ = Empty().shear_modulus
+    for call in (lambda: Empty().tension(1.5), lambda: Empty().shear_modulus):
+        with pytest.raises(NotImplementedError, match="neither batch_path_derivatives nor _path_w"):
+            call()
+
+
+@dataclass(frozen=True, repr=False)
+class _BatchedOnlyNeoHookean(HyperelasticLaw):
+    """A law that implements one method, the batched path derivatives, and nothing else of
+    the evaluation: w = mu/2 (I1 - 3) with I1 a power sum along the path."""
+
+    mu: float
+    family = "batched-only-neo-hookean"
+
+    @property
+    def param_specs(self):
+        return (ParamSpec("mu", "Pa", 1.0, 1e10, "shear modulus"),)
+
+    def to_vector(self):
+        return np.array([self.mu])
+
+    def from_vector(self, x):
+        return _BatchedOnlyNeoHookean(float(np.asarray(x).ravel()[0]))
+
+    def stability_violations(self):
+        return [] if self.mu > 0 else ["mu must be > 0"]
+
+    def batch_path_derivatives(self, terms, theta, orders=(1,)):
+        mu = np.atleast_2d(np.asarray(theta, dtype=float))[:, :1]
+        out = []
+        for n in orders:
+            i1 = power_sum_derivative(terms.lam, 2.0 * terms.exps, n) - (3.0 if n == 0 else 0.0)
+            out.append(np.broadcast_to(0.5 * mu * i1, terms.result_shape(mu.shape[0])).copy())
+        return out
+
+
+def test_a_law_that_implements_only_the_batched_path_derivatives_gets_everything_else():
+    one = _BatchedOnlyNeoHookean(4e5)
+    ref = of.NeoHookean(4e5)
+    rows = np.array([[3e5], [4e5], [7e5]])
+    lam = np.linspace(0.8, 4.0, 13)
+    for mode in MODE_NAMES:
+        got = one.batch_path_gradient(one.path_terms(lam, mode), rows)  # central differences
+        want = ref.batch_path_gradient(ref.path_terms(lam, mode), rows)
+        np.testing.assert_allclose(got, want, rtol=1e-8, atol=1e-12 * np.max(np.abs(want)))
+        np.testing.assert_allclose(one.nominal_stress(lam, mode), ref.nominal_stress(lam, mode))
+    np.testing.assert_allclose(one.batch_shear_modulus(rows), rows[:, 0], rtol=1e-14)
+    np.testing.assert_allclose(one.tension(lam, 2), ref.tension(lam, 2), rtol=1e-12)
+    lp = of.Chamber(one, r0=0.01, d0=1e-3).limit_points()
+    assert lp.lam_a == pytest.approx(7 ** (1 / 6), rel=1e-14)
+    # and it fits: its residual, Jacobian (central differences) and start are the generic ones
+    y = ref.nominal_stress(lam, "uniaxial")
+    res = of.fit(_BatchedOnlyNeoHookean(1e5), (lam, y), kind="uniaxial", starts=1)
+    assert res.params["mu"] == pytest.approx(4e5, rel=1e-8)

@@ -9,11 +9,12 @@ all laws, and the single-set methods of a law object (:meth:`HyperelasticLaw.nom
 :meth:`HyperelasticLaw.tension`, ...) are that same evaluation with one row, its own
 parameters.
 
-A law family gets native batching by implementing :meth:`HyperelasticLaw.batch_path_derivatives`
-(and :meth:`HyperelasticLaw.batch_path_gradient`, with :meth:`HyperelasticLaw.path_terms` for
-its per-stretch precomputation). A family that only implements the single-set primitives
-``_path_w(lam, exps, order)`` and ``_path_dw_grad(lam, exps)`` gets batching by the generic
-fallback, a loop over ``from_vector(row)``.
+A law family gets native batching by implementing one method,
+:meth:`HyperelasticLaw.batch_path_derivatives` (with the hook ``_path_terms`` for its
+per-stretch precomputation, and :meth:`HyperelasticLaw.batch_path_gradient` for an analytic
+parameter gradient). A family that only implements the single-set primitive
+``_path_w(lam, exps, order)`` (and optionally ``_path_dw_grad(lam, exps)``) gets batching by
+the generic fallback, a loop over ``from_vector(row)``.
 
 The thin spherical chamber (radius r0, wall d0) holds the pressure
 ``p = (d0/r0) T(lam)`` with the *tension* ``T(lam) = lam**-2 dpsi/dlam`` and
@@ -42,6 +43,9 @@ from ogdenfit.laws.kinematics import (
 )
 
 Array = NDArray[np.float64]
+
+#: relative step of the central-difference parameter gradient (laws without an analytic one)
+_GRADIENT_STEP = float(np.finfo(float).eps) ** (1.0 / 3.0)
 
 __all__ = [
     "MODES",
@@ -99,10 +103,12 @@ class HyperelasticLaw(ABC):
     """Base class of the laws: frozen dataclasses with vectorised, pure methods.
 
     Subclasses give the parameter vector round trip, the material-stability conditions and
-    the path derivatives of ``w`` with their parameter gradient, either batched
-    (:meth:`batch_path_derivatives`, :meth:`batch_path_gradient`) or per parameter set
-    (``_path_w``, ``_path_dw_grad``; batched by a loop over rows), and the shear modulus
-    (:meth:`batch_shear_modulus` or ``_shear_modulus``).
+    the path derivatives of ``w``, batched (:meth:`batch_path_derivatives`) or per parameter
+    set (``_path_w``; batched by a loop over rows). That one method is enough: the tension,
+    stresses, limit points and shear modulus follow from it exactly, the parameter gradient
+    by central differences unless the law gives it (:meth:`batch_path_gradient` or the
+    single-set ``_path_dw_grad``), as the laws of the package do, with closed forms for the
+    shear modulus too.
     """
 
     #: registry family name ("ogden" laws override :attr:`name`)
@@ -183,23 +189,38 @@ class HyperelasticLaw(ABC):
         """Gradient of ``dw/dlam`` with respect to the parameters, shape (m, p, ...).
 
         Rows of ``theta`` (m, p) as in :meth:`batch_path_derivatives`; the last axes are
-        ``terms.result_shape(m)[1:]``. Generic fallback: a loop with ``_path_dw_grad``.
+        ``terms.result_shape(m)[1:]``. Laws override it with their analytic gradient. The
+        generic fallback: a loop with the single-set ``_path_dw_grad`` when the law has one,
+        else central differences of :meth:`batch_path_derivatives` (step ``eps**(1/3)
+        max(|theta_j|, 1)``: about 1e-10 relative, approximate).
         """
         t = np.atleast_2d(np.asarray(theta, dtype=float))
         m = t.shape[0]
         shape = terms.result_shape(m)
         out = np.empty((m, t.shape[1]) + shape[1:])
-        for i, lam in enumerate(terms.row_stretches(m)):
-            out[i] = self.from_vector(t[i])._path_dw_grad(lam, terms.exps)
+        if type(self)._path_dw_grad is not HyperelasticLaw._path_dw_grad:
+            for i, lam in enumerate(terms.row_stretches(m)):
+                out[i] = self.from_vector(t[i])._path_dw_grad(lam, terms.exps)
+            return out
+        for j in range(t.shape[1]):
+            h = _GRADIENT_STEP * np.maximum(np.abs(t[:, j]), 1.0)
+            up, dn = t.copy(), t.copy()
+            up[:, j] += h
+            dn[:, j] -= h
+            d_up = self.batch_path_derivatives(terms, up, (1,))[0]
+            d_dn = self.batch_path_derivatives(terms, dn, (1,))[0]
+            out[:, j] = (d_up - d_dn) / (2.0 * h.reshape((m,) + (1,) * (len(shape) - 1)))
         return out
 
     def batch_shear_modulus(self, theta: ArrayLike) -> Array:
         """Small-strain shear modulus mu0 (Pa) of every row of ``theta`` (m, p): (m,).
 
-        Generic fallback: a loop with the single-set ``_shear_modulus``.
+        Laws override it with their closed form. The generic one is exact: the uniaxial
+        nominal stress ``P = dw/dlam`` has the slope ``3 mu0`` at ``lam = 1``, so
+        ``mu0 = w''(1) / 3`` along the uniaxial path.
         """
-        t = np.atleast_2d(np.asarray(theta, dtype=float))
-        return np.array([self.from_vector(row)._shear_modulus() for row in t], dtype=float)
+        terms = self.path_terms(np.ones(1), "uniaxial")
+        return self.batch_path_derivatives(terms, theta, (2,))[0][:, 0] / 3.0
 
     def batch_max_stretch(self, theta: ArrayLike, mode: str = "equibiaxial") -> Array:
         """Largest admissible stretch in ``mode`` (lock-up) of every row of ``theta``: (m,).
@@ -272,12 +293,6 @@ class HyperelasticLaw(ABC):
         """Gradient of ``dw/dlam`` (n_params, n); only laws without a native batched one."""
         raise NotImplementedError(
             f"{type(self).__name__} implements neither batch_path_gradient nor _path_dw_grad"
-        )
-
-    def _shear_modulus(self) -> float:
-        """Shear modulus of these parameters; only laws without :meth:`batch_shear_modulus`."""
-        raise NotImplementedError(
-            f"{type(self).__name__} implements neither batch_shear_modulus nor _shear_modulus"
         )
 
     # ----------------------------------------------------------------- hooks
