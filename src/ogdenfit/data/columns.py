@@ -18,7 +18,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 from ogdenfit.data.errors import DataError
-from ogdenfit.data.units import EXAMPLE_UNIT, family_of, parse_unit
+from ogdenfit.data.units import EXAMPLE_UNIT, family_of, kind_of, parse_unit
 
 __all__ = ["Spec", "Match", "split_header", "resolve_columns", "normalise", "require_unit"]
 
@@ -145,11 +145,12 @@ def _family(unit: str | None, spec: Spec) -> tuple[str | None, str | None]:
     if unit is None:
         return None, None
     try:
-        fam = family_of(parse_unit(unit))
+        parsed = parse_unit(unit)
     except DataError as exc:
         return None, str(exc)
+    fam = family_of(parsed)
     if fam not in spec.families:
-        return fam, f"unit {unit!r} is {fam or 'of unknown kind'}"
+        return fam, f"unit {unit!r} is {kind_of(parsed)}"
     return fam, None
 
 

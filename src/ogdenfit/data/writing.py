@@ -11,7 +11,7 @@ from typing import Any
 import pandas as pd
 
 from ogdenfit._version import __version__
-from ogdenfit.core.atomic import write_text_atomic
+from ogdenfit.core.atomic import overwritten_input, write_text_atomic
 from ogdenfit.data.sources import SourceInfo
 from ogdenfit.data.table import META_PREFIX
 
@@ -20,13 +20,9 @@ __all__ = ["write_csv", "refuse_overwrite"]
 
 def refuse_overwrite(path: str | os.PathLike[str], sources: Sequence[SourceInfo]) -> None:
     """Raise ``ValueError`` if ``path`` is one of the files the data were read from."""
-    target = Path(path).resolve()
-    for s in sources:
-        try:
-            if Path(s.name).resolve() == target:
-                raise ValueError(f"refusing to overwrite the input file {s.name!r}")
-        except OSError:
-            continue
+    hit = overwritten_input(path, [s.name for s in sources])
+    if hit is not None:
+        raise ValueError(f"refusing to overwrite the input file {str(hit)!r}")
 
 
 def write_csv(
