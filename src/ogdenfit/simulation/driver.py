@@ -37,8 +37,10 @@ from ogdenfit.integrate.rodas4 import (
     STATUS_STOPPED,
     IntegrationError,
 )
+from ogdenfit.simulation import chain_kernel
 from ogdenfit.simulation.chain import Chain
 from ogdenfit.simulation.chain_ode import ChainODE
+from ogdenfit.simulation.power_sum_kernel import paired_power_sums
 from ogdenfit.simulation.protocol import Piece, Protocol
 from ogdenfit.simulation.scipy_methods import run_scipy
 from ogdenfit.simulation.tolerance import Tolerance, resolve_tolerance
@@ -311,14 +313,10 @@ def _run_rodas(
 ) -> tuple[RosenbrockDense, SolverStats, StopInfo | None]:
     """RODAS4 over the protocol's pieces (restarting at each), compiled or as numpy; the
     dense solution, the solver's counters and the deflation floor's crossing."""
-    from ogdenfit.simulation import chain_kernel
-
     atol = np.asarray(tol.atol, dtype=float)
     hmax = math.inf if max_step is None else float(max_step)
     if use_jit:
-        from ogdenfit.simulation.power_sum_kernel import pair_form
-
-        c_pair, e_pair = pair_form(ode.kernel._C1, ode.kernel._E1)  # once per run
+        c_pair, e_pair = paired_power_sums(ode.kernel)  # once per chain
         kern = (c_pair, e_pair, ode._inv_v0, ode.conductances, ode._gsum)
     ts, ys, h1s, h2s = [np.array([0.0])], [v0[None, :].copy()], [], []
     y = v0.copy()

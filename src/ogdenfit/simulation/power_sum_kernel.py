@@ -18,6 +18,8 @@ took ~80 % of a compiled step).
 from __future__ import annotations
 
 import math
+import weakref
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -82,6 +84,23 @@ def pair_form(C: ArrayLike, E: ArrayLike) -> tuple[Array, Array]:
     E2[0::2] = E
     E2[1::2] = -2.0 * E - 9.0
     return C2, E2
+
+
+_PAIRED: weakref.WeakKeyDictionary[Any, tuple[Array, Array]] = weakref.WeakKeyDictionary()
+
+
+def paired_power_sums(kernel: Any) -> tuple[Array, Array]:
+    """:func:`pair_form` of a :class:`~ogdenfit.simulation.chain_ode.TensionKernel`'s power
+    sums (``kernel._C1``, ``kernel._E1``), computed once per kernel (the integrator and the
+    event analysis of every run on the same chain share it)."""
+    try:
+        cached = _PAIRED.get(kernel)
+    except TypeError:  # not weakly referenceable or not hashable: no cache
+        return pair_form(kernel._C1, kernel._E1)
+    if cached is None:
+        cached = pair_form(kernel._C1, kernel._E1)
+        _PAIRED[kernel] = cached
+    return cached
 
 
 @jitable

@@ -205,9 +205,9 @@ def _events_compiled(
         h1 = h2 = np.zeros((0, y.shape[1]))
     kern = ode.kernel
     if kern.all_power:
-        from ogdenfit.simulation.power_sum_kernel import pair_form
+        from ogdenfit.simulation.power_sum_kernel import paired_power_sums
 
-        c_pair, e_pair = pair_form(kern._C1, kern._E1)  # the integrator's power sum
+        c_pair, e_pair = paired_power_sums(kern)  # the integrator's power sum
         t_fine, s_fine, bad = aj.stability_samples(
             t, y, h1, h2, float(t_end), c_pair, e_pair, ode._inv_v0
         )
