@@ -104,10 +104,17 @@ def advance_time(t: float, t_lo: float, h: float) -> tuple[float, float]:
 
 @jitable
 def initial_step(f0: Array, y0: Array, atol: Array, rtol: float, span: float) -> float:
-    """Hairer's simple starting-step guess, ``0.01 ||y0|| / ||f0||``, capped by ``span``."""
-    sc = atol + rtol * np.abs(y0)
-    d0 = math.sqrt(np.sum((y0 / sc) ** 2) / y0.size)
-    d1 = math.sqrt(np.sum((f0 / sc) ** 2) / y0.size)
+    """Hairer's simple starting-step guess, ``0.01 ||y0|| / ||f0||``, capped by ``span``
+    (RMS norms scaled by ``atol + rtol |y0|``)."""
+    n = y0.size
+    d0 = 0.0
+    d1 = 0.0
+    for i in range(n):
+        sc = atol[i] + rtol * abs(y0[i])
+        d0 += (y0[i] / sc) ** 2
+        d1 += (f0[i] / sc) ** 2
+    d0 = math.sqrt(d0 / n)
+    d1 = math.sqrt(d1 / n)
     h = 1e-6 * span if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
     return min(h, span)
 

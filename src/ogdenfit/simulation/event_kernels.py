@@ -174,9 +174,10 @@ def threshold_crossings(t, y, h1, h2, t_end, vth, xtol):  # pragma: no cover - c
                     t2 = np.empty(cap)
                     c2 = np.empty(cap, dtype=np.int64)
                     d2 = np.empty(cap, dtype=np.int64)
-                    t2[:count] = times[:count]
-                    c2[:count] = chambers[:count]
-                    d2[:count] = directions[:count]
+                    for r in range(count):  # (a slice copy compiles numba's error texts)
+                        t2[r] = times[r]
+                        c2[r] = chambers[r]
+                        d2[r] = directions[r]
                     times, chambers, directions = t2, c2, d2
                 times[count] = tc
                 chambers[count] = j
