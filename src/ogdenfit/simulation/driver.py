@@ -13,8 +13,9 @@ chosen by measurement (see ``benchmarks/README.md``). Any ``scipy.integrate.solv
 method ("RK45", "DOP853", "Radau", "BDF", "LSODA", ...) and ``"odeint"`` can be asked for
 instead, with or without the analytic Jacobian (``jacobian=False``), e.g. for benchmarks.
 
-Low-level access for other solvers: :class:`ChainODE` (``rhs``, ``jacobian_banded``, ...),
-:func:`default_tolerance`.
+Low-level access for other solvers: :class:`~ogdenfit.simulation.chain_ode.ChainODE` (``rhs``,
+``jacobian_banded``, ...), :func:`~ogdenfit.simulation.tolerance.default_tolerance`; the
+chain as RODAS4 callbacks: :mod:`ogdenfit.simulation.chain_kernel`.
 """
 
 from __future__ import annotations
@@ -143,7 +144,8 @@ def simulate(
         ``"RK23"``, ``"DOP853"``, ``"Radau"``, ``"BDF"``, ``"LSODA"``) or ``"odeint"``.
     rtol : float, optional
         Relative tolerance. Default: derived from the chain's pressure lag, see
-        :func:`default_tolerance`; the trajectory records which and why.
+        :func:`~ogdenfit.simulation.tolerance.default_tolerance`; the trajectory records
+        which and why.
     atol : float or array_like, optional
         Absolute tolerance on the volumes, m^3 (scalar or one per chamber). Default
         ``1e-3 * rtol * V0_i``.
