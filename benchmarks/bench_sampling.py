@@ -12,14 +12,18 @@ default multi-start), then:
    run until longer than 50 tau and tau stable to 1%) for several seeds: wall time, steps,
    max tau, min ESS and ESS per second; the same with the stretch move for comparison.
 
-Run: ``python benchmarks/bench_sampling.py [--seeds 3]`` (a few minutes on 2 cores).
-Results are printed as markdown rows for benchmarks/README.md.
+Run: ``python benchmarks/bench_sampling.py [--seeds 3]`` (a few minutes on 2 cores);
+``--tiny`` runs every part once at a small size (short emcee runs, one seed, posteriors capped
+at a few hundred steps and so not converged): a smoke run. Results are printed as markdown
+rows for benchmarks/README.md. Only public API (``of.fit``, ``of.sample``,
+:mod:`ogdenfit.sampling.target`).
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import time
 import warnings
 
@@ -41,7 +45,15 @@ def _timeit(fn, repeat: int, number: int) -> float:
     return statistics.median(out)
 
 
-def throughput(res) -> list[str]:
+#: sizes of the normal run and of ``--tiny``: timing repeats and calls, emcee steps, the
+#: converged runs' step cap (None: ``of.sample``'s default)
+SIZES = {
+    "normal": dict(repeat=7, number=200, number_per=20, runs=3, steps=300, max_steps=None),
+    "tiny": dict(repeat=1, number=2, number_per=1, runs=1, steps=20, max_steps=300),
+}
+
+
+def throughput(res, size: dict) -> list[str]:
     problem = res.problem
     target = Target(problem, res.x, noise_model(problem, "fit", "chamber"))
     rng = np.random.default_rng(0)
@@ -51,8 +63,8 @@ def throughput(res) -> list[str]:
     for m in (18, 36):
         x = centre + 1e-3 * rng.standard_normal((m, centre.size))
         assert np.allclose(target(x), [target.scalar(r) for r in x], rtol=1e-12)
-        vec = _timeit(lambda x=x: target(x), repeat=7, number=200)
-        per = _timeit(lambda x=x: [target.scalar(r) for r in x], repeat=7, number=20)
+        vec = _timeit(lambda x=x: target(x), size["repeat"], size["number"])
+        per = _timeit(lambda x=x: [target.scalar(r) for r in x], size["repeat"], size["number_per"])
         rows.append(
             f"| log-probability, batch of {m} walkers | {vec * 1e6:.0f} us | {per * 1e6:.0f} us "
             f"| {per / vec:.1f}x | {m / vec:.3g} / {m / per:.3g} |"
@@ -60,32 +72,38 @@ def throughput(res) -> list[str]:
     import emcee
 
     walls = {}
+    steps = size["steps"]
     for vectorize in (True, False):
         t_runs = []
-        for rep in range(3):
+        for rep in range(size["runs"]):
             fn = target if vectorize else target.scalar
             x0 = centre + 1e-4 * np.random.default_rng(rep).standard_normal((36, centre.size))
             sampler = emcee.EnsembleSampler(36, centre.size, fn, vectorize=vectorize)
             t = time.perf_counter()
-            sampler.run_mcmc(x0, 300, progress=False)
+            sampler.run_mcmc(x0, steps, progress=False)
             t_runs.append(time.perf_counter() - t)
         walls[vectorize] = statistics.median(t_runs)
     rows.append(
-        f"| emcee run, 36 walkers x 300 steps | {walls[True]:.2f} s | {walls[False]:.2f} s | "
-        f"{walls[False] / walls[True]:.1f}x | {36 * 300 / walls[True]:.3g} / "
-        f"{36 * 300 / walls[False]:.3g} |"
+        f"| emcee run, 36 walkers x {steps} steps | {walls[True]:.2f} s | {walls[False]:.2f} s | "
+        f"{walls[False] / walls[True]:.1f}x | {36 * steps / walls[True]:.3g} / "
+        f"{36 * steps / walls[False]:.3g} |"
     )
     return rows
 
 
-def converged(res, seeds: int, moves: str) -> tuple[list[str], str]:
+def converged(res, seeds: int, moves: str, max_steps: int | None) -> tuple[list[str], str]:
     rows = []
     walls, esss, rates, steps, taus = [], [], [], [], []
     for seed in range(seeds):
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", ConvergenceWarning)
             t = time.perf_counter()
-            post = sample(res, seed=seed, moves=moves, progress=False)
+            kw = (
+                {}
+                if max_steps is None
+                else dict(max_steps=max_steps, min_steps=100, check_every=100)
+            )
+            post = sample(res, seed=seed, moves=moves, progress=False, **kw)
             wall = time.perf_counter() - t
         c = post.convergence
         flag = "yes" if post.converged else f"NO ({len(caught)} warning)"
@@ -106,29 +124,33 @@ def converged(res, seeds: int, moves: str) -> tuple[list[str], str]:
     return rows, med
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=int, default=3, help="converged runs per move (default 3)")
-    args = ap.parse_args()
+    ap.add_argument("--tiny", action="store_true", help="every part once, small (smoke run)")
+    args = ap.parse_args(argv)
+    size = SIZES["tiny" if args.tiny else "normal"]
+    seeds = 1 if args.tiny else args.seeds
     data = of.datasets.load("treloar1944")
     t = time.perf_counter()
-    res = of.fit("ogden3", data)
+    res = of.fit("ogden3", data, starts=2 if args.tiny else 10)
     print(f"least squares: {time.perf_counter() - t:.2f} s, rmse {res.rmse:.4g} Pa")
     print("\n| what | vectorised | per walker | ratio | walkers per s (vec / per) |")
     print("|---|---:|---:|---:|---:|")
-    for row in throughput(res):
+    for row in throughput(res, size):
         print(row)
     print("\n| moves | seed | wall | steps | max tau | min ESS | ESS/s | acceptance | converged |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|---|")
     meds = []
     for moves in ("de", "stretch"):
-        rows, med = converged(res, args.seeds, moves)
+        rows, med = converged(res, seeds, moves, size["max_steps"])
         for row in rows:
             print(row)
         meds.append(med)
     for med in meds:
         print(med)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

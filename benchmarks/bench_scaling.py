@@ -19,6 +19,9 @@ against N summarise the growth. Runs in one process (the compiled kernel's cache
 ``--ns`` chooses the chain lengths.
 
     python benchmarks/bench_scaling.py            # ~2-4 min on the project's 2-core box
+    python benchmarks/bench_scaling.py --tiny     # N = 2, 3, one repeat, report to a temp dir
+
+Writes reports/scaling.{md,csv} (``--out``; with ``--tiny`` a temporary directory).
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ import math
 import os
 import statistics
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -40,19 +44,18 @@ from _cases import chain_for, paper_protocol  # noqa: E402
 
 import ogdenfit as of  # noqa: E402
 from ogdenfit.core.atomic import write_text_atomic  # noqa: E402
-from ogdenfit.simulation.protocol import Protocol  # noqa: E402
 
 logger = logging.getLogger("bench_scaling")
 REPORTS = Path(__file__).resolve().parents[1] / "reports"
 FIXED = [(1e-8, 6e5), (0.0, 2e4), (-1e-8, 5.99e5)]
 
 
-def protocol_for(chain: of.Chain, family: str) -> Protocol:
+def protocol_for(chain: of.Chain, family: str) -> of.Protocol:
     if family == "family":
         return paper_protocol(chain, "mild")
     if family == "family4":
         return paper_protocol(chain_for(4, "mild"), "mild")
-    return Protocol.steps(FIXED)
+    return of.Protocol.steps(FIXED)
 
 
 def measure(n: int, family: str, budget: float) -> dict:
@@ -148,14 +151,23 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--families", default="design,family4,family")
     ap.add_argument("--budget", type=float, default=3.0, help="repeat budget per point, s")
     ap.add_argument("--out", default=str(REPORTS / "scaling"))
+    ap.add_argument("--tiny", action="store_true", help="N = 2, 3, one repeat; temp output")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
+    if args.tiny:
+        with tempfile.TemporaryDirectory() as tmp:
+            return run("2,3", args.families, 0.0, Path(tmp) / "scaling")
+    return run(args.ns, args.families, args.budget, Path(args.out))
+
+
+def run(ns: str, families: str, budget: float, out: Path) -> int:
+    """Measure every family and N, write ``out``.{md,csv} and print the table."""
     import numba
 
     rows = []
-    for fam in args.families.split(","):
-        for n in (int(x) for x in args.ns.split(",")):
-            r = measure(n, fam, args.budget)
+    for fam in families.split(","):
+        for n in (int(x) for x in ns.split(",")):
+            r = measure(n, fam, budget)
             rows.append(r)
             logger.info(
                 "%-6s N=%-4d time %.4g s (integration %.4g s) steps %d snaps %d",
@@ -171,12 +183,11 @@ def main(argv: list[str] | None = None) -> int:
         f"`python benchmarks/bench_scaling.py` on {os.cpu_count()} cores (load average "
         f"{load:.1f} at the end), numpy {np.__version__}, numba {numba.__version__}, "
         f"ogdenfit {of.__version__}. Medians of up to 7 repeats (1 for runs over "
-        f"{args.budget:g} s). `design`: DESIGN.md's protocol for every N; `family4`: the N = 4 "
+        f"{budget:g} s). `design`: DESIGN.md's protocol for every N; `family4`: the N = 4 "
         f"chain's protocol of the family for every N; `family`: the paper's protocol family at "
         f"1e-9 m^3/s (2N snaps). `rest` = tolerance, event location and "
         f"checks. min_stretch = 0.5 (long chains reach lam = 1 during the deflation)."
     )
-    out = Path(args.out)
     write_text_atomic(out.with_suffix(".md"), markdown(rows, header))
     keys = list(rows[0])
     csv = [",".join(keys)] + [",".join(str(r[k]) for k in keys) for r in rows]
