@@ -15,14 +15,25 @@ times several calls in a loop, returning the median):
   the same for both versions when the method is); the figure compared is the wall time of one
   whole ``simulate()`` call per accepted step (``traj.solver.n_steps``), and the step counts of
   both sides are printed (a ratio of times per step means little if they differ);
+* ``kernel N=2/20/50/200``: the per-step cost of the integrator alone on the paper's protocol
+  family (``Protocol.inflate_hold_deflate(chain, rate=1e-9)``, ``min_stretch=0.5``: every
+  chamber snaps twice), ``traj.solver.wall_time / n_steps / N`` in seconds per chamber and
+  step (what ``bench_simulate_speed.py --part 4`` used to compare against a copied kernel
+  source);
 * ``fit``: ``of.fit("ogden3", of.datasets.load("treloar1944"))`` with the defaults;
 * ``posterior``: ``of.sample(fit, seed=1)`` until converged (the defaults).
 
 Usage::
 
     python benchmarks/bench_versions.py --baseline /path/to/old-venv/bin/python \\
-        [--candidate python] [--rounds 7] [--out reports/versions.md]
-    python benchmarks/bench_versions.py --tiny      # one quick round of N = 2 (smoke test)
+        [--candidate python] [--rounds 7] [--cases "simulate N=2,fit"] [--out versions.md]
+    python benchmarks/bench_versions.py --tiny      # a smoke run (see below)
+
+``--tiny`` runs one probe of each kind once (``simulate N=2``, ``kernel N=2``, a 2-start
+``fit`` and a posterior capped at 300 steps) in one process of the candidate, and of the
+baseline only when ``--baseline`` is given (else the candidate's records stand on both
+sides); it prints the table and writes nothing. The exit status is 1 when a probe fails or a
+simulated chain does not start in the state 00.
 """
 
 from __future__ import annotations
@@ -37,12 +48,15 @@ from pathlib import Path
 
 logger = logging.getLogger("bench_versions")
 
+#: the probe: ``python -c PROBE CASES INNER [tiny]``, CASES comma-separated; one ``RESULT``
+#: line of JSON per case (the code runs under either installation: public API only)
 PROBE = r"""
 import json, sys, time, statistics, warnings
 warnings.simplefilter("ignore")
 import ogdenfit as of
 
-case, inner = sys.argv[1], int(sys.argv[2])
+cases, inner = sys.argv[1].split(","), int(sys.argv[2])
+tiny = len(sys.argv) > 3 and sys.argv[3] == "tiny"
 
 def chain(n):
     law = of.Ogden(mu=[0.63e6, 0.0012e6, -0.01e6], alpha=[1.3, 5.0, -2.0])
@@ -55,56 +69,114 @@ def timed(fn):
     out = fn()
     return time.perf_counter() - t0, out
 
-out = {"case": case, "version": of.__version__, "module": of.__file__}
-if case.startswith("simulate"):
-    n = int(case.split("N=")[1])
-    c = chain(n)
-    proto = of.Protocol.steps([(1e-8, 6e5), (0.0, 2e4), (-1e-8, 6e5)])
-    of.simulate(c, proto)  # warm-up: numba compilation or its cache, ODE caches
-    times, steps = [], []
-    for _ in range(inner):
-        dt, tr = timed(lambda: of.simulate(c, proto))
-        times.append(dt)
-        steps.append(int(tr.solver.n_steps))
-    out.update(seconds=statistics.median(times), steps=steps[0],
-               per_step=statistics.median(times) / steps[0],
-               method=tr.solver.method, states=tr.states())
-elif case in ("fit", "posterior"):
-    data = of.datasets.load("treloar1944")
-    res = of.fit("ogden3", data)  # warm-up (imports, lmfit)
-    if case == "fit":
-        times = [timed(lambda: of.fit("ogden3", data))[0] for _ in range(inner)]
-        out.update(seconds=statistics.median(times), chi2=float(res.chi2))
-    else:
-        of.sample(res, seed=1, max_steps=200, min_steps=100)  # warm-up (emcee)
-        times = []
+fits = {}
+
+def fitted(data):
+    if "res" not in fits:  # warm-up (imports, lmfit) and the posterior's start
+        fits["res"] = of.fit("ogden3", data, starts=2 if tiny else 10)
+    return fits["res"]
+
+for case in cases:
+    out = {"case": case, "version": of.__version__, "module": of.__file__}
+    if case.startswith(("simulate", "kernel")):
+        n = int(case.split("N=")[1])
+        c = chain(n)
+        if case.startswith("simulate"):
+            proto = of.Protocol.steps([(1e-8, 6e5), (0.0, 2e4), (-1e-8, 6e5)])
+            kw = {}
+        else:
+            proto = of.Protocol.inflate_hold_deflate(c, rate=1e-9)
+            kw = {"min_stretch": 0.5}
+        of.simulate(c, proto, **kw)  # warm-up: numba compilation or its cache, ODE caches
+        times, solver, steps = [], [], []
         for _ in range(inner):
-            dt, post = timed(lambda: of.sample(res, seed=1))
+            dt, tr = timed(lambda: of.simulate(c, proto, **kw))
             times.append(dt)
-        out.update(seconds=statistics.median(times), steps=int(post.chain.shape[0]))
-else:
-    raise SystemExit(f"unknown case {case!r}")
-print("RESULT " + json.dumps(out))
+            solver.append(tr.solver.wall_time)
+            steps.append(int(tr.solver.n_steps))
+        out.update(seconds=statistics.median(times), steps=steps[0],
+                   per_step=statistics.median(times) / steps[0],
+                   per_chamber_step=statistics.median(solver) / steps[0] / n,
+                   method=tr.solver.method, states=tr.states())
+    elif case in ("fit", "posterior"):
+        data = of.datasets.load("treloar1944")
+        res = fitted(data)
+        if case == "fit":
+            kw = {"starts": 2} if tiny else {}
+            times = [timed(lambda: of.fit("ogden3", data, **kw))[0] for _ in range(inner)]
+            out.update(seconds=statistics.median(times), chi2=float(res.chi2))
+        else:
+            kw = {"max_steps": 300, "min_steps": 100, "check_every": 100} if tiny else {}
+            if not tiny:
+                of.sample(res, seed=1, max_steps=200, min_steps=100)  # warm-up (emcee)
+            times = []
+            for _ in range(inner):
+                dt, post = timed(lambda: of.sample(res, seed=1, **kw))
+                times.append(dt)
+            out.update(seconds=statistics.median(times), steps=int(post.chain.shape[0]))
+    else:
+        raise SystemExit(f"unknown case {case!r}")
+    print("RESULT " + json.dumps(out), flush=True)
 """
 
+#: every probe and its inner repeats (calls timed in one process)
 CASES = {
     "simulate N=2": 15,
     "simulate N=20": 9,
     "simulate N=200": 5,
+    "kernel N=2": 21,
+    "kernel N=20": 7,
+    "kernel N=50": 5,
+    "kernel N=200": 1,
     "fit": 5,
     "posterior": 1,
 }
+#: the probes run by default (the issue's speed floor)
+DEFAULT_CASES = ("simulate N=2", "simulate N=20", "simulate N=200", "fit", "posterior")
+#: one probe of each kind, for ``--tiny``
+TINY_CASES = ("simulate N=2", "kernel N=2", "fit", "posterior")
+#: the figure each kind of probe compares, and its unit
+MEASURES = {
+    "simulate": ("per_step", "s per step"),
+    "kernel": ("per_chamber_step", "s per chamber and step (integration)"),
+    "fit": ("seconds", "s"),
+    "posterior": ("seconds", "s"),
+}
 
 
-def run_probe(python: str, case: str, inner: int) -> dict:
-    """Run one probe in a fresh interpreter; returns its RESULT record."""
-    proc = subprocess.run(
-        [python, "-c", PROBE, case, str(inner)], capture_output=True, text=True, timeout=1800
-    )
-    for line in proc.stdout.splitlines():
-        if line.startswith("RESULT "):
-            return json.loads(line[len("RESULT ") :])
-    raise RuntimeError(f"{python} {case!r} failed:\n{proc.stderr[-2000:]}")
+def measure_of(case: str) -> tuple[str, str]:
+    """The record key compared for ``case`` and its unit."""
+    return MEASURES[case.split()[0]]
+
+
+def run_probe(python: str, cases: list[str], inner: int, tiny: bool = False) -> list[dict]:
+    """Run the probes of ``cases`` in one fresh interpreter; their RESULT records, in order."""
+    cmd = [python, "-c", PROBE, ",".join(cases), str(inner)] + (["tiny"] if tiny else [])
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=1800)
+    recs = [
+        json.loads(line[len("RESULT ") :])
+        for line in proc.stdout.splitlines()
+        if line.startswith("RESULT ")
+    ]
+    if proc.returncode != 0 or len(recs) != len(cases):
+        raise RuntimeError(f"{python} {cases!r} failed:\n{proc.stderr[-2000:]}")
+    return recs
+
+
+def table(rows: list[tuple]) -> str:
+    """Markdown table of (case, base records, candidate records)."""
+    lines = [
+        "| probe | measure | baseline (median) | candidate (median) | candidate / baseline |"
+        " steps (base, cand) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for case, base, cand in rows:
+        key, unit = measure_of(case)
+        b = statistics.median(x[key] for x in base)
+        c = statistics.median(x[key] for x in cand)
+        steps = (base[0].get("steps"), cand[0].get("steps"))
+        lines.append(f"| {case} | {unit} | {b:.4g} | {c:.4g} | {c / b:.3f} | {steps} |")
+    return "\n".join(lines) + "\n"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -112,16 +184,23 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--baseline", help="python of the baseline installation")
     parser.add_argument("--candidate", default=sys.executable, help="python of the candidate")
     parser.add_argument("--rounds", type=int, default=7, help="alternating rounds per case")
-    parser.add_argument("--cases", default=",".join(CASES), help="comma-separated cases")
+    parser.add_argument(
+        "--cases", default=",".join(DEFAULT_CASES), help=f"comma-separated, of {list(CASES)}"
+    )
     parser.add_argument("--out", help="write the table (Markdown) here")
-    parser.add_argument("--tiny", action="store_true", help="one round of N = 2, one side")
+    parser.add_argument("--tiny", action="store_true", help="one small round (smoke run)")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
 
-    if args.tiny:  # a smoke run: the probe works with this installation
-        rec = run_probe(args.candidate, "simulate N=2", 1)
-        logger.info("simulate N=2: %d steps, %.3g s per step", rec["steps"], rec["per_step"])
-        return 0 if rec["states"][0] == "00" else 1
+    if args.tiny:  # a smoke run: every kind of probe once, each side in one process
+        cand = run_probe(args.candidate, list(TINY_CASES), 1, tiny=True)
+        base = run_probe(args.baseline, list(TINY_CASES), 1, tiny=True) if args.baseline else cand
+        print(table([(c, [b], [k]) for c, b, k in zip(TINY_CASES, base, cand, strict=True)]))
+        starts = [r["states"][0] for r in base + cand if "states" in r]
+        if any(s != "00" for s in starts):
+            logger.error("a chain of two did not start in state 00: %s", starts)
+            return 1
+        return 0
     if not args.baseline:
         parser.error("--baseline is required (the python of the installation to compare with)")
     if args.rounds < 1:
@@ -137,25 +216,17 @@ def main(argv: list[str] | None = None) -> int:
         for r in range(args.rounds):
             order = (("base", args.baseline), ("cand", args.candidate))
             for side, python in order if r % 2 == 0 else order[::-1]:
-                rec = run_probe(python, case, CASES[case])
+                (rec,) = run_probe(python, [case], CASES[case])
                 (base if side == "base" else cand).append(rec)
-        key = "per_step" if case.startswith("simulate") else "seconds"
+        key, _ = measure_of(case)
         b = statistics.median(x[key] for x in base)
         c = statistics.median(x[key] for x in cand)
         steps = (base[0].get("steps"), cand[0].get("steps"))
-        rows.append((case, key, b, c, c / b, steps))
+        rows.append((case, base, cand))
         logger.info(
-            "%-16s %-9s base %.4g  cand %.4g  ratio %.3f  steps %s", case, key, b, c, c / b, steps
+            "%-16s %-16s base %.4g  cand %.4g  ratio %.3f  steps %s", case, key, b, c, c / b, steps
         )
-    lines = [
-        "| probe | measure | baseline (median) | candidate (median) | candidate / baseline |"
-        " steps (base, cand) |",
-        "|---|---|---|---|---|---|",
-    ]
-    for case, key, b, c, ratio, steps in rows:
-        unit = "s per step" if key == "per_step" else "s"
-        lines.append(f"| {case} | {unit} | {b:.4g} | {c:.4g} | {ratio:.3f} | {steps} |")
-    text = "\n".join(lines) + "\n"
+    text = table(rows)
     print(text)
     if args.out:
         from ogdenfit.core.atomic import write_text_atomic
