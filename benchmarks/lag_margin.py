@@ -35,6 +35,12 @@ Usage::
 
     python benchmarks/lag_margin.py                       # everything (~7 min, 1 core)
     python benchmarks/lag_margin.py --cases N2-mild,N5-stiff --no-timing
+    python benchmarks/lag_margin.py --tiny    # TINY_CASES, one timing round, temporary files
+
+``--tiny`` is a smoke run of every part (references, sweeps, rules, timing, the grid check) on
+:data:`TINY_CASES`, with the cache and the report in a temporary directory; it exits 1 when a
+case has no usable reference or its two references disagree. Only public API is used
+(``of.simulate``, ``Trajectory``, :mod:`ogdenfit.simulation.tolerance`).
 """
 
 from __future__ import annotations
@@ -49,6 +55,7 @@ import os
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 import warnings
 from dataclasses import asdict, dataclass, field
@@ -99,6 +106,8 @@ MIN_STRETCH = 0.5
 #: required safety factor: the rule's rtol must be at most rtol_ok / TARGET
 TARGET = 10.0
 SPEED_CASES = ("N2-design", "N2-mild", "N20-mild", "N50-mild")
+#: the cases of ``--tiny``: two of the speed cases and one of the grid check's, each a second
+TINY_CASES = ("N2-mild", "N2-design", "N2-stiff")
 #: the mid tube: R / 1e2 of the paper's (radius x 10^(1/2))
 MID_RADIUS = TUBE_RADIUS["mild"] * 10**0.5
 RADIUS = {"mild": TUBE_RADIUS["mild"], "mid": MID_RADIUS, "stiff": TUBE_RADIUS["stiff"]}
@@ -1281,7 +1290,23 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-timing", action="store_true", help="skip the speed-up timing")
     ap.add_argument("--repeats", type=int, default=5, help="timing rounds (3 for slow cases)")
     ap.add_argument("--out", default=str(REPORTS / "lag_margin"), help="report path stem")
+    ap.add_argument("--tiny", action="store_true", help="TINY_CASES, 1 round, temporary files")
     args = ap.parse_args(argv)
+    if args.tiny:
+        with tempfile.TemporaryDirectory() as tmp:
+            args.cases, args.repeats = ",".join(TINY_CASES), 1
+            args.cache, args.out = str(Path(tmp) / "cache"), str(Path(tmp) / "lag_margin")
+            results = run(args)
+        bad = [n for n, r in results.items() if r.skipped or not r.refs_agree]
+        for name in bad:
+            logger.error("%s: %s", name, results[name].skipped or "the references disagree")
+        return 1 if bad else 0
+    run(args)
+    return 0
+
+
+def run(args: argparse.Namespace) -> dict[str, CaseResult]:
+    """Measure the cases of ``args``, write the report; the per-case results."""
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", datefmt="%H:%M:%S")
     logging.getLogger("ogdenfit").setLevel(logging.ERROR)  # its warnings are in tr.warnings
     t0 = time.perf_counter()
@@ -1384,7 +1409,7 @@ def main(argv: list[str] | None = None) -> int:
         stem.with_suffix(".md"), report(sums, results, rules_out, timing, elapsed, grid_rows)
     )
     logger.info("wrote %s.{md,csv} in %.1f min", stem, elapsed / 60)
-    return 0
+    return results
 
 
 if __name__ == "__main__":

@@ -15,12 +15,17 @@ Categories: tube resistance over 14 decades; N from 1 to 200; stretches up to 20
 chambers near lock-up; long holds at zero inflow; deflation that would empty a chamber;
 discontinuous and rapidly switching inflow; strongly asymmetric chambers.
 
-Writes reports/stability_suite.{csv,md,html}. The fast subset is tests/test_stability_suite.py.
+Writes reports/stability_suite.{csv,md,html}. The fast subset is
+tests/simulation/test_stability_suite.py. Exits 1 when a case fails.
 
 Usage::
 
-    python benchmarks/stability_suite.py            # all cases (a few minutes on 2 cores)
+    python benchmarks/stability_suite.py            # all cases (~15 s on 2 cores)
     python benchmarks/stability_suite.py --only gent,holds
+    python benchmarks/stability_suite.py --tiny     # a few cases, the report in a temp dir
+
+``--tiny`` runs, of each category, its first case of each expected outcome (a normal run, a
+stop at the floor, a raise): every check and outcome path once. Only public API is used.
 """
 
 from __future__ import annotations
@@ -32,6 +37,7 @@ import logging
 import math
 import os
 import sys
+import tempfile
 import time
 import traceback
 import warnings
@@ -919,20 +925,38 @@ def markdown(rows: list[dict[str, Any]], meta: dict[str, Any]) -> str:
     return "\n".join(md) + "\n"
 
 
+def tiny_subset(cases: list[Case]) -> list[Case]:
+    """The first case of each expected outcome, in order (``--tiny``)."""
+    first: dict[str, Case] = {}
+    for case in cases:
+        first.setdefault(case.expect, case)
+    return [c for c in cases if first[c.expect] is c]
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument(
         "--only", default="", help="comma-separated categories: " + ",".join(CATEGORIES)
     )
     ap.add_argument("--out", default=str(REPORTS / "stability_suite"))
+    ap.add_argument("--tiny", action="store_true", help="a few cases per category, temp output")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", datefmt="%H:%M:%S")
     cats = [c for c in (args.only.split(",") if args.only else CATEGORIES) if c]
+    if args.tiny:
+        with tempfile.TemporaryDirectory() as tmp:
+            return run(cats, Path(tmp) / "stability_suite", tiny=True)
+    return run(cats, Path(args.out))
+
+
+def run(cats: list[str], out: Path, tiny: bool = False) -> int:
+    """Run the categories' cases (``tiny``: :func:`tiny_subset`), write ``out``.{csv,md,html}."""
     rows = []
     t_start = time.perf_counter()
-    simulate(of.Chain([CH, CH], tube_for(1.0), GLY), of.Protocol.steps([(1e-9, 1e3)]))  # JIT
+    warm = simulate(of.Chain([CH, CH], tube_for(1.0), GLY), of.Protocol.steps([(1e-9, 1e3)]))
     for cat in cats:
-        for case in CATEGORIES[cat]():
+        cases = CATEGORIES[cat]()
+        for case in tiny_subset(cases) if tiny else cases:
             row = run_case(case)
             rows.append(row)
             logger.info(
@@ -947,15 +971,12 @@ def main(argv: list[str] | None = None) -> int:
     import datetime
     import platform
 
-    from ogdenfit.integrate import rodas4_compiled as _ode_jit
-
     meta = {
         "date": datetime.date.today().isoformat(),
         "machine": f"{platform.machine()}, {os.cpu_count()} cores, Python "
         f"{platform.python_version()}",
-        "solver": "rodas4 (numba)" if _ode_jit.AVAILABLE else "rodas4 (numpy)",
+        "solver": warm.solver.method,  # the default's on a chain of power-sum laws
     }
-    out = Path(args.out)
     write_atomic(out.with_suffix(".csv"), to_csv(rows))
     md_text = markdown(rows, meta)
     write_atomic(out.with_suffix(".md"), md_text)
