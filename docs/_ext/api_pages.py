@@ -74,21 +74,27 @@ PAGES: tuple[Page, ...] = (
         "ogdenfit.fitting",
         "Least squares on lmfit: the residual, parametrisations, starts, diagnostics, result.",
         ("fitting",),
-        ("fitting.least_squares", "fitting.result", "fitting.problem", "fitting.model_problem"),
+        (
+            "fitting",
+            "fitting.least_squares",
+            "fitting.result",
+            "fitting.problem",
+            "fitting.model_problem",
+        ),
     ),
     Page(
         "sampling",
         "ogdenfit.sampling",
         "emcee on the same residual: target, moves, priors, convergence, the posterior.",
         ("sampling",),
-        ("sampling.sampler", "sampling.posterior", "sampling.priors"),
+        ("sampling", "sampling.sampler", "sampling.posterior", "sampling.priors"),
     ),
     Page(
         "integrate",
         "ogdenfit.integrate",
         "The Rosenbrock method (RODAS4) and its dense output, knowing nothing of chambers.",
         ("integrate",),
-        ("integrate.rodas4",),
+        ("integrate", "integrate.rodas4", "integrate.ivp", "integrate.dense_output"),
     ),
     Page(
         "simulation",
@@ -96,6 +102,7 @@ PAGES: tuple[Page, ...] = (
         "Chains, protocols, the chain's ODE, simulate(), tolerances, events, trajectories.",
         ("simulation",),
         (
+            "simulation",
             "simulation.chain",
             "simulation.protocol",
             "simulation.driver",
@@ -110,6 +117,7 @@ PAGES: tuple[Page, ...] = (
         "Scene files (TOML) to validated scenes to the stages they run.",
         ("pipeline",),
         (
+            "pipeline",
             "pipeline.scene_loader",
             "pipeline.scene_reader",
             "pipeline.scene",
@@ -138,7 +146,7 @@ PAGES: tuple[Page, ...] = (
         "Helpers without science (argument checks, atomic writes, formatting, warnings) and "
         "the plot functions.",
         ("core", "plots"),
-        ("core.formatting",),
+        ("core", "core.formatting"),
     ),
 )
 

@@ -18,7 +18,8 @@ yeoh           ``log c10``, ``d = c20 + sqrt(3 c10 c30) >= 0``,          ``dW/dI
 other          the physical parameters, boxes from ``param_specs``       bounds only
 ============== ======================================================== =====================
 
-Upper bounds come from the law's :attr:`param_specs`. All maps are vectorised: they take
+Upper bounds come from the law's
+:attr:`~ogdenfit.laws.base.HyperelasticLaw.param_specs`. All maps are vectorised: they take
 ``(p,)`` or ``(m, p)`` arrays.
 """
 
