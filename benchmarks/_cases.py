@@ -18,7 +18,9 @@ the chain, ``q R N / 2``, is 15 % of p_A at N = 20 (the fill-from-the-pump seque
 holds there; from N ~ 50 it no longer does, see the scaling study).
 Case ``N2-design`` is DESIGN.md's faster example instead,
 ``steps([(1e-8, 6e5), (0, 2e4), (-1e-8, 5.99e5)])`` (deflation stopped 1e3 s early, at a mean
-stretch of 1.4, so that no solver reaches the deflation floor).
+stretch of 1.4, so that no solver reaches the deflation floor). Case ``N2-short`` is a
+smoke-test size of it for the harnesses' ``--tiny`` runs, ``steps([(1e-8, 2e4), (0, 2e3),
+(-1e-8, 1e4)])`` (chamber 1 snaps once; seconds for every solver).
 """
 
 from __future__ import annotations
@@ -28,14 +30,19 @@ from dataclasses import dataclass
 import numpy as np
 
 import ogdenfit as of
-from ogdenfit.simulation.chain import Chain
-from ogdenfit.simulation.protocol import Piece, Protocol
+from ogdenfit import Chain, Protocol
+from ogdenfit.simulation.protocol import Piece
 
 PAPER_LAW = dict(mu=[0.63e6, 0.0012e6, -0.01e6], alpha=[1.3, 5.0, -2.0])
 R0 = 0.01
 D0 = 3e-4
 TUBE_LENGTH = 0.4
-TUBE_RADIUS = {"mild": 1.5e-3, "stiff": 1.5e-2, "design": 1.5e-3}
+TUBE_RADIUS = {"mild": 1.5e-3, "stiff": 1.5e-2, "design": 1.5e-3, "short": 1.5e-3}
+#: the fixed protocols of the ``design`` and ``short`` regimes: (rate m^3/s, duration s)
+FIXED_STEPS = {
+    "design": [(1e-8, 6e5), (0.0, 2e4), (-1e-8, 5.99e5)],
+    "short": [(1e-8, 2e4), (0.0, 2e3), (-1e-8, 1e4)],
+}
 RATE = 1e-9
 
 
@@ -58,8 +65,8 @@ def rate_for(n: int) -> float:
 
 
 def paper_protocol(chain: Chain, regime: str = "mild") -> Protocol:
-    if regime == "design":
-        return Protocol.steps([(1e-8, 6e5), (0.0, 2e4), (-1e-8, 5.99e5)])
+    if regime in FIXED_STEPS:
+        return Protocol.steps(FIXED_STEPS[regime])
     return Protocol.inflate_hold_deflate(chain, rate=rate_for(chain.n))
 
 
@@ -103,7 +110,7 @@ class Case:
 
 
 def make_case(name: str, n_grid: int = 5001, radius: float | None = None) -> Case:
-    """Case ``"N{n}-{regime}"``, regime "mild", "stiff" or "design" (see the module doc)."""
+    """Case ``"N{n}-{regime}"``, regime "mild", "stiff", "design" or "short" (module doc)."""
     head, regime = name.split("-", 1)
     n = int(head[1:])
     chain = chain_for(n, regime, radius)

@@ -7,11 +7,17 @@ runner: failures, time-outs and exceptions are recorded, so that a sweep never c
 
 Setup (building the RHS objects, JIT compilation) is done once per case, outside the timed
 region; what is timed is the integration of the whole protocol plus the output on the grid.
+
+The optional solvers (numbalsoda, scikit-sundae's CVODE: ``benchmarks/requirements.txt``)
+name their package in :attr:`Method.requires`; :func:`missing` says when it is not
+installed, so that a harness skips them with that message. The chain's ODE comes from the
+simulator's documented low-level API, :class:`ogdenfit.simulation.chain_ode.ChainODE`.
 """
 
 from __future__ import annotations
 
 import contextlib
+import importlib.util
 import math
 import os
 import time
@@ -338,15 +344,15 @@ def run_ogdenfit(
     1.25, so the floor plays no role in the physics here. The default runs keep the default
     floor.
     """
+    import ogdenfit as of
     from ogdenfit.integrate.rodas4 import IntegrationError
-    from ogdenfit.simulation.driver import simulate
 
     out = _empty(ctx)
     raw = Raw(out)
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            tr = simulate(
+            tr = of.simulate(
                 ctx.case.chain,
                 ctx.case.protocol,
                 method="rodas4",
@@ -385,6 +391,17 @@ class Method:
     jac: bool
     run: Callable[[Context, float | None, np.ndarray, float], Raw]
     sweep: bool = True  # takes part in the rtol sweep (False: one run at its own rtol)
+    requires: str | None = None  # the optional package it needs (import name)
+
+
+def missing(method: Method) -> str:
+    """Why ``method`` cannot run here ('' when it can): its optional package is missing."""
+    if method.requires is None or importlib.util.find_spec(method.requires) is not None:
+        return ""
+    return (
+        f"{method.key} skipped: {method.requires} is not installed "
+        "(pip install -r benchmarks/requirements.txt)"
+    )
 
 
 def _ivp(method: str, jac: bool):
@@ -420,6 +437,7 @@ METHODS: tuple[Method, ...] = (
         "compiled",
         False,
         lambda ctx, r, a, b: run_numbalsoda(ctx, r, a, b),
+        requires="numbalsoda",
     ),
     Method(
         "CVODE",
@@ -427,6 +445,7 @@ METHODS: tuple[Method, ...] = (
         "compiled",
         False,
         lambda ctx, r, a, b: run_cvode(ctx, False, r, a, b),
+        requires="sksundae",
     ),
     Method(
         "CVODE+J",
@@ -434,6 +453,7 @@ METHODS: tuple[Method, ...] = (
         "compiled",
         True,
         lambda ctx, r, a, b: run_cvode(ctx, True, r, a, b),
+        requires="sksundae",
     ),
     Method(
         "rodas4",

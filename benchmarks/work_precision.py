@@ -19,8 +19,16 @@ Usage::
 
     python benchmarks/work_precision.py                 # everything (~30-60 min on 2 cores)
     python benchmarks/work_precision.py --cases N2-mild --rtols 1e-4,1e-6 --no-scaling
+    python benchmarks/work_precision.py --tiny          # a smoke run of every part
 
-Requirements beyond ogdenfit: benchmarks/requirements.txt.
+Requirements beyond ogdenfit: benchmarks/requirements.txt; a solver whose package is not
+installed (numbalsoda, scikit-sundae) is skipped with a message saying so.
+
+``--tiny`` runs every part once at a small size: the short case ``N2-short`` against a
+reference at rtol 1e-8, one rtol (1e-5), one repeat, a 201-point grid, one scaling point (N = 2,
+mild, the default) and a profile of 2 calls, writing the report into a temporary directory.
+It exits 1 when a case has no reference or the default is not correct on it. Only public
+API of ogdenfit is used.
 """
 
 from __future__ import annotations
@@ -35,6 +43,7 @@ import os
 import pstats
 import statistics
 import sys
+import tempfile
 import time
 import warnings
 from dataclasses import dataclass
@@ -55,6 +64,7 @@ from _solvers import (  # noqa: E402
     Method,
     Raw,
     make_context,
+    missing,
     run_ogdenfit,
 )
 
@@ -72,6 +82,28 @@ REPEAT_BELOW = 2.0
 OUTCOMES = ("ok", "wrong_sequence", "nan", "negative_stretch", "failed", "timeout", "skipped")
 
 
+@dataclass(frozen=True)
+class Sizes:
+    """What the command line does not set: the normal run's and ``--tiny``'s."""
+
+    ref_rtol: float = REF_RTOL
+    scaling_regimes: tuple[str, ...] = ("mild", "stiff")
+    scaling_methods: tuple[str, ...] | None = None  # None: SCALING_METHODS
+    profile_calls: int = 20
+    confirm_reps: int = 5
+
+
+#: ``--tiny``: the command-line settings it implies, and its :class:`Sizes`
+TINY_ARGS = dict(cases="N2-short", rtols="1e-5", repeats=1, grid=201, scaling_ns="2", cache="")
+TINY = Sizes(
+    ref_rtol=1e-8,
+    scaling_regimes=("mild",),
+    scaling_methods=("default",),
+    profile_calls=2,
+    confirm_reps=1,
+)
+
+
 @dataclass
 class Reference:
     lam: np.ndarray  # (M, N) stretch on the grid
@@ -82,6 +114,7 @@ class Reference:
     check_time: float
     event_seq: tuple[str, ...]  # ogdenfit's event-based sequence of the check run
     check: str = "rodas4 1e-12"  # which independent check was used
+    rtol: float = REF_RTOL  # of the Radau+J reference
 
 
 # ---------------------------------------------------------------------------- evaluation
@@ -147,19 +180,21 @@ def timed(
     return raw, times
 
 
-def reference(ctx: Context) -> Reference:
+def reference(ctx: Context, ref_rtol: float = REF_RTOL) -> Reference:
     case = ctx.case
-    atol = 1e-3 * REF_RTOL * case.v0
+    atol = 1e-3 * ref_rtol * case.v0
     t0 = time.perf_counter()
-    raw = BY_KEY["Radau+J"].run(ctx, REF_RTOL, atol, 3600.0)
+    raw = BY_KEY["Radau+J"].run(ctx, ref_rtol, atol, 3600.0)
     t_ref = time.perf_counter() - t0
     if raw.status != "done" or not np.all(np.isfinite(raw.y)):
         raise RuntimeError(f"{case.name}: reference run failed: {raw.status} {raw.message}")
     # the independent check: ogdenfit's RODAS4 at 1e-12; where it cannot (its step budget),
-    # at 1e-11, then CVODE at 1e-12
+    # at 1e-11, then CVODE at 1e-12 (when installed)
     chk = None
     check_label = ""
-    for key, r in (("rodas4", REF_RTOL), ("rodas4", 1e-11), ("CVODE+J", REF_RTOL)):
+    for key, r in (("rodas4", ref_rtol), ("rodas4", 10 * ref_rtol), ("CVODE+J", ref_rtol)):
+        if missing(BY_KEY[key]):
+            continue
         t0 = time.perf_counter()
         chk = BY_KEY[key].run(ctx, r, 1e-3 * r * case.v0, 3600.0)
         t_chk = time.perf_counter() - t0
@@ -183,7 +218,7 @@ def reference(ctx: Context) -> Reference:
             "%s: grid sequence %s differs from the event sequence %s", case.name, seq, ev
         )
     return Reference(
-        lam, seq, float(rel.max()), float(rel[-1].max()), t_ref, t_chk, ev, check_label
+        lam, seq, float(rel.max()), float(rel[-1].max()), t_ref, t_chk, ev, check_label, ref_rtol
     )
 
 
@@ -191,7 +226,8 @@ def warm_up(ctx: Context) -> None:
     """Compile / load every JIT path once (not timed)."""
     for key in ("numbalsoda", "CVODE", "CVODE+J", "rodas4", "default"):
         m = BY_KEY[key]
-        m.run(ctx, 1e-3 if m.sweep else None, 1e-6 * ctx.case.v0, 60.0)
+        if not missing(m):
+            m.run(ctx, 1e-3 if m.sweep else None, 1e-6 * ctx.case.v0, 60.0)
 
 
 # ---------------------------------------------------------------------------- the sweep
@@ -206,7 +242,7 @@ def sweep(
 ) -> list[dict[str, Any]]:
     rows = []
     for m in methods:
-        stop_reason = ""
+        stop_reason = missing(m)
         for rtol in rtols if m.sweep else (None,):
             base = {
                 "study": "sweep",
@@ -299,7 +335,7 @@ def floors(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
             cand = [r for r in rs if r["method"] in keys and _good(r) and r["err_grid"] <= e_d]
             return min(cand, key=lambda r: r["t_median"]) if cand else None
 
-        if case in ("N2-mild", "N2-design"):
+        if case in ("N2-mild", "N2-design", "N2-short"):
             b = best(("RK45",))
             rk = [r for r in rs if r["method"] == "RK45"]
             if b is not None:
@@ -336,7 +372,7 @@ def floors(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
         compiled = ("numbalsoda", "CVODE", "CVODE+J")
         b = best(compiled)
         ok_c = [r for r in rs if r["method"] in compiled and _good(r)]
-        if regime in ("mild", "design"):
+        if regime in ("mild", "design", "short"):
             if b is not None:
                 ratio = t_d / b["t_median"]
                 out.append(
@@ -351,6 +387,16 @@ def floors(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
                         f"{b['t_median']:.4g} s, err {b['err_grid']:.2g}; "
                         f"default {t_d:.4g} s (integration "
                         f"{d.get('t_integrate', math.nan):.3g} s), err {e_d:.2g}",
+                    }
+                )
+            elif all(r["outcome"] == "skipped" for r in rs if r["method"] in compiled):
+                out.append(
+                    {
+                        "case": case,
+                        "floor": "within 3x of fastest compiled stiff solver",
+                        "met": None,
+                        "ratio": math.nan,
+                        "detail": "no compiled solver ran (not installed?)",
                     }
                 )
             else:
@@ -462,7 +508,7 @@ def scaling_point(
     other solvers integrate it (the Ogden law is defined below lam = 1).
     """
     case = make_case(f"N{n}-{regime}", n_grid=2001)
-    ctx = make_context(case)
+    ctx = make_context(case, with_numba=BY_KEY[key].family == "compiled")
     m = BY_KEY[key]
     if key in ("default", "default-np"):
         jit = None if key == "default" else False
@@ -508,7 +554,11 @@ def _limit_memory() -> None:  # pragma: no cover - runs in the child
 
 
 def scaling(
-    ns: tuple[int, ...], regimes: tuple[str, ...], repeats: int, budget: float
+    ns: tuple[int, ...],
+    regimes: tuple[str, ...],
+    repeats: int,
+    budget: float,
+    methods: tuple[str, ...] = SCALING_METHODS,
 ) -> list[dict[str, Any]]:
     """Cost against N; each point in a child process with a time and memory limit."""
     import json
@@ -516,10 +566,10 @@ def scaling(
 
     rows = []
     for regime in regimes:
-        dead: dict[str, str] = {}
+        dead = {k: missing(BY_KEY[k]) for k in methods if missing(BY_KEY[k])}
         for n in ns:
             default_rtol = None
-            for key in SCALING_METHODS:
+            for key in methods:
                 base = {
                     "study": "scaling",
                     "case": f"N{n}-{regime}",
@@ -605,7 +655,7 @@ def slope(ns: list[int], ts: list[float]) -> float:
 
 # ---------------------------------------------------------------------------- profile
 def profile_default(n: int = 2, regime: str = "mild", reps: int = 20) -> str:
-    from ogdenfit.simulation.driver import simulate
+    from ogdenfit import simulate
 
     case = make_case(f"N{n}-{regime}")
     simulate(case.chain, case.protocol)  # warm
@@ -699,6 +749,17 @@ def _cell(r: dict[str, Any]) -> str:
     return f"{es}{t}" + (f" **{flag}**" if flag else "")
 
 
+def ordered_cases(rows: list[dict[str, Any]]) -> list[str]:
+    """The cases of ``rows``: those of :data:`ALL_CASES` in its order, then the others."""
+    names = {r["case"] for r in rows}
+    rank = {c: i for i, c in enumerate(ALL_CASES)}
+    return sorted(names, key=lambda c: (rank.get(c, len(rank)), c))
+
+
+def _met(met: bool | None) -> str:
+    return "n/a" if met is None else ("yes" if met else "**no**")
+
+
 def markdown(
     rows: list[dict[str, Any]],
     refs: dict[str, Reference],
@@ -725,13 +786,13 @@ def markdown(
     md += [
         "## References",
         "",
-        "| case | reference sequence | Radau+J rtol 1e-12 | independent check | "
+        "| case | reference sequence | Radau+J | independent check | "
         "grid difference (floor) | final difference |",
         "|---|---|---|---|---|---|",
     ]
     for name, ref in refs.items():
         md.append(
-            f"| {name} | {' → '.join(ref.seq)} | {ref.time:.3g} s | "
+            f"| {name} | {' → '.join(ref.seq)} | rtol {ref.rtol:g}: {ref.time:.3g} s | "
             f"{ref.check}: {ref.check_time:.3g} s | {ref.floor_grid:.1e} | {ref.floor_final:.1e} |"
         )
     md += [
@@ -747,8 +808,7 @@ def markdown(
         rc = f.get("ratio_confirmed", math.nan)
         rcs = "" if math.isnan(rc) else f"{rc:.3g}"
         md.append(
-            f"| {f['case']} | {f['floor']} | {'yes' if f['met'] else '**no**'} | {rs} "
-            f"| {rcs} | {f['detail']} |"
+            f"| {f['case']} | {f['floor']} | {_met(f['met'])} | {rs} | {rcs} | {f['detail']} |"
         )
     if matched:
         md += [
@@ -769,7 +829,7 @@ def markdown(
                 f"| {m['err_r']:.1e} · {m['t_r'] * 1e3:.3g} ms | {m['ratio']:.2f} |"
             )
     sw = [r for r in rows if r["study"] == "sweep"]
-    for case in [c for c in ALL_CASES if any(r["case"] == c for r in sw)]:
+    for case in ordered_cases(sw):
         rs = [r for r in sw if r["case"] == case]
         rt = sorted(
             {r["rtol"] for r in rs if r["method"] != "default" and r["method"] != "default-np"},
@@ -854,7 +914,7 @@ def markdown(
     if prof:
         md += [
             "",
-            "## Where the default's time goes (cProfile, N2-mild, 20 calls)",
+            f"## Where the default's time goes (cProfile, N2-mild, {meta['profile_calls']} calls)",
             "",
             "```",
             prof,
@@ -870,7 +930,7 @@ def plot(rows: list[dict[str, Any]], refs: dict[str, Reference], path: Path) -> 
     import matplotlib.pyplot as plt
 
     sw = [r for r in rows if r["study"] == "sweep"]
-    cases = [c for c in ALL_CASES if any(r["case"] == c for r in sw)]
+    cases = ordered_cases(sw)
     if not cases:
         return b""
     ncol = 2
@@ -980,6 +1040,7 @@ def main(argv: list[str] | None = None) -> int:
         help="directory: save each case's rows there and "
         "reuse them on the next run (a crash or a split run loses nothing)",
     )
+    ap.add_argument("--tiny", action="store_true", help="every part once, small, temp output")
     args = ap.parse_args(argv)
     if args.scaling_point:
         import json
@@ -997,8 +1058,34 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", datefmt="%H:%M:%S")
     warnings.simplefilter("ignore")
+    if not args.tiny:
+        run(args, Sizes())
+        return 0
+    with tempfile.TemporaryDirectory() as tmp:
+        for key, value in TINY_ARGS.items():
+            setattr(args, key, value)
+        args.out = str(Path(tmp) / "work_precision")
+        refs, rows = run(args, TINY)
+    problems = [f"{c}: no reference" for c in args.cases.split(",") if c not in refs]
+    problems += [
+        f"{r['case']}: the default's outcome is {r['outcome']} ({r.get('message', '')})"
+        for r in rows
+        if r["study"] == "sweep" and r["method"] == "default" and r["outcome"] != "ok"
+    ]
+    for msg in problems:
+        logger.error("%s", msg)
+    return 1 if problems else 0
+
+
+def run(
+    args: argparse.Namespace, sizes: Sizes
+) -> tuple[dict[str, Reference], list[dict[str, Any]]]:
+    """The sweep, scaling, profile and floors of ``args``; writes the report; refs and rows."""
     rtols = tuple(float(x) for x in args.rtols.split(","))
     methods = [BY_KEY[k] for k in args.methods.split(",")]
+    for m in methods:
+        if missing(m):
+            logger.warning("%s", missing(m))
     rows: list[dict[str, Any]] = []
     refs: dict[str, Reference] = {}
     contexts: dict[str, Context] = {}
@@ -1006,7 +1093,9 @@ def main(argv: list[str] | None = None) -> int:
     cache = Path(args.cache) if args.cache else None
     for name in [c for c in args.cases.split(",") if c]:
         case = make_case(name, n_grid=args.grid)
-        ctx = make_context(case)
+        ctx = make_context(
+            case, with_numba=any(m.family == "compiled" and not missing(m) for m in methods)
+        )
         contexts[name] = ctx
         hit = _load_cache(cache, name)
         if hit is not None:
@@ -1016,7 +1105,7 @@ def main(argv: list[str] | None = None) -> int:
             continue
         warm_up(ctx)
         try:
-            ref = reference(ctx)
+            ref = reference(ctx, sizes.ref_rtol)
         except Exception as err:  # noqa: BLE001 - one case must not sink the others
             logger.error("%s: no reference, case skipped: %s", name, err)
             continue
@@ -1037,12 +1126,13 @@ def main(argv: list[str] | None = None) -> int:
             rows += hit[1]
         else:
             ns = tuple(int(x) for x in args.scaling_ns.split(","))
-            sc = scaling(ns, ("mild", "stiff"), args.repeats, args.budget)
+            methods_sc = sizes.scaling_methods or SCALING_METHODS
+            sc = scaling(ns, sizes.scaling_regimes, args.repeats, args.budget, methods_sc)
             rows += sc
             _save_cache(cache, "scaling", None, sc)
-    prof = "" if args.no_profile else profile_default()
+    prof = "" if args.no_profile else profile_default(reps=sizes.profile_calls)
     fl = floors(rows)
-    confirm_floors(fl, contexts, args.budget)
+    confirm_floors(fl, contexts, args.budget, sizes.confirm_reps)
     matched = matched_ratios(rows)
     out = Path(args.out)
     import datetime
@@ -1054,6 +1144,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{platform.python_version()}",
         "repeats": args.repeats,
         "budget": args.budget,
+        "profile_calls": sizes.profile_calls,
     }
     write_atomic(out.with_suffix(".csv"), to_csv(rows))
     md_text = markdown(rows, refs, fl, matched, prof, meta)
@@ -1066,10 +1157,10 @@ def main(argv: list[str] | None = None) -> int:
             "floor %s %s: %s (%s)",
             f["case"],
             f["floor"],
-            "met" if f["met"] else "MISSED",
+            "not measured" if f["met"] is None else ("met" if f["met"] else "MISSED"),
             f["detail"],
         )
-    return 0
+    return refs, rows
 
 
 if __name__ == "__main__":
