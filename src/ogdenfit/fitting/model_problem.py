@@ -38,11 +38,13 @@ def recorded_setting(model: FittedModel, key: str) -> Any:
 def model_problem(model: FittedModel, data: Any, **overrides: Any) -> Problem:
     """The residual this model was fitted on, rebuilt on ``data``: a
     :class:`~ogdenfit.fitting.problem.Problem` whose :attr:`~Problem.names` are this
-    model's :attr:`~ogdenfit.model.FittedModel.names` (so :attr:`~ogdenfit.model.FittedModel.values` is its least-squares optimum).
+    model's :attr:`~ogdenfit.model.FittedModel.names` (so
+    :attr:`~ogdenfit.model.FittedModel.values` is its least-squares optimum).
 
     The model's weighting, branches, relative floor, geometry, reference chamber,
-    asymmetry factors, scale, fixed parameters and law slot are used (:attr:`~ogdenfit.model.FittedModel.settings`);
-    for a model of one chamber of a per-chamber fit only that chamber's points are taken.
+    asymmetry factors, scale, fixed parameters and law slot are used
+    (:attr:`~ogdenfit.model.FittedModel.settings`); for a model of one chamber of a
+    per-chamber fit only that chamber's points are taken.
 
     Parameters
     ----------

@@ -86,7 +86,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ogdenfit.integrate.jit import jitable
-from ogdenfit.integrate.rodas4_tableau import CT, GAMMA, H1, H2, A, C, D
+from ogdenfit.integrate.rodas4_tableau import CT, GAMMA, D
 from ogdenfit.integrate.step_control import (
     ILL_CONDITIONED,
     accept_factor,
@@ -94,15 +94,9 @@ from ogdenfit.integrate.step_control import (
     cap_reference,
     initial_step,
     reject_factor,
-    scaled_norm,
     step_too_small,
 )
-from ogdenfit.integrate.tridiagonal import (
-    factor_stage_matrix,
-    solve_stage,
-    stage_workspace,
-    zero_column_sums,
-)
+from ogdenfit.integrate.vector_ops import NUMPY_OPS
 
 
 class OutOfDomain(Exception):
@@ -150,7 +144,9 @@ STATUS_MESSAGES = {
 
 
 @jitable
-def rodas4_steps(problem, args, t0, t1, y0, rtol, atol, h0, max_step, max_steps):  # noqa: C901
+def rodas4_steps(  # noqa: C901
+    problem, args, t0, t1, y0, rtol, atol, h0, max_step, max_steps, ops=NUMPY_OPS
+):
     """Integrate from ``t0`` to ``t1 > t0`` with adaptive RODAS4 steps (see the module).
 
     Parameters
@@ -173,6 +169,10 @@ def rodas4_steps(problem, args, t0, t1, y0, rtol, atol, h0, max_step, max_steps)
         Upper bound on the step (``inf`` for none).
     max_steps : int
         Budget of step attempts (accepted and rejected).
+    ops : tuple, optional
+        The vector operations (:class:`~ogdenfit.integrate.vector_ops.VectorOps`): numpy
+        (:data:`~ogdenfit.integrate.vector_ops.NUMPY_OPS`, the default) when run as plain
+        Python, the loops (:func:`~ogdenfit.integrate.vector_ops.loop_ops`) when compiled.
 
     Returns
     -------
@@ -180,6 +180,18 @@ def rodas4_steps(problem, args, t0, t1, y0, rtol, atol, h0, max_step, max_steps)
         ``(ts, ys, h1s, h2s, status, h, t, y, counters)``, see the module notes.
     """
     rhs_jac, stage_rhs, time_slope, in_domain, stop = problem
+    (
+        workspace,
+        scaled_norm,
+        zero_column_sums,
+        max_abs,
+        factor,
+        stage_value,
+        stage_sum,
+        solve,
+        new_state,
+        record,
+    ) = ops
     n = y0.size
     m = max(n - 1, 0)
     cap = 64
@@ -213,9 +225,8 @@ def rodas4_steps(problem, args, t0, t1, y0, rtol, atol, h0, max_step, max_steps)
     yemb = np.empty(n)  # the fifth stage value, then the embedded solution y5 + k5
     ynew = np.empty(n)
     dfdt = np.empty(n)
-    aco = np.empty(6)
-    cco = np.empty(6)
-    lu = stage_workspace(n)
+    coef = np.empty(6)
+    lu = workspace(n)
     status = STATUS_DONE
     hcap = math.inf
     ok = in_domain(args, y)
@@ -256,12 +267,9 @@ def rodas4_steps(problem, args, t0, t1, y0, rtol, atol, h0, max_step, max_steps)
             break
         tries += 1
         inv_hg = 1.0 / (h * GAMMA)
-        dmax = 0.0
-        for i in range(n):
-            dmax = max(dmax, abs(di[i]))
         # a numerically singular stage matrix (ILL_CONDITIONED) or a singular one rejects
         # the step, not the integration: the matrix tends to I / (h gamma) as h shrinks
-        if inv_hg < ILL_CONDITIONED * dmax or not factor_stage_matrix(
+        if inv_hg < ILL_CONDITIONED * max_abs(di) or not factor(
             lo, di, up, inv_hg, partial_sums, lu
         ):
             n_rej += 1
@@ -271,55 +279,24 @@ def rodas4_steps(problem, args, t0, t1, y0, rtol, atol, h0, max_step, max_steps)
         sloped = time_slope(args, t, t_lo, dfdt)
         ok = True
         for s in range(6):
-            if s == 0:
-                for i in range(n):
-                    b[i] = f0[i]
-            else:
+            src = f0
+            if s > 0:
                 # the stage value y + sum_j a_sj k_j (the sixth stage is at y5 + k5)
-                for j in range(s):
-                    aco[j] = A[s, j]
-                for i in range(n):
-                    if s < 5:
-                        v = y[i]
-                        for j in range(s):
-                            v += aco[j] * K[j, i]
-                        if s == 4:
-                            yemb[i] = v
-                    else:
-                        v = yemb[i]
-                    ystage[i] = v
-                    if not math.isfinite(v):
-                        ok = False
-                if not ok:
+                if not stage_value(y, K, s, yemb, ystage, coef):
+                    ok = False
                     break
                 if not stage_rhs(args, t, t_lo + CT[s] * h, ystage, b):
                     ok = False
                     break
                 n_rhs += 1
-                for j in range(s):
-                    cco[j] = C[s, j] / h
-                for i in range(n):
-                    acc = b[i]
-                    for j in range(s):
-                        acc += cco[j] * K[j, i]
-                    b[i] = acc
-            if sloped and D[s] != 0.0:
-                hd = h * D[s]
-                for i in range(n):
-                    b[i] += hd * dfdt[i]
-            solve_stage(lu, partial_sums, b, K, s)
-            if s == 4:
-                for i in range(n):
-                    yemb[i] += K[4, i]  # the embedded solution
+                src = b
+            # b = f + sum_j (c_sj / h) k_j (+ h d_s df/dt)
+            slope_on = sloped and D[s] != 0.0
+            stage_sum(b, src, K, s, h, slope_on, h * D[s], dfdt, coef)
+            solve(lu, partial_sums, b, K, s)
         err = 0.0
         if ok:
-            for i in range(n):
-                yn = yemb[i] + K[5, i]
-                ynew[i] = yn
-                if not math.isfinite(yn):
-                    ok = False
-                sc = atol[i] + rtol * max(abs(y[i]), abs(yn))
-                err += (K[5, i] / sc) ** 2
+            ok, err = new_state(yemb, K, y, ynew, atol, rtol)
             if ok:
                 ok = in_domain(args, ynew)
         if ok:
@@ -349,30 +326,33 @@ def rodas4_steps(problem, args, t0, t1, y0, rtol, atol, h0, max_step, max_steps)
             continue
         n_rhs += 1
         n_jac += 1
-        if t_new > stamp:
-            # a new node; after merged steps its dense output is the chord
+        stopping = stop(args, ynew)
+        row = -1
+        chord = merged  # after merged steps a node's dense output is the chord
+        if t_new > stamp:  # a new node
             if count == cap:  # twice the room
                 ts = np.concatenate((ts, np.empty(cap)))
                 ys = np.concatenate((ys, np.empty((cap, n))))
                 h1s = np.concatenate((h1s, np.empty((cap, n))))
                 h2s = np.concatenate((h2s, np.empty((cap, n))))
                 cap *= 2
+            row = count
             ts[count] = t_new
-            for i in range(n):
-                ys[count, i] = ynew[i]
-                a1 = 0.0
-                a2 = 0.0
-                if not merged:
-                    for j in range(5):
-                        a1 += H1[j] * K[j, i]
-                        a2 += H2[j] * K[j, i]
-                h1s[count, i] = a1
-                h2s[count, i] = a2
             count += 1
             stamp = t_new
             merged = False
         else:
             merged = True  # the step ended within the ulp of the last node's stamp
+            if stopping:
+                # the stopping state must be a node: it replaces the last node of this call
+                # (the chord from the one before), or one ulp later when there is none
+                if count == 0:
+                    ts[0] = np.nextafter(stamp, np.inf)
+                    count = 1
+                row = count - 1
+                chord = True
+        if row >= 0:
+            record(ys, h1s, h2s, row, ynew, K, chord)
         t = t_new
         t_lo = lo_new
         # the new state and its f, J become the current ones (buffers swapped, not copied)
@@ -388,17 +368,7 @@ def rodas4_steps(problem, args, t0, t1, y0, rtol, atol, h0, max_step, max_steps)
         h_acc = h
         err_acc = max(1e-2, err)
         h = h * fac
-        if stop(args, y):
-            if merged:
-                # the stopping state must be a node: it replaces the last node of this call
-                # (the chord from the one before), or one ulp later when there is none
-                if count == 0:
-                    ts[0] = np.nextafter(stamp, np.inf)
-                    count = 1
-                for i in range(n):
-                    ys[count - 1, i] = y[i]
-                    h1s[count - 1, i] = 0.0
-                    h2s[count - 1, i] = 0.0
+        if stopping:
             status = STATUS_STOPPED
             break
     counters = np.empty(5, dtype=np.int64)

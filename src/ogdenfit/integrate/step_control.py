@@ -2,7 +2,9 @@
 smallest step, and the time carried as ``t + t_lo``.
 
 Every function here is :func:`~ogdenfit.integrate.jit.jitable`: plain Python when Python
-calls it, compiled into the compiled kernels that call it (one definition for both paths).
+calls it, compiled into the compiled kernels that call it (one definition for both paths),
+except :func:`scaled_norm_numpy`, the numpy twin of the per-step :func:`scaled_norm` (see
+:mod:`ogdenfit.integrate.vector_ops`).
 
 Time and the smallest step
 --------------------------
@@ -111,8 +113,10 @@ def initial_step(f0: Array, y0: Array, atol: Array, rtol: float, span: float) ->
     d1 = 0.0
     for i in range(n):
         sc = atol[i] + rtol * abs(y0[i])
-        d0 += (y0[i] / sc) ** 2
-        d1 += (f0[i] / sc) ** 2
+        u = y0[i] / sc
+        v = f0[i] / sc
+        d0 += u * u  # products, not **2: Python's pow may differ from them by an ulp
+        d1 += v * v
     d0 = math.sqrt(d0 / n)
     d1 = math.sqrt(d1 / n)
     h = 1e-6 * span if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
@@ -152,3 +156,10 @@ def scaled_norm(f: Array, y: Array, atol: Array, rtol: float) -> float:
         v = f[i] / (atol[i] + rtol * abs(y[i]))
         acc += v * v
     return math.sqrt(acc / f.size)
+
+
+def scaled_norm_numpy(f: Array, y: Array, atol: Array, rtol: float) -> float:
+    """:func:`scaled_norm` in numpy (the squares summed in the same order)."""
+    v = f / (atol + rtol * np.abs(y))
+    v *= v
+    return math.sqrt(float(np.cumsum(v)[-1]) / f.size)

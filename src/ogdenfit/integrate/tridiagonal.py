@@ -20,14 +20,26 @@ steps (``h |J|`` up to 1e12 in a hold through tubes of tiny resistance), and wit
 conservation of ``sum(y)``, to a relative ``eps h |J|`` per step; in the partial sums it is
 conserved to round-off at any step size.
 
-Every function is :func:`~ogdenfit.integrate.jit.jitable` (plain Python when Python calls
-it, compiled into the compiled kernels) and works in place on preallocated arrays.
+Two forms of the same numbers
+-----------------------------
+The loops (:func:`zero_column_sums`, :func:`stage_workspace`, :func:`factor_stage_matrix`,
+:func:`solve_stage`) are :func:`~ogdenfit.integrate.jit.jitable`: compiled into the compiled
+kernels, and work in place on preallocated arrays. Their twins for plain Python
+(:func:`zero_column_sums_numpy`, :func:`lapack_workspace`, :func:`lapack_factor_stage_matrix`,
+:func:`lapack_solve_stage`) do the same arithmetic in numpy and LAPACK (``dgttrf`` and
+``dgttrs``, whose elimination and substitutions are ``dgtsv``'s), so that both forms give the
+same numbers bit for bit (tested), at numpy's cost per call instead of Python's per element.
+The two sets are handed to :func:`~ogdenfit.integrate.rodas4.rodas4_steps` by
+:mod:`ogdenfit.integrate.vector_ops`.
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import NDArray
+from scipy.linalg.lapack import dgttrf, dgttrs
 
 from ogdenfit.integrate.jit import jitable
 
@@ -169,3 +181,82 @@ def solve_stage(
     else:
         for i in range(n):
             K[s, i] = b[i]
+
+
+# ------------------------------------------------------------------ numpy and LAPACK twins
+def zero_column_sums_numpy(lo: Array, di: Array, up: Array) -> bool:
+    """:func:`zero_column_sums` in numpy (the same sums, added in the same order)."""
+    col = di.copy()
+    mag = np.abs(di)
+    col[:-1] += lo
+    mag[:-1] += np.abs(lo)
+    col[1:] += up
+    mag[1:] += np.abs(up)
+    return bool(np.all(np.abs(col) <= COLUMN_SUM_RTOL * mag))
+
+
+class LapackFactors:
+    """The factors of a stage matrix from LAPACK ``dgttrf`` (``dl, d, du, du2, ipiv``), or
+    for ``n < 3``, which scipy's ``dgttrf`` wrapper rejects, the workspace of the loops
+    (``small``, see :func:`stage_workspace`)."""
+
+    __slots__ = ("d", "dl", "du", "du2", "ipiv", "small")
+
+    def __init__(self, n: int):
+        self.small = stage_workspace(n) if n < 3 else None
+        self.dl: Any = None
+        self.d: Any = None
+        self.du: Any = None
+        self.du2: Any = None
+        self.ipiv: Any = None
+
+
+def lapack_workspace(n: int) -> LapackFactors:
+    """:func:`stage_workspace` of the LAPACK form."""
+    return LapackFactors(n)
+
+
+def lapack_factor_stage_matrix(
+    lo: Array, di: Array, up: Array, inv_hg: float, partial_sums: bool, lu: LapackFactors
+) -> bool:
+    """:func:`factor_stage_matrix` with ``dgttrf`` into a :class:`LapackFactors`.
+
+    ``dgttrf``'s elimination is ``dgtsv``'s (:func:`lu_factor`); it reports a singular matrix
+    (a zero pivot) exactly when :func:`lu_factor` does.
+    """
+    if lu.small is not None:
+        return factor_stage_matrix(lo, di, up, inv_hg, partial_sums, lu.small)
+    n = di.size
+    d = np.empty(n)
+    if partial_sums:
+        np.add(lo, up, out=d[:-1])
+        d[:-1] += inv_hg
+        d[-1] = inv_hg
+        dl = np.empty(n - 1)
+        np.negative(lo[1:], out=dl[:-1])
+        dl[-1] = 0.0
+    else:
+        np.subtract(inv_hg, di, out=d)
+        dl = np.negative(lo)
+    du = np.negative(up)
+    lu.dl, lu.d, lu.du, lu.du2, lu.ipiv, info = dgttrf(
+        dl, d, du, overwrite_dl=1, overwrite_d=1, overwrite_du=1
+    )
+    return info == 0
+
+
+def lapack_solve_stage(lu: LapackFactors, partial_sums: bool, b: Array, K: Array, s: int) -> None:
+    """:func:`solve_stage` with ``dgttrs`` and the factors of
+    :func:`lapack_factor_stage_matrix` (``b`` is overwritten)."""
+    if lu.small is not None:
+        solve_stage(lu.small, partial_sums, b, K, s)
+        return
+    if partial_sums:
+        np.cumsum(b, out=b)  # sequential, as the loop
+    x, _ = dgttrs(lu.dl, lu.d, lu.du, lu.du2, lu.ipiv, b, overwrite_b=1)
+    row = K[s]
+    if partial_sums:
+        row[0] = x[0]
+        np.subtract(x[1:], x[:-1], out=row[1:])
+    else:
+        row[:] = x

@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 
 from ogdenfit.integrate.jit import jitable, njit, source_fingerprint
 from ogdenfit.integrate.rodas4 import rodas4_steps
+from ogdenfit.integrate.vector_ops import loop_ops
 from ogdenfit.simulation.chain_ode import ChainODE
 from ogdenfit.simulation.power_sum_kernel import power_sum, power_sum_slope
 from ogdenfit.simulation.protocol import Piece
@@ -169,6 +170,7 @@ KERNEL_SOURCES = (
     "ogdenfit.integrate.rodas4_tableau",
     "ogdenfit.integrate.step_control",
     "ogdenfit.integrate.tridiagonal",
+    "ogdenfit.integrate.vector_ops",
     "ogdenfit.simulation.power_sum_kernel",
 )
 
@@ -184,7 +186,9 @@ def _build_kernel(fingerprint: int) -> Any:
         args = (C, E, inv_v0, G, gsum, q0, slope, t0, vstop, vmax, unstable_step,
                 np.empty(n), np.empty(n))  # fmt: skip
         problem = (_rhs_jac, _stage_rhs, _time_slope, _in_domain, _stop)
-        return rodas4_steps(problem, args, t0, t1, y0, rtol, atol, h0, max_step, max_steps)
+        return rodas4_steps(
+            problem, args, t0, t1, y0, rtol, atol, h0, max_step, max_steps, loop_ops()
+        )
 
     return njit(cache=True)(chain_piece_kernel)
 
@@ -273,6 +277,26 @@ def run_compiled_piece(
 # args = (ode, q0, slope, t0, vstop, vmax, bounded, unstable_step)
 
 
+def step_cap_numpy(kk: Array, gsum: Array, unstable_step: float) -> float:
+    """:func:`step_cap` in numpy (the same sums, in the same order)."""
+    neg = kk < 0
+    nneg = int(np.count_nonzero(neg))
+    if nneg == 0:
+        return math.inf
+    if nneg == 1:
+        pos = kk > 0
+        if np.count_nonzero(pos) + 1 < kk.size:  # a zero (or NaN): 1 / k = inf
+            sinv = math.inf
+        else:
+            inv = 1.0 / kk[pos]
+            sinv = float(np.cumsum(inv)[-1]) if inv.size else 0.0
+        sneg = -float(kk[neg][0])
+        if not (1.0 - sneg * sinv) < 0.0:
+            return math.inf
+    mu = float(np.fmax.reduce(-2.0 * kk[neg] * gsum[neg], initial=0.0))
+    return unstable_step / mu if mu > 0.0 else math.inf
+
+
 def _np_rhs_jac(args, t, dt, y, f, lo, di, up):
     ode, q0, slope, t0, vstop, vmax, bounded, unstable_step = args
     f_, lo_, di_, up_, k = ode.rhs_jacobian(t, y, q0 + slope * ((t - t0) + dt))
@@ -282,7 +306,7 @@ def _np_rhs_jac(args, t, dt, y, f, lo, di, up):
     lo[:] = lo_
     di[:] = di_
     up[:] = up_
-    return True, step_cap(k, ode._gsum, unstable_step)
+    return True, step_cap_numpy(k, ode._gsum, unstable_step)
 
 
 def _np_in_domain(args, y):
