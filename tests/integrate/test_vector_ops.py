@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import ogdenfit as of
-from ogdenfit.integrate.rodas4 import STATUS_DONE, rodas4_steps
-from ogdenfit.integrate.vector_ops import LOOP_OPS, NUMPY_OPS
+from ogdenfit.integrate.rodas4 import STATUS_DONE, rodas4_steps, rodas4_steps_numpy
+from ogdenfit.integrate.vector_ops import LOOP_OPS, NUMPY_OPS, with_vector_ops
 from ogdenfit.simulation import chain_kernel as ck
 from ogdenfit.simulation.chain_ode import ChainODE
 from ogdenfit.simulation.power_sum_kernel import pair_form
@@ -77,11 +77,11 @@ def test_each_operation_is_the_loop_bit_for_bit(n):
             inv_hg = 10.0 ** rng.uniform(-3, 8)
             sols = []
             for ops in (NUMPY_OPS, LOOP_OPS):
-                lu = ops.workspace(n)
-                assert ops.factor(lo, di, up, inv_hg, zn, lu)
+                lu = ops.stage_workspace(n)
+                assert ops.factor_stage_matrix(lo, di, up, inv_hg, zn, lu)
                 Ks = np.zeros((6, n))
                 for s in range(6):
-                    ops.solve(lu, zn, K[s].copy(), Ks, s)
+                    ops.solve_stage(lu, zn, K[s].copy(), Ks, s)
                 sols.append(Ks)
             np.testing.assert_array_equal(sols[0], sols[1])
             # and it is the solution: (I / (h gamma) - J) k = b
@@ -97,7 +97,7 @@ def test_a_singular_stage_matrix_is_refused_by_both_forms():
     di = np.array([1.0, 1.0, 1.0])
     up = np.array([0.0, 0.0])
     for ops in (NUMPY_OPS, LOOP_OPS):  # I - J has a zero first pivot and a zero row
-        assert not ops.factor(lo, di, up, 1.0, False, ops.workspace(3))
+        assert not ops.factor_stage_matrix(lo, di, up, 1.0, False, ops.stage_workspace(3))
 
 
 def test_step_cap_numpy_is_the_loop():
@@ -136,10 +136,10 @@ def test_uncompiled_integration_takes_the_same_steps_with_either_form():
         args = (c, e, ode._inv_v0, ode.conductances, ode._gsum, piece.q0, piece.slope,
                 piece.t0, vstop, ode.volume_max, 1.0, np.empty(ode.n), np.empty(ode.n))  # fmt: skip
         res = {}
-        for form, ops in (("numpy", NUMPY_OPS), ("loop", LOOP_OPS)):
-            res[form] = rodas4_steps(
+        for form, method in (("numpy", rodas4_steps_numpy), ("loop", rodas4_steps)):
+            res[form] = method(
                 ck.COMPILED_CALLBACKS, args, piece.t0, piece.t1, y[form], rtol, atol,
-                h[form], math.inf, 10**6, ops,
+                h[form], math.inf, 10**6,
             )  # fmt: skip
             y[form], h[form] = res[form][7].copy(), res[form][5]
         a, b = res["numpy"], res["loop"]
@@ -149,3 +149,17 @@ def test_uncompiled_integration_takes_the_same_steps_with_either_form():
         assert a[5] == b[5] and a[6] == b[6]
         nodes += a[0].size
     assert nodes > 50
+
+
+def test_the_numpy_method_is_the_same_code_with_its_operations_rebound():
+    assert rodas4_steps_numpy.__code__ is rodas4_steps.__code__
+    for name, fn in NUMPY_OPS._asdict().items():
+        assert rodas4_steps_numpy.__globals__[name] is fn
+        assert rodas4_steps.__globals__[name] is getattr(LOOP_OPS, name)
+    assert with_vector_ops(rodas4_steps, LOOP_OPS).__globals__["stage_sum"] is LOOP_OPS.stage_sum
+
+    def not_written_with_them(x):
+        return x
+
+    with pytest.raises(NameError, match="stage_workspace"):
+        with_vector_ops(not_written_with_them, NUMPY_OPS)

@@ -45,7 +45,7 @@ from ogdenfit.integrate.rodas4 import (
     STATUS_UNDERFLOW,
     IntegrationError,
     OutOfDomain,
-    rodas4_steps,
+    rodas4_steps_numpy,
 )
 
 Array = NDArray[np.float64]
@@ -199,7 +199,7 @@ def rodas4_solve(
         the step and retries a quarter of it.
     """
     y0 = np.array(y0, dtype=float)
-    ts, ys, h1s, h2s, status, h, t, y, counters = rodas4_steps(
+    ts, ys, h1s, h2s, status, h, t, y, counters = rodas4_steps_numpy(
         OBJECT_CALLBACKS,
         (problem, stop),
         float(t0),

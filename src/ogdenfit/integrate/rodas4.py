@@ -37,6 +37,20 @@ scalar step control) stay calls, as compiling many inlined copies costs seconds.
 inlined at two sites may make numba's inliner warn (``NumbaIRAssumptionWarning``, harmless),
 so those with loop-carried variables are called from one site only.
 
+Vector operations
+-----------------
+The work on whole vectors (stage values and right-hand sides, the factorisation and solves,
+the error norm, the nodes) is done by ten functions the method calls by name, the
+:class:`~ogdenfit.integrate.vector_ops.VectorOps` set: per-element loops in
+:func:`rodas4_steps` (compiled, and inlined where marked, as above), numpy and LAPACK in
+:data:`rodas4_steps_numpy`, the same code object with those names rebound
+(:func:`~ogdenfit.integrate.vector_ops.with_vector_ops`) for plain Python, where a loop
+would cost Python's ~50 ns per element and operation. Both give the same numbers bit for
+bit (:mod:`ogdenfit.integrate.vector_ops`), so the two paths take the same steps. (Passing
+the operations as an argument instead would turn the inlined loops into calls: ~5-12 %
+more per step on N = 20-200.) A first ``simulate`` in a fresh installation compiles the
+chain kernel for ~20-40 s on a 2-core machine; it is then cached on disk.
+
 The problem
 -----------
 ``problem`` is a tuple of five functions, ``args`` the problem's data, passed to each as
@@ -94,9 +108,24 @@ from ogdenfit.integrate.step_control import (
     cap_reference,
     initial_step,
     reject_factor,
+    scaled_norm,
     step_too_small,
 )
-from ogdenfit.integrate.vector_ops import NUMPY_OPS
+from ogdenfit.integrate.tridiagonal import (
+    factor_stage_matrix,
+    solve_stage,
+    stage_workspace,
+    zero_column_sums,
+)
+from ogdenfit.integrate.vector_ops import (
+    NUMPY_OPS,
+    max_abs,
+    new_state,
+    record,
+    stage_sum,
+    stage_value,
+    with_vector_ops,
+)
 
 
 class OutOfDomain(Exception):
@@ -144,9 +173,7 @@ STATUS_MESSAGES = {
 
 
 @jitable
-def rodas4_steps(  # noqa: C901
-    problem, args, t0, t1, y0, rtol, atol, h0, max_step, max_steps, ops=NUMPY_OPS
-):
+def rodas4_steps(problem, args, t0, t1, y0, rtol, atol, h0, max_step, max_steps):  # noqa: C901
     """Integrate from ``t0`` to ``t1 > t0`` with adaptive RODAS4 steps (see the module).
 
     Parameters
@@ -169,10 +196,6 @@ def rodas4_steps(  # noqa: C901
         Upper bound on the step (``inf`` for none).
     max_steps : int
         Budget of step attempts (accepted and rejected).
-    ops : tuple, optional
-        The vector operations (:class:`~ogdenfit.integrate.vector_ops.VectorOps`): numpy
-        (:data:`~ogdenfit.integrate.vector_ops.NUMPY_OPS`, the default) when run as plain
-        Python, the loops (:func:`~ogdenfit.integrate.vector_ops.loop_ops`) when compiled.
 
     Returns
     -------
@@ -180,18 +203,6 @@ def rodas4_steps(  # noqa: C901
         ``(ts, ys, h1s, h2s, status, h, t, y, counters)``, see the module notes.
     """
     rhs_jac, stage_rhs, time_slope, in_domain, stop = problem
-    (
-        workspace,
-        scaled_norm,
-        zero_column_sums,
-        max_abs,
-        factor,
-        stage_value,
-        stage_sum,
-        solve,
-        new_state,
-        record,
-    ) = ops
     n = y0.size
     m = max(n - 1, 0)
     cap = 64
@@ -226,7 +237,7 @@ def rodas4_steps(  # noqa: C901
     ynew = np.empty(n)
     dfdt = np.empty(n)
     coef = np.empty(6)
-    lu = workspace(n)
+    lu = stage_workspace(n)
     status = STATUS_DONE
     hcap = math.inf
     ok = in_domain(args, y)
@@ -269,7 +280,7 @@ def rodas4_steps(  # noqa: C901
         inv_hg = 1.0 / (h * GAMMA)
         # a numerically singular stage matrix (ILL_CONDITIONED) or a singular one rejects
         # the step, not the integration: the matrix tends to I / (h gamma) as h shrinks
-        if inv_hg < ILL_CONDITIONED * max_abs(di) or not factor(
+        if inv_hg < ILL_CONDITIONED * max_abs(di) or not factor_stage_matrix(
             lo, di, up, inv_hg, partial_sums, lu
         ):
             n_rej += 1
@@ -293,7 +304,7 @@ def rodas4_steps(  # noqa: C901
             # b = f + sum_j (c_sj / h) k_j (+ h d_s df/dt)
             slope_on = sloped and D[s] != 0.0
             stage_sum(b, src, K, s, h, slope_on, h * D[s], dfdt, coef)
-            solve(lu, partial_sums, b, K, s)
+            solve_stage(lu, partial_sums, b, K, s)
         err = 0.0
         if ok:
             ok, err = new_state(yemb, K, y, ynew, atol, rtol)
@@ -388,3 +399,10 @@ def rodas4_steps(  # noqa: C901
         y,
         counters,
     )
+
+
+#: :func:`rodas4_steps` with numpy and LAPACK vector operations
+#: (:data:`~ogdenfit.integrate.vector_ops.NUMPY_OPS`): the same code object, its operations
+#: rebound (:func:`~ogdenfit.integrate.vector_ops.with_vector_ops`), for plain Python, where
+#: the loops would cost Python's per-element overhead. Same arguments, same numbers.
+rodas4_steps_numpy = with_vector_ops(rodas4_steps, NUMPY_OPS)

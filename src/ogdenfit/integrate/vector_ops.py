@@ -3,15 +3,15 @@ to run as plain Python.
 
 :func:`~ogdenfit.integrate.rodas4.rodas4_steps` holds the method's logic (step control,
 stages, rejections, time, nodes, stop) once, and leaves every operation on whole vectors to
-the ``ops`` it is given: a :class:`VectorOps` tuple of ten functions.
+ten functions it calls by name, the fields of :class:`VectorOps`:
 
-* :func:`loop_ops` returns the loops: per-element Python that numba compiles, inlined into
-  the method (``jitable(inline="always")``, the form the method had them written in) or, for
-  the factorisation, called. The compiled kernels take this set (``ops = loop_ops()`` inside
-  the compiled function: numba cannot read a global tuple of functions).
+* :data:`LOOP_OPS`: the loops, per-element Python that numba compiles into the method
+  (inlined, ``jitable(inline="always")``, except the factorisation), the names
+  :func:`~ogdenfit.integrate.rodas4.rodas4_steps` is written with;
 * :data:`NUMPY_OPS`: the same arithmetic as numpy calls and LAPACK (``dgttrf``, ``dgttrs``),
-  the default when the method runs as plain Python, where a loop over the elements would cost
-  Python's ~50 ns per element and operation.
+  for plain Python, where a loop over the elements would cost Python's ~50 ns per element
+  and operation. :func:`with_vector_ops` rebinds the method's names to them:
+  :data:`~ogdenfit.integrate.rodas4.rodas4_steps_numpy`.
 
 Both sets give the same numbers bit for bit: every element is computed by the same
 operations in the same order (elementwise sums in the order of the loops; the reductions
@@ -22,7 +22,7 @@ steps, as far as the problem's own functions agree.
 The functions, in the order of :class:`VectorOps` (``N`` the state's length, ``K`` the
 ``(6, N)`` stage increments ``k_1 .. k_6``):
 
-``workspace(n) -> lu``
+``stage_workspace(n) -> lu``
     Room for the stage matrix's factors.
 ``scaled_norm(f, y, atol, rtol) -> float``
     ``||f / (atol + rtol |y|)||``, RMS (the floor test's ``h ||f / sc||``).
@@ -30,7 +30,7 @@ The functions, in the order of :class:`VectorOps` (``N`` the state's length, ``K
     Whether ``J`` has zero column sums (then the stages are solved in the partial sums).
 ``max_abs(x) -> float``
     ``max |x_i|`` (NaNs ignored; 0 for none), for the conditioning of the stage matrix.
-``factor(lo, di, up, inv_hg, partial_sums, lu) -> bool``
+``factor_stage_matrix(lo, di, up, inv_hg, partial_sums, lu) -> bool``
     Factor ``I / (h gamma) - J`` into ``lu``; False when it is singular.
 ``stage_value(y, K, s, yemb, ystage, coef) -> bool``
     Stage ``s``'s value into ``ystage``, for ``s = 1 .. 5``: ``y + sum_(j<s) A[s, j] k_j``
@@ -41,7 +41,7 @@ The functions, in the order of :class:`VectorOps` (``N`` the state's length, ``K
     Stage ``s``'s right-hand side into ``b``: ``src + sum_(j<s) (C[s, j] / h) k_j``, plus
     ``hd * dfdt`` when ``slope_on`` (``src`` is ``f(y)`` at ``s = 0`` and ``b`` itself
     after, holding the stage's ``f``).
-``solve(lu, partial_sums, b, K, s)``
+``solve_stage(lu, partial_sums, b, K, s)``
     ``k_s`` into ``K[s]`` from the factors (``b`` is overwritten).
 ``new_state(yemb, K, y, ynew, atol, rtol) -> (finite, e2)``
     The solution ``yemb + k_6`` into ``ynew``, whether it is finite, and (when it is) the
@@ -54,6 +54,7 @@ The functions, in the order of :class:`VectorOps` (``N`` the state's length, ``K
 from __future__ import annotations
 
 import math
+import types
 from collections.abc import Callable
 from typing import Any, NamedTuple
 
@@ -80,14 +81,14 @@ Array = NDArray[np.float64]
 class VectorOps(NamedTuple):
     """The vector operations of a RODAS4 step (see the module notes for each)."""
 
-    workspace: Callable[..., Any]
+    stage_workspace: Callable[..., Any]
     scaled_norm: Callable[..., float]
     zero_column_sums: Callable[..., bool]
     max_abs: Callable[..., float]
-    factor: Callable[..., bool]
+    factor_stage_matrix: Callable[..., bool]
     stage_value: Callable[..., bool]
     stage_sum: Callable[..., None]
-    solve: Callable[..., None]
+    solve_stage: Callable[..., None]
     new_state: Callable[..., tuple[bool, float]]
     record: Callable[..., None]
 
@@ -184,26 +185,20 @@ def record(ys: Array, h1s: Array, h2s: Array, row: int, y: Array, K: Array, chor
         h2s[row, i] = a2
 
 
-@jitable(inline="always")
-def loop_ops() -> tuple[Any, ...]:
-    """The loop form of the operations, in the order of :class:`VectorOps` (a plain tuple:
-    call it inside compiled code)."""
-    return (
-        stage_workspace,
-        scaled_norm,
-        zero_column_sums,
-        max_abs,
-        factor_stage_matrix,
-        stage_value,
-        stage_sum,
-        solve_stage,
-        new_state,
-        record,
-    )
-
-
-#: the loop form, to run as plain Python (the reference the numpy form is tested against)
-LOOP_OPS = VectorOps(*loop_ops())
+#: the loop form: what :func:`~ogdenfit.integrate.rodas4.rodas4_steps` calls, compiled or
+#: as plain Python (the reference the numpy form is tested against)
+LOOP_OPS = VectorOps(
+    stage_workspace,
+    scaled_norm,
+    zero_column_sums,
+    max_abs,
+    factor_stage_matrix,
+    stage_value,
+    stage_sum,
+    solve_stage,
+    new_state,
+    record,
+)
 
 
 # ------------------------------------------------------------------ numpy (plain Python)
@@ -310,4 +305,27 @@ NUMPY_OPS = VectorOps(
     record_numpy,
 )
 
-__all__ = ["LOOP_OPS", "NUMPY_OPS", "VectorOps", "loop_ops"]
+
+def with_vector_ops(method: Callable[..., Any], ops: VectorOps) -> Callable[..., Any]:
+    """``method`` (a function written with the names of :class:`VectorOps`) with those names
+    bound to ``ops``: the same code object and defaults, new globals.
+
+    For plain Python only (numba compiles ``method`` itself, with its own names). Raises
+    ``NameError`` when ``method``'s module does not define one of the names, so that a
+    renamed operation cannot be silently left in its loop form.
+    """
+    namespace = dict(method.__globals__)
+    missing = [name for name in ops._fields if name not in namespace]
+    if missing:
+        raise NameError(f"{method.__qualname__} does not use {', '.join(missing)}")
+    namespace.update(ops._asdict())
+    bound = types.FunctionType(
+        method.__code__, namespace, method.__name__, method.__defaults__, method.__closure__
+    )
+    bound.__doc__ = method.__doc__
+    bound.__qualname__ = method.__qualname__
+    bound.__kwdefaults__ = method.__kwdefaults__
+    return bound
+
+
+__all__ = ["LOOP_OPS", "NUMPY_OPS", "VectorOps", "with_vector_ops"]

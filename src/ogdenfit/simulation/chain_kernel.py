@@ -35,8 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ogdenfit.integrate.jit import jitable, njit, source_fingerprint
-from ogdenfit.integrate.rodas4 import rodas4_steps
-from ogdenfit.integrate.vector_ops import loop_ops
+from ogdenfit.integrate.rodas4 import rodas4_steps, rodas4_steps_numpy
 from ogdenfit.simulation.chain_ode import ChainODE
 from ogdenfit.simulation.power_sum_kernel import power_sum, power_sum_slope
 from ogdenfit.simulation.protocol import Piece
@@ -186,9 +185,7 @@ def _build_kernel(fingerprint: int) -> Any:
         args = (C, E, inv_v0, G, gsum, q0, slope, t0, vstop, vmax, unstable_step,
                 np.empty(n), np.empty(n))  # fmt: skip
         problem = (_rhs_jac, _stage_rhs, _time_slope, _in_domain, _stop)
-        return rodas4_steps(
-            problem, args, t0, t1, y0, rtol, atol, h0, max_step, max_steps, loop_ops()
-        )
+        return rodas4_steps(problem, args, t0, t1, y0, rtol, atol, h0, max_step, max_steps)
 
     return njit(cache=True)(chain_piece_kernel)
 
@@ -364,7 +361,7 @@ def run_numpy_piece(
         bool(np.any(np.isfinite(vmax))),
         float(unstable_step),
     )
-    return rodas4_steps(
+    return rodas4_steps_numpy(
         NUMPY_CALLBACKS,
         args,
         float(piece.t0),
