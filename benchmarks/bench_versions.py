@@ -3,7 +3,8 @@
 Runs the same probes under two Python interpreters (each with its own ogdenfit installed, e.g.
 the previous main in one virtual environment and the working tree in another), alternating
 baseline and candidate in every round so that both see the same machine load, and reports
-medians and their ratio. Only the public API is used (``of.simulate``, ``of.fit``,
+medians and their ratio, and the median and range of the ratios paired within a round (the
+steadier figure on a shared machine). Only the public API is used (``of.simulate``, ``of.fit``,
 ``of.sample``, ``Trajectory.solver``), so any two versions that keep it can be compared.
 
 Probes (each runs in a fresh process, warms up once - numba compilation, caches - and then
@@ -167,16 +168,25 @@ def table(rows: list[tuple]) -> str:
     """Markdown table of (case, base records, candidate records)."""
     lines = [
         "| probe | measure | baseline (median) | candidate (median) | candidate / baseline |"
-        " steps (base, cand) |",
-        "|---|---|---|---|---|---|",
+        " paired ratio: median [range] | steps (base, cand) |",
+        "|---|---|---|---|---|---|---|",
     ]
     for case, base, cand in rows:
         key, unit = measure_of(case)
         b = statistics.median(x[key] for x in base)
         c = statistics.median(x[key] for x in cand)
+        paired = paired_ratios(base, cand, key)
+        spread = f"{statistics.median(paired):.3f} [{min(paired):.2f}, {max(paired):.2f}]"
         steps = (base[0].get("steps"), cand[0].get("steps"))
-        lines.append(f"| {case} | {unit} | {b:.4g} | {c:.4g} | {c / b:.3f} | {steps} |")
+        lines.append(f"| {case} | {unit} | {b:.4g} | {c:.4g} | {c / b:.3f} | {spread} | {steps} |")
     return "\n".join(lines) + "\n"
+
+
+def paired_ratios(base: list[dict], cand: list[dict], key: str) -> list[float]:
+    """Candidate over baseline within each round (the two ran back to back, so a slow
+    drift of the machine's load cancels in the ratio, as it does not in a ratio of
+    medians)."""
+    return [c[key] / b[key] for b, c in zip(base, cand, strict=True)]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -223,9 +233,11 @@ def main(argv: list[str] | None = None) -> int:
         c = statistics.median(x[key] for x in cand)
         steps = (base[0].get("steps"), cand[0].get("steps"))
         rows.append((case, base, cand))
+        paired = statistics.median(paired_ratios(base, cand, key))
         logger.info(
-            "%-16s %-16s base %.4g  cand %.4g  ratio %.3f  steps %s", case, key, b, c, c / b, steps
-        )
+            "%-16s %-16s base %.4g  cand %.4g  ratio %.3f  paired %.3f  steps %s",
+            case, key, b, c, c / b, paired, steps,
+        )  # fmt: skip
     text = table(rows)
     print(text)
     if args.out:
