@@ -167,3 +167,24 @@ def test_inflate_hold_deflate_targets_pass_the_last_snap():
     with pytest.raises(ValueError, match="not bistable"):
         mono = of.Chamber(of.MooneyRivlin(c10=1e5, c01=1e5), r0=0.01, d0=3e-4)
         of.Protocol.inflate_hold_deflate(of.Chain([mono, mono], tubes=TUBE, fluid=GLY))
+
+
+def test_inflate_hold_deflate_with_a_lock_up_law_stays_below_lock_up():
+    # Gent's pressure diverges at lock-up (5.61 here) and the law is undefined beyond: the
+    # big-branch stretch at p_A must be bracketed below it (it was searched at 2 lam_B = 6.5)
+    gent = of.Chamber(of.Gent(mu=3e5, jm=60.0), r0=0.01, d0=3e-4)
+    lock = gent.law.max_stretch()
+    lp = gent.limit_points()
+    assert lp.lam_b < lock < 2.0 * lp.lam_b  # the case that failed
+    chain = of.Chain([gent] * 3, tubes=TUBE, fluid=GLY)
+    proto = of.Protocol.inflate_hold_deflate(chain, rate=1e-9)
+    pieces = proto.resolve(GLY, float(np.sum(chain.volume0)))
+    v_peak = pieces[0].volume_in(pieces[0].t1) + np.sum(chain.volume0)
+    # the stretch on the big branch where p = p_A, found independently on a fine grid
+    lam = np.linspace(lp.lam_b, lock * (1 - 1e-9), 200001)
+    lam_big = lam[np.argmax(gent.pressure(lam) >= lp.p_a)]
+    # two chambers there, one at lam_A: the volume the protocol must pass before it holds
+    v_last = gent.volume0 * (2 * lam_big**3 + lp.lam_a**3)
+    assert v_last < v_peak < 3 * gent.volume0 * lock**3
+    tr = of.simulate(chain, proto)
+    assert tr.states()[:4] == ["000", "001", "011", "111"]

@@ -10,6 +10,7 @@ integrator takes one at a time. Rates are volume flows (m^3/s) or mass flows (kg
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -306,10 +307,18 @@ class Protocol:
                 raise ValueError(
                     f"chamber {i + 1} is not bistable (its p(lam) has no maximum and minimum)"
                 )
-            hi = lp.lam_b * 2.0
+            # the stretch past lam_B where p(lam) is back at p_A: bracketed by growing a
+            # stretch, halfway towards the law's lock-up when it has one (Gent: the pressure
+            # diverges there, and the law is undefined beyond)
+            lock = float(ch.law.max_stretch())
+            hi = (
+                lp.lam_b * 2.0
+                if not math.isfinite(lock)
+                else min(2.0 * lp.lam_b, 0.5 * (lp.lam_b + lock))
+            )
             while float(ch.pressure(hi)) < lp.p_a:
-                hi *= 1.5
-                if hi > 1e3:
+                hi = hi * 1.5 if not math.isfinite(lock) else 0.5 * (hi + lock)
+                if hi > 1e3 or (math.isfinite(lock) and lock - hi <= 1e-12 * lock):
                     raise ValueError(f"chamber {i + 1}: p(lam) never returns to p_A")
             lam_big = float(
                 brentq(lambda x, ch=ch, pa=lp.p_a: float(ch.pressure(x)) - pa, lp.lam_b, hi)
