@@ -10,6 +10,7 @@ import pytest
 from scipy.optimize import brentq
 
 import ogdenfit as of
+from ogdenfit.laws.extrema import GRID_POINTS
 from ogdenfit.laws.gent import BISTABILITY_JM
 from ogdenfit.laws.mooney_rivlin import BISTABILITY_RATIO
 from testkit.paper import PAPER_LAW
@@ -181,7 +182,7 @@ class _Parabola:
 def test_a_root_exactly_on_the_search_grid_is_found():
     from ogdenfit import chamber as chamber_module
 
-    grid = np.geomspace(1.0, chamber_module.DEFAULT_SEARCH_STRETCH, chamber_module._GRID_POINTS)
+    grid = np.geomspace(1.0, chamber_module.DEFAULT_SEARCH_STRETCH, GRID_POINTS)
     g = float(grid[1234])  # dp/dlam is exactly 0.0 at this grid point
     ch = of.Chamber(_Parabola(g), r0=1.0, d0=1.0)
     assert float(ch.dpressure(g)) == 0.0

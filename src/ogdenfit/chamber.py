@@ -18,15 +18,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from ogdenfit.core.arguments import as_stretch, finite_scalar, positive_scalar, shown
 from ogdenfit.laws.base import HyperelasticLaw, as_law
-from ogdenfit.laws.extrema import DEFAULT_SEARCH_STRETCH, GRID_POINTS, tension_extrema
+from ogdenfit.laws.extrema import DEFAULT_SEARCH_STRETCH, tension_extrema
 
 logger = logging.getLogger(__name__)
 
 Array = NDArray[np.float64]
 
 __all__ = ["DEFAULT_SEARCH_STRETCH", "Chamber", "Extremum", "LimitPoints"]
-
-_GRID_POINTS = GRID_POINTS
 
 
 @dataclass(frozen=True)
@@ -180,7 +178,7 @@ class Chamber:
         LimitPoints or None
             None when p(lam) is monotone on the range.
         """
-        found = tension_extrema(self.law, lam_max=lam_max, grid_points=_GRID_POINTS)
+        found = tension_extrema(self.law, lam_max=lam_max)
         extrema = tuple(
             Extremum(float(lam), float(self.scale * t), "max" if is_max else "min")
             for lam, t, is_max in zip(

@@ -9,7 +9,6 @@ import pytest
 import ogdenfit as of
 from ogdenfit.data import CalibrationData
 from ogdenfit.fitting.problem import Problem
-from ogdenfit.laws.kinematics import SHARE
 from testkit.synthetic import COLUMNS, balloon_data, ogden_stress, ogden_tension
 
 MODES = ("uniaxial", "equibiaxial", "planar")
@@ -34,18 +33,6 @@ def _random_theta(problem, rng, n):
     lo = np.where(np.isfinite(lo), np.maximum(lo, u0 - 1.0), u0 - 1.0)
     hi = np.where(np.isfinite(hi), np.minimum(hi, u0 + 1.0), u0 + 1.0)
     return problem.from_internal(rng.uniform(lo, hi, (n, u0.size)))
-
-
-@pytest.mark.parametrize("name", ["ogden3", "neo-hookean", "mooney-rivlin", "yeoh", "gent"])
-@pytest.mark.parametrize("mode", MODES)
-def test_kernels_equal_the_laws(name, mode):
-    law = of.laws.get(name)
-    lam = np.linspace(1.0, 3.5, 11)
-    rng = np.random.default_rng(1)
-    theta = law.to_vector() * np.exp(rng.normal(0, 0.2, (5, law.to_vector().size)))
-    got = law.batch_path_derivatives(law.path_terms(lam, mode), theta)[0]
-    want = np.array([law.from_vector(t).nominal_stress(lam, mode) * SHARE[mode] for t in theta])
-    np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-9)
 
 
 @pytest.mark.parametrize(

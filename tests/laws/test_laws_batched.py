@@ -171,7 +171,8 @@ def test_batched_gradient_and_tension_derivatives_match_finite_differences(name)
     tm = law.batch_tension(law.path_terms(lam * (1 - h), "equibiaxial"), rows, (0, 1))
     for analytic, k in ((slope, 0), (curv, 1)):
         fd = (tp[k] - tm[k]) / (2 * lam * h)
-        np.testing.assert_allclose(analytic, fd, rtol=1e-5, atol=1e-6 * np.max(np.abs(fd)))
+        # central differences at h = 1e-5: truncation ~h^2, round-off ~eps / h, both < 1e-9
+        np.testing.assert_allclose(analytic, fd, rtol=1e-7, atol=1e-8 * np.max(np.abs(fd)))
 
 
 @pytest.mark.parametrize("name", FAMILIES)
@@ -183,7 +184,9 @@ def test_batched_shear_modulus_is_the_small_strain_slope(name):
     terms = law.path_terms(np.array([1 - h, 1 + h]), "uniaxial")
     p = law.batch_nominal_stress(terms, rows)
     np.testing.assert_allclose(
-        law.batch_shear_modulus(rows), (p[:, 1] - p[:, 0]) / (6 * h), rtol=1e-6
+        law.batch_shear_modulus(rows),
+        (p[:, 1] - p[:, 0]) / (6 * h),
+        rtol=1e-8,  # eps / h ~ 2e-10
     )
 
 

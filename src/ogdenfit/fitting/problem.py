@@ -76,7 +76,6 @@ class _Group:
 
     slot: int
     kind: str
-    mode: str
     idx: NDArray[np.intp]
     terms: PathTerms
     factor: Array  # static factor: 1/share (stress) or (d0/r0)/lam**2 (inflation)
@@ -267,7 +266,7 @@ class Problem:
                 else:
                     factor = np.full(idx.size, 1.0 / SHARE[k])
                 x = _ro(first_invariant(lam[idx], mode) - 3.0)
-                groups.append(_Group(s_i, k, mode, idx, terms, factor, x))
+                groups.append(_Group(s_i, k, idx, terms, factor, x))
         self._groups = tuple(groups)
         order = np.concatenate([g.idx for g in groups])
         self._identity_order = bool(np.array_equal(order, np.arange(n)))
@@ -583,7 +582,7 @@ class Problem:
                 continue
             j = int(np.argmax(g.x))
             if worst is None or g.x[j] > worst[0]:
-                worst = (g.x[j], int(g.idx[j]), g.mode)
+                worst = (g.x[j], int(g.idx[j]), g.terms.mode)
         x, i, mode = worst if worst else (float("nan"), 0, "uniaxial")
         return (
             f"data outside the Gent law's domain: with jm = {law.jm:.6g} it locks up at stretch "

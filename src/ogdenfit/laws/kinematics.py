@@ -48,14 +48,6 @@ def mode_exponents(mode: str) -> Array:
         raise ValueError(f"mode must be one of {sorted(MODES)}; got {mode!r}") from None
 
 
-def mode_of(exps: Array) -> str:
-    """The mode whose exponents are ``exps`` (the inverse of :func:`mode_exponents`)."""
-    for name, value in MODES.items():
-        if np.allclose(value, exps):
-            return name
-    raise ValueError(f"exponents {list(map(float, exps))} are none of the modes {sorted(MODES)}")
-
-
 def falling_factorial(m: ArrayLike, n: int) -> Array:
     """``m (m-1) ... (m-n+1)``: the n-th derivative coefficient of ``lam**m``."""
     m = np.asarray(m, dtype=float)

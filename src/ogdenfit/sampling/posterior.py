@@ -240,6 +240,11 @@ def data_table(problem: Any, noise: Any) -> DataTable:
     )
 
 
+def _cell(x: Any, spec: str = ".5g") -> str:
+    """A number of the report's tables; '-' for a missing or non-finite one."""
+    return fmt(x, spec, nonfinite="-")
+
+
 # =========================================================================== posterior
 @dataclass(frozen=True, eq=False)
 class Posterior:
@@ -639,23 +644,17 @@ class Posterior:
         rows = []
         for n in self.names:
             r = s.loc[n]
+            err = r["lsq_stderr"]
             rows.append(
                 [
                     n,
-                    fmt(r["median"], ".5g", nonfinite="-"),
-                    f"[{fmt(r['lower_68'], '.5g', nonfinite='-')}, "
-                    f"{fmt(r['upper_68'], '.5g', nonfinite='-')}]",
-                    f"[{fmt(r['lower_95'], '.5g', nonfinite='-')}, "
-                    f"{fmt(r['upper_95'], '.5g', nonfinite='-')}]",
-                    fmt(r["lsq"], ".5g", nonfinite="-")
-                    + (
-                        f" ± {fmt(r['lsq_stderr'], '.3g', nonfinite='-')}"
-                        if math.isfinite(r["lsq_stderr"])
-                        else ""
-                    ),
+                    _cell(r["median"]),
+                    f"[{_cell(r['lower_68'])}, {_cell(r['upper_68'])}]",
+                    f"[{_cell(r['lower_95'])}, {_cell(r['upper_95'])}]",
+                    _cell(r["lsq"]) + (f" ± {fmt(err, '.3g')}" if math.isfinite(err) else ""),
                     str(r["unit"]),
-                    fmt(r["tau"], ".1f", nonfinite="-"),
-                    fmt(r["ess"], ".0f", nonfinite="-"),
+                    _cell(r["tau"], ".1f"),
+                    _cell(r["ess"], ".0f"),
                 ]
             )
         return rows
@@ -670,11 +669,9 @@ class Posterior:
             rows.append(
                 [
                     str(n),
-                    fmt(r.get("median"), ".5g", nonfinite="-"),
-                    f"[{fmt(r.get('lower_68'), '.5g', nonfinite='-')}, "
-                    f"{fmt(r.get('upper_68'), '.5g', nonfinite='-')}]",
-                    f"[{fmt(r.get('lower_95'), '.5g', nonfinite='-')}, "
-                    f"{fmt(r.get('upper_95'), '.5g', nonfinite='-')}]",
+                    _cell(r.get("median")),
+                    f"[{_cell(r.get('lower_68'))}, {_cell(r.get('upper_68'))}]",
+                    f"[{_cell(r.get('lower_95'))}, {_cell(r.get('upper_95'))}]",
                     f"{r['fraction']:.0%}",
                     str(r["unit"]),
                 ]
