@@ -100,22 +100,6 @@ def test_a_singular_stage_matrix_is_refused_by_both_forms():
         assert not ops.factor_stage_matrix(lo, di, up, 1.0, False, ops.stage_workspace(3))
 
 
-def test_step_cap_numpy_is_the_loop():
-    rng = np.random.default_rng(7)
-    capped = 0
-    for _ in range(2000):
-        n = int(rng.integers(1, 9))
-        kk = rng.normal(size=n) * 10.0 ** rng.uniform(5, 12, n)
-        kk[rng.random(n) < 0.1] = 0.0
-        kk[rng.random(n) < 0.02] = np.nan
-        gsum = rng.uniform(1e-12, 1e-9, n)
-        got = ck.step_cap_numpy(kk, gsum, 0.5)
-        ref = ck.step_cap(kk, gsum, 0.5)
-        assert got == ref or (math.isnan(got) and math.isnan(ref)), (kk, got, ref)
-        capped += math.isfinite(ref)
-    assert 100 < capped < 1900  # both branches were exercised
-
-
 def test_uncompiled_integration_takes_the_same_steps_with_either_form():
     # whole pieces of the paper's protocol through the chain callbacks run as plain Python:
     # the numpy form and the loop form give identical nodes, states and counters

@@ -24,14 +24,16 @@ import numpy as np
 #: the diagonal of the stage matrix, ``I / (h GAMMA) - J``
 GAMMA = 0.25
 
-_A_ROWS = (
+#: the rows of :data:`A` below its diagonal, as tuples (stages 0 to 4)
+A_ROWS = (
     (),
     (1.544,),
     (0.9466785280815826, 0.2557011698983284),
     (3.314825187068521, 2.896124015972201, 0.9986419139977817),
     (1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950),
 )
-_C_ROWS = (
+#: the rows of :data:`C` below its diagonal, as tuples (stages 0 to 5)
+C_ROWS = (
     (),
     (-5.6688,),
     (-2.430093356833875, -0.2063599157091915),
@@ -55,9 +57,9 @@ def _square(rows: tuple[tuple[float, ...], ...]) -> np.ndarray:
 
 
 #: stage-value coefficients ``A[i, j]`` (``j < i``; row 5 unused: the sixth stage is at y5 + k5)
-A = _square(_A_ROWS)
+A = _square(A_ROWS)
 #: coefficients ``C[i, j]`` of the earlier stages in stage ``i``'s right-hand side (over h)
-C = _square(_C_ROWS)
+C = _square(C_ROWS)
 #: stage times ``CT[i]``: stage ``i`` evaluates ``f`` at ``t + CT[i] h``
 CT = np.array([0.0, 0.386, 0.21, 0.63, 1.0, 1.0])
 #: weights ``D[i]`` of ``h df/dt`` in stage ``i``

@@ -6,7 +6,7 @@ stages, rejections, time, nodes, stop) once, and leaves every operation on whole
 ten functions it calls by name, the fields of :class:`VectorOps`:
 
 * :data:`LOOP_OPS`: the loops, per-element Python that numba compiles into the method
-  (inlined, ``jitable(inline="always")``, except the factorisation), the names
+  (inlined, ``jitable(inline="always")``, except the workspace and the factorisation), the names
   :func:`~ogdenfit.integrate.rodas4.rodas4_steps` is written with;
 * :data:`NUMPY_OPS`: the same arithmetic as numpy calls and LAPACK (``dgttrf``, ``dgttrs``),
   for plain Python, where a loop over the elements would cost Python's ~50 ns per element
@@ -62,7 +62,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ogdenfit.integrate.jit import jitable
-from ogdenfit.integrate.rodas4_tableau import H1, H2, A, C
+from ogdenfit.integrate.rodas4_tableau import A_ROWS, C_ROWS, H1, H2, A, C
 from ogdenfit.integrate.step_control import scaled_norm, scaled_norm_numpy
 from ogdenfit.integrate.tridiagonal import (
     factor_stage_matrix,
@@ -202,8 +202,6 @@ LOOP_OPS = VectorOps(
 
 
 # ------------------------------------------------------------------ numpy (plain Python)
-_A_ROWS = tuple(tuple(float(a) for a in A[s, :s]) for s in range(6))
-_C_ROWS = tuple(tuple(float(c) for c in C[s, :s]) for s in range(6))
 _H1 = tuple(float(x) for x in H1)
 _H2 = tuple(float(x) for x in H2)
 
@@ -218,7 +216,7 @@ def stage_value_numpy(y: Array, K: Array, s: int, yemb: Array, ystage: Array, co
     if s < 5:
         tmp = np.empty_like(y)
         np.copyto(ystage, y)
-        for j, a in enumerate(_A_ROWS[s]):
+        for j, a in enumerate(A_ROWS[s]):
             np.multiply(K[j], a, out=tmp)
             ystage += tmp
         if s == 4:
@@ -245,7 +243,7 @@ def stage_sum_numpy(
         np.copyto(b, src)
     if s or slope_on:
         tmp = np.empty_like(b)
-        for j, c in enumerate(_C_ROWS[s]):
+        for j, c in enumerate(C_ROWS[s]):
             np.multiply(K[j], c / h, out=tmp)
             b += tmp
         if slope_on:
@@ -290,8 +288,7 @@ def record_numpy(
         r2 += tmp
 
 
-#: the numpy form, the default of :func:`~ogdenfit.integrate.rodas4.rodas4_steps` run as
-#: plain Python
+#: the numpy form, bound into :data:`~ogdenfit.integrate.rodas4.rodas4_steps_numpy`
 NUMPY_OPS = VectorOps(
     lapack_workspace,
     scaled_norm_numpy,

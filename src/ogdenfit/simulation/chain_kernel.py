@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 
 from ogdenfit.integrate.jit import jitable, njit, source_fingerprint
 from ogdenfit.integrate.rodas4 import rodas4_steps, rodas4_steps_numpy
-from ogdenfit.simulation.chain_ode import ChainODE
+from ogdenfit.simulation.chain_ode import ChainODE, growth_rate_bound, stability_indicator
 from ogdenfit.simulation.power_sum_kernel import power_sum, power_sum_slope
 from ogdenfit.simulation.protocol import Piece
 
@@ -274,26 +274,6 @@ def run_compiled_piece(
 # args = (ode, q0, slope, t0, vstop, vmax, bounded, unstable_step)
 
 
-def step_cap_numpy(kk: Array, gsum: Array, unstable_step: float) -> float:
-    """:func:`step_cap` in numpy (the same sums, in the same order)."""
-    neg = kk < 0
-    nneg = int(np.count_nonzero(neg))
-    if nneg == 0:
-        return math.inf
-    if nneg == 1:
-        pos = kk > 0
-        if np.count_nonzero(pos) + 1 < kk.size:  # a zero (or NaN): 1 / k = inf
-            sinv = math.inf
-        else:
-            inv = 1.0 / kk[pos]
-            sinv = float(np.cumsum(inv)[-1]) if inv.size else 0.0
-        sneg = -float(kk[neg][0])
-        if not (1.0 - sneg * sinv) < 0.0:
-            return math.inf
-    mu = float(np.fmax.reduce(-2.0 * kk[neg] * gsum[neg], initial=0.0))
-    return unstable_step / mu if mu > 0.0 else math.inf
-
-
 def _np_rhs_jac(args, t, dt, y, f, lo, di, up):
     ode, q0, slope, t0, vstop, vmax, bounded, unstable_step = args
     f_, lo_, di_, up_, k = ode.rhs_jacobian(t, y, q0 + slope * ((t - t0) + dt))
@@ -303,7 +283,10 @@ def _np_rhs_jac(args, t, dt, y, f, lo, di, up):
     lo[:] = lo_
     di[:] = di_
     up[:] = up_
-    return True, step_cap_numpy(k, ode._gsum, unstable_step)
+    if (k < 0).any() and float(stability_indicator(k)) < 0:  # a growing mode: cap the step
+        mu = growth_rate_bound(k, ode._gsum)
+        return True, unstable_step / mu if mu > 0 else math.inf
+    return True, math.inf
 
 
 def _np_in_domain(args, y):

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import logging
 import math
-import os
 import time as _time
 import weakref
 from typing import Any
@@ -250,7 +249,7 @@ def simulate(
 
 
 def _use_jit(jit: bool | None, ode: ChainODE) -> bool:
-    if jit is False or (jit is None and os.environ.get("OGDENFIT_JIT") == "0"):
+    if jit is False or (jit is None and not _jit.enabled()):
         return False
     ok = _jit.AVAILABLE and ode.kernel.all_power
     if jit and not ok:
