@@ -290,6 +290,21 @@ def test_validating_every_stage_imports_no_heavy_module():
     assert json.loads(out.stdout) == []
 
 
+def test_reading_a_scene_with_quantities_imports_no_heavy_module():
+    # a scene's quantities ('10 mm') need pint, not the data loaders' pandas
+    code = (
+        "import json, sys\n"
+        "from ogdenfit.pipeline.scene_loader import load_scene\n"
+        "from ogdenfit.pipeline.scene_loader import bundled_scene_path\n"
+        f"load_scene(bundled_scene_path({'chain3'!r}))\n"
+        "heavy = ['matplotlib', 'jinja2', 'emcee', 'lmfit', 'ogdenfit.simulation.driver', "
+        "'ogdenfit.sampling.sampler', 'tqdm', 'pandas']\n"
+        "print(json.dumps([m for m in heavy if m in sys.modules]))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert json.loads(out.stdout) == []
+
+
 @pytest.mark.parametrize("name", bundled_scenes())
 def test_every_bundled_scene_validates(name):
     scene = load_scene(bundled_scene_path(name))

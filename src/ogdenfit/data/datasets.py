@@ -31,7 +31,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-from ogdenfit.data.table import missing_file_error
 from ogdenfit.data.units import as_length
 
 __all__ = ["Dataset", "load", "names", "provenance", "info", "truth", "path", "data_root"]
@@ -310,6 +309,8 @@ def load_calibration_or_dataset(
             f"bundled dataset {text!r} is a recorded trajectory, not calibration data; "
             f"calibration datasets: {', '.join(known)}"
         )
+    from ogdenfit.data.table import missing_file_error  # the table reader imports pandas
+
     raise FileNotFoundError(
         f"{missing_file_error(Path(text))}; nor is {text!r} a bundled calibration dataset "
         f"({', '.join(known)})"

@@ -40,6 +40,7 @@ from ogdenfit.integrate.rodas4 import (
 from ogdenfit.simulation import chain_kernel
 from ogdenfit.simulation.chain import Chain
 from ogdenfit.simulation.chain_ode import ChainODE
+from ogdenfit.simulation.methods import METHODS
 from ogdenfit.simulation.power_sum_kernel import paired_power_sums
 from ogdenfit.simulation.protocol import Piece, Protocol
 from ogdenfit.simulation.scipy_methods import run_scipy
@@ -53,8 +54,6 @@ Array = NDArray[np.float64]
 
 __all__ = ["ChamberEmptied", "METHODS", "simulate"]
 
-#: methods :func:`simulate` accepts
-METHODS = ("rodas4", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA", "odeint")
 
 #: smallest relative slack of the deflation floor (round-off at rest on the floor is not a
 #: crossing); the slack in use is ``max(FLOOR_SLACK, FLOOR_SLACK_RTOL * rtol)`` so that the

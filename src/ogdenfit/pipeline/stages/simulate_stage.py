@@ -19,7 +19,7 @@ Scene table::
     # protocol = { family = "inflate-hold-deflate", rate = "0.06 mL/min", hold = "5 h",
     #              overshoot = 1.1, floor_stretch = 1.25 }     # all but family optional
     initial_stretch = 1.0              # optional (default: stress-free)
-    method = "rodas4"                  # optional: any of ogdenfit.simulation.driver.METHODS
+    method = "rodas4"                  # optional: any of ogdenfit.simulation.methods.METHODS
     rtol = 1e-6                        # optional (default: derived from the pressure lag)
 
 The chamber comes from the ``[chamber]`` stage (a registered law or the calibrated one).
@@ -187,7 +187,7 @@ class SimulateStage(Stage):
 
     def configure(self, reader: TableReader | None, info: SceneInfo) -> SimulateConfig:
         assert reader is not None
-        from ogdenfit.simulation.driver import METHODS
+        from ogdenfit.simulation.methods import METHODS
 
         n = reader.integer("chambers", minimum=1, maximum=MAX_CHAMBERS)
         asym = reader.numbers("asymmetry", default=None, length=n)

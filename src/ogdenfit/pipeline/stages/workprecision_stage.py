@@ -3,7 +3,7 @@
 Scene table::
 
     [workprecision]
-    methods = ["rodas4", "Radau", "BDF", "LSODA"]   # any of ogdenfit.simulation.driver.METHODS
+    methods = ["rodas4", "Radau", "BDF", "LSODA"]   # any of ogdenfit.simulation.methods.METHODS
     rtols = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7]
     reference_rtol = 1e-10          # the reference solution (method reference_method)
     reference_method = "rodas4"
@@ -65,7 +65,7 @@ class WorkPrecisionStage(Stage):
 
     def configure(self, reader: TableReader | None, info: SceneInfo) -> WorkPrecisionConfig:
         assert reader is not None
-        from ogdenfit.simulation.driver import METHODS
+        from ogdenfit.simulation.methods import METHODS
 
         methods = reader.strings("methods", default=DEFAULT_METHODS, choices=METHODS)
         rtols = reader.numbers("rtols", default=DEFAULT_RTOLS, positive=True, maximum=0.1)
