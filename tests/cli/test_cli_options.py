@@ -21,7 +21,7 @@ def test_positive_quantity():
     assert positive_quantity("1.5 mm", "length", "--r0") == pytest.approx(1.5e-3)
     assert positive_quantity("0.4", "length", "--tube-length") == 0.4
     assert positive_quantity("6 mL/min", "volume_rate", "--rate") == pytest.approx(1e-7)
-    with pytest.raises(ValueError, match="--tube-radius must be > 0; got '-1'"):
+    with pytest.raises(ValueError, match="--tube-radius must be a length > 0; got '-1'"):
         positive_quantity("-1", "length", "--tube-radius")
     with pytest.raises(ValueError, match="--r0"):
         positive_quantity("12 kPa", "length", "--r0")

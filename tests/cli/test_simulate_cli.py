@@ -93,7 +93,7 @@ def test_failed_integration_exits_1_with_time_and_state(capsys):
     [
         (["--c", "0,0.1,0.2"], "--c needs 1 or N = 2"),
         (["--steps", "1e-8"], "RATE:DURATION"),
-        (["--tube-radius", "-1"], "--tube-radius must be > 0"),
+        (["--tube-radius", "-1"], "--tube-radius must be a length > 0"),
         (["--r0", "12 kPa"], "--r0"),
         (["--chambers", "A,B"], "--chambers needs --model"),
         (["--method", "euler"], "--method must be one of"),

@@ -57,6 +57,10 @@ def test_unit_and_specs():
     assert fmt(0.0421, ".1%") == "4.2%" and fmt(0.25, "+.3f") == "+0.250"
     assert fmt(7, "d") == "7"  # integers keep integer specs in the text style
     assert fmt(None, 3, unit="kPa") == "-"  # no unit on a missing value
+    for style in ("text", "report"):  # nor on a NaN or an infinity
+        assert [fmt(x, style=style, unit="kPa") for x in (math.nan, math.inf, -math.inf)] == [
+            fmt(x, style=style) for x in (math.nan, math.inf, -math.inf)
+        ]
 
 
 def test_unknown_style_is_refused():

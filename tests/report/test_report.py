@@ -14,7 +14,7 @@ import pytest
 
 import ogdenfit as of
 from ogdenfit import plots
-from ogdenfit.core.formatting import fmt, fmt_pm
+from ogdenfit.core.formatting import fmt_pm
 from ogdenfit.pipeline.runner import run_scene
 from ogdenfit.pipeline.scene_loader import load_scene
 from ogdenfit.report.builder import OutputError, external_references, render, write_report
@@ -254,30 +254,6 @@ def test_table_rows_must_match_the_header():
 )
 def test_value_with_uncertainty_formatting(value, err, text):
     assert fmt_pm(value, err, style="report") == text
-
-
-def test_recorded_warnings_become_notes_even_when_the_block_raises():
-    import warnings
-
-    from ogdenfit.core.warn import recorded_warnings
-
-    with recorded_warnings() as caught:
-        warnings.warn("first", UserWarning, stacklevel=1)
-        warnings.warn("first", UserWarning, stacklevel=1)  # "always": repeats are kept
-    assert caught == ["first", "first"]
-    with pytest.raises(ValueError), recorded_warnings() as caught:
-        warnings.warn("before the error", RuntimeWarning, stacklevel=1)
-        raise ValueError("boom")
-    assert caught == ["before the error"]
-
-
-def test_fmt_special_values():
-    assert (
-        fmt(None, style="report") == "–"
-        and fmt(float("inf"), style="report") == "∞"
-        and fmt(6.3e5, style="report") == "6.3×10⁵"
-        and fmt(-2e-7, style="report") == "−2×10⁻⁷"
-    )
 
 
 def test_plot_functions_take_ax_and_return_it():

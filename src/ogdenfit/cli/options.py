@@ -122,28 +122,15 @@ def configure_logging(args: argparse.Namespace) -> None:
 
 # ---------------------------------------------------------------------------- values
 def positive_quantity(text: str, family: str, option: str) -> float:
-    """A value > 0 in SI units: a number (already SI) or a quantity such as ``"12 mm"``.
-
-    Parameters
-    ----------
-    text : str
-        The option's value.
-    family : str
-        Its unit family (``"length"``, ``"volume_rate"``, ...; see
-        :data:`ogdenfit.data.units.FAMILIES`).
-    option : str
-        The option, for messages (``"--tube-radius"``).
-
-    Raises
-    ------
-    ValueError
-        For a value that cannot be read, of the wrong dimensions, or not > 0.
+    """A value > 0 in SI units: a number (already SI) or a quantity such as ``"12 mm"``
+    (:func:`ogdenfit.data.units.positive_si`; ``family`` one of
+    :data:`ogdenfit.data.units.FAMILIES`, ``option`` named in messages).
     """
-    from ogdenfit.data.units import quantity_to_si
+    from ogdenfit.data.units import positive_si
 
-    value = quantity_to_si(text, family, option)
-    if not value > 0:
-        raise ValueError(f"{option} must be > 0; got {text!r}")
+    value = positive_si(text, family, option)
+    if value is None:
+        raise ValueError(f"{option} needs a value")
     return value
 
 

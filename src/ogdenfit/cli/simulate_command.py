@@ -116,9 +116,10 @@ def _chambers(args: argparse.Namespace) -> tuple[list[Any], str]:
     import dataclasses
 
     import ogdenfit as of
+    from ogdenfit.data.units import as_length
 
-    r0 = None if args.r0 is None else positive_quantity(args.r0, "length", "--r0")
-    d0 = None if args.d0 is None else positive_quantity(args.d0, "length", "--d0")
+    r0 = as_length(args.r0, "--r0")
+    d0 = as_length(args.d0, "--d0")
     if args.model:
         from ogdenfit.model import load_model
 

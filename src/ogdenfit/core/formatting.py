@@ -120,7 +120,8 @@ def fmt(
     if not look.typeset:
         if isinstance(x, float) and math.isnan(x):
             return look.nan
-        return _with_unit(format(x, spec), unit)
+        text = format(x, spec)
+        return _with_unit(text, unit) if math.isfinite(float(x)) else text
     v = float(x)
     if math.isnan(v):
         return look.nan

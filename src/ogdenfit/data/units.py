@@ -43,6 +43,7 @@ __all__ = [
     "FAMILIES",
     "UnitFamily",
     "as_length",
+    "positive_si",
     "family_of",
     "family_of_si",
     "in_si",
@@ -355,15 +356,22 @@ def quantity_to_si(value: Any, family: str, name: str) -> float:
     return out
 
 
-def as_length(value: Any, name: str) -> float | None:
-    """A length in metres from a number (metres), ``"0.012"`` or a quantity ``"12 mm"``.
+def positive_si(value: Any, family: str, name: str) -> float | None:
+    """A value > 0 of ``family`` in its SI unit, from a number (already SI), its text or a
+    quantity such as ``"12 mm"``.
 
-    ``None`` stays ``None``. Raises ``ValueError`` naming ``name`` for anything else or a
-    length that is not > 0.
+    ``None`` stays ``None``. Raises ``ValueError`` naming ``name`` for anything that cannot
+    be read, of another family, or not > 0 (``"r0 must be a length > 0; got -5"``).
     """
     if value is None:
         return None
-    out = quantity_to_si(value, "length", name)
+    out = quantity_to_si(value, family, name)
     if not out > 0:
-        raise ValueError(f"{name} must be a length > 0; got {value!r}")
+        raise ValueError(f"{name} must be {FAMILIES[family].noun} > 0; got {value!r}")
     return out
+
+
+def as_length(value: Any, name: str) -> float | None:
+    """A length in metres from a number (metres), ``"0.012"`` or a quantity ``"12 mm"``
+    (:func:`positive_si` of the length family)."""
+    return positive_si(value, "length", name)
