@@ -131,6 +131,7 @@ LAYERS = (
     ("ogdenfit.sampling",),
     ("ogdenfit.integrate",),
     ("ogdenfit.simulation",),
+    ("ogdenfit.analysis",),
     ("ogdenfit.report",),
     ("ogdenfit.pipeline",),
     ("ogdenfit.cli",),

@@ -38,6 +38,11 @@ _LAZY: dict[str, str] = {
     "Protocol": "ogdenfit.simulation.protocol",
     "simulate": "ogdenfit.simulation.driver",
     "Trajectory": "ogdenfit.simulation.trajectory",
+    "replay": "ogdenfit.analysis.replay",
+    "compare": "ogdenfit.analysis.comparison",
+    "Comparison": "ogdenfit.analysis.comparison",
+    "fit_trajectory": "ogdenfit.analysis.trajectory_fit",
+    "TrajectoryFit": "ogdenfit.analysis.trajectory_fit",
 }
 
 #: public names that are submodules themselves (all others are attributes of their module)
