@@ -304,7 +304,9 @@ def test_broken_copies_of_every_bundled_dataset(tmp_path: Path, name: str) -> No
     h = _header_index(lines)
     header = lines[h].split(",")
     n_rows = len(lines) - h - 1
-    col = next(i for i, c in enumerate(header) if c.startswith(("pressure", "nominal_stress")))
+    col = next(
+        i for i, c in enumerate(header) if c.startswith(("pressure", "nominal_stress", "radius"))
+    )
     line_no = h + 1 + 3  # 1-based file line of the 3rd data row
 
     f = _broken(tmp_path, src, lambda ls: _set_cell(ls, line_no, col, "1.2.3"), "a.csv")

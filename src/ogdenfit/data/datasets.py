@@ -125,6 +125,19 @@ _DATASETS: tuple[Dataset, ...] = (
         ),
         truth="recordings/chain5_slow_truth.json",
     ),
+    Dataset(
+        "chain3_camera",
+        "recordings/chain3_camera.csv",
+        "recording",
+        real=False,
+        summary=(
+            "the chain3_asym chain seen by a camera only: radius in mm (r0 = 10 mm) with 1.5 % "
+            "tracking noise, no pressure, a camera clock started 120 s after the pump; made by "
+            "scripts/make_synthetic_recordings.py"
+        ),
+        truth="recordings/chain3_camera_truth.json",
+        kwargs={"r0": "10 mm"},
+    ),
 )
 
 _REGISTRY: dict[str, Dataset] = {d.name: d for d in _DATASETS}
