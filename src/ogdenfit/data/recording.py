@@ -392,7 +392,15 @@ def load_recording(
     Raises
     ------
     FileNotFoundError, DataError, ImportError
-        As in :func:`load_calibration`; also non-increasing time (names the rows).
+        As in :func:`load_calibration`; also non-increasing time (names the column and the
+        rows, which ``drop_invalid`` does not drop), and a radius, diameter, circumference or
+        volume column without ``r0`` (names the column and the chamber).
+
+    Warns
+    -----
+    DataWarning
+        For every row dropped (``drop_invalid=True``, ``duplicates="drop"``): how many, which
+        file lines and why.
     """
     table = read_table(source, sheet=sheet, delimiter=delimiter)
     tname = table.name
@@ -576,8 +584,9 @@ def load_recording(
             for k in bad
         ]
         raise DataError(
-            f"{tname}: time must increase strictly from row to row: {list_rows(pairs, 3)} "
-            f"{table.row_note}"
+            f"{tname}: column {tm.header!r}: time must increase strictly from row to row: "
+            f"{list_rows(pairs, 3)} {table.row_note}. Sort the file or remove the repeated "
+            "frames (drop_invalid=True drops only empty, NaN, infinite or non-positive cells)"
         )
     if inflow is None:
         if len(tt) < 2:
