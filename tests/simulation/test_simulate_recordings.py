@@ -46,14 +46,30 @@ def test_simulation_reproduces_the_recorded_truth(name):
         assert abs(np.mean(z)) < 0.15 and 0.85 < np.std(z) < 1.15, (i, np.mean(z), np.std(z))
 
 
+@pytest.mark.parametrize("merge", [True, False])
 @pytest.mark.parametrize("name", NAMES)
-def test_a_loaded_recording_drives_the_simulation(name):
+def test_a_loaded_recording_drives_the_simulation(name, merge):
     # of.load_recording's output plugs straight into Protocol.from_recording
     truth = json.loads((RECORDINGS / f"{name}_truth.json").read_text(encoding="utf-8"))
     chain, _ = chain_and_protocol(truth)
     rec = of.load_recording(RECORDINGS / f"{name}.csv")
-    proto = of.Protocol.from_recording(rec)
-    assert len(proto) == len(rec) - 1
+    proto = of.Protocol.from_recording(rec, merge=merge)
+    if merge:
+        # the recorded inflow is the commanded one: the frames at each pump rate are one
+        # segment, and each rate change is the one frame interval that straddles it
+        rates = [p["inflow_m3_s"] for p in truth["protocol"]]
+        assert len(proto) == 2 * len(rates) - 1
+        runs = proto.segments[::2]
+        assert [s.rate for s in runs] == pytest.approx(rates, rel=1e-12)
+        assert [s.end_rate for s in runs] == pytest.approx(rates, rel=1e-12)
+        edges = rec.time[0] + np.cumsum([s.duration for s in proto.segments])
+        for k, p in enumerate(truth["protocol"][:-1]):
+            assert edges[2 * k] <= p["t1_s"] <= edges[2 * k + 1]
+            # ... and the breakpoints are frames
+            gap = np.abs(rec.time[:, None] - edges[None, 2 * k : 2 * k + 2]).min(axis=0)
+            assert np.all(gap <= 1e-12 * rec.time[-1])
+    else:
+        assert len(proto) == len(rec) - 1
     tr = of.simulate(chain, proto)
     assert tr.states() == truth["states"]
     assert tr.t_end == pytest.approx(rec.time[-1] - rec.time[0], rel=1e-12)

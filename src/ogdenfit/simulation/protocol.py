@@ -20,10 +20,15 @@ from numpy.typing import ArrayLike, NDArray
 
 from ogdenfit.core.arguments import finite_scalar, positive_scalar
 from ogdenfit.simulation.chain import Chain, Fluid
+from ogdenfit.simulation.inflow_merge import merge_ramps
 
 logger = logging.getLogger(__name__)
 Array = NDArray[np.float64]
 Basis = Literal["volume", "mass"]
+
+#: default ``tolerance`` of :meth:`Protocol.from_recording`: relative to ``max|inflow|``,
+#: merges what is one line to round-off
+DEFAULT_MERGE_TOLERANCE = 1e-9
 
 
 # ---------------------------------------------------------------------------- protocol
@@ -111,8 +116,9 @@ class Protocol:
         Protocol.steps([(1e-8, 6e5), (0.0, 2e4), (-1e-8, 6e5)])   # (m^3/s, s)
         Protocol.until_volume(1e-8, 7e-3) + Protocol.hold(2e4) + Protocol.until_volume(-1e-8, 2e-5)
 
-    Integration restarts at every segment boundary (and at every sample of a recording),
-    so a jump in the inflow is never smeared by the step-size control.
+    Integration restarts at every segment boundary (for a recording: wherever its sampled
+    inflow bends, see :meth:`from_recording`), so a jump in the inflow is never smeared by
+    the step-size control.
 
     Parameters
     ----------
@@ -195,7 +201,13 @@ class Protocol:
 
     @classmethod
     def from_recording(
-        cls, time: Any, inflow: ArrayLike | None = None, basis: Basis = "volume"
+        cls,
+        time: Any,
+        inflow: ArrayLike | None = None,
+        basis: Basis = "volume",
+        *,
+        tolerance: float = DEFAULT_MERGE_TOLERANCE,
+        merge: bool = True,
     ) -> Protocol:
         """Inflow taken from a recording, linearly interpolated between samples.
 
@@ -215,13 +227,30 @@ class Protocol:
             arrays, not allowed with a Recording.
         basis : {"volume", "mass"}
             Unit of ``inflow``; a Recording's inflow is always a volume flow.
+        tolerance : float, default 1e-9
+            With ``merge``: largest deviation allowed from the samples' linear interpolant,
+            relative to ``max|inflow|`` (>= 0). The default merges only what is one line to
+            round-off (a pump at constant rates, a commanded linear ramp); raise it to about
+            the inflow's relative measurement noise to simplify a measured, varying inflow.
+        merge : bool, default True
+            Merge consecutive frame intervals whose interpolant is one line within
+            ``tolerance`` into one ramp segment. False: one ramp segment per frame
+            interval (integration restarts at every sample), as before merging existed.
 
         Notes
         -----
-        Each interval between two samples becomes a ramp segment, so integration restarts
-        at every sample (the interpolant has a kink there). A step of the pump between two
-        samples is spread over that interval by the interpolation; the volume pumped is the
-        trapezoid rule on the samples.
+        Between two samples the inflow is linear: a step of the pump between two frames is
+        spread over that interval, and the volume pumped up to any sample is the trapezoid
+        rule on the samples.
+
+        With ``merge`` (:func:`~ogdenfit.simulation.inflow_merge.merge_ramps`), each segment
+        covers a run of frames ``[t_a, t_b]`` on which the inflow is one line within
+        ``eps = tolerance * max|inflow|`` of the interpolant at every instant, and pumps
+        exactly the interpolant's volume over the run. So the pumped volume equals the
+        trapezoid rule at every kept breakpoint (to round-off) and is off by at most
+        ``eps * (t_b - t_a) / 2`` inside a run. Constant rates merge exactly: three pump
+        rates over thousands of frames give five segments (three runs and the two frame
+        intervals that straddle the rate changes), and integration restarts only there.
         """
         if hasattr(time, "time") and hasattr(time, "inflow") and not isinstance(time, np.ndarray):
             rec = time
@@ -242,29 +271,51 @@ class Protocol:
                 f"{type(time).__name__} and no inflow"
             )
         basis = _check_basis(basis)
+        tol = finite_scalar(tolerance, "tolerance")
+        if tol < 0:
+            raise ValueError(f"tolerance must be >= 0 (relative to max|inflow|); got {tol!r}")
         t = np.asarray(time, dtype=float)
         q = np.asarray(inflow, dtype=float)
         if t.ndim != 1 or t.size < 2:
             raise ValueError(f"time must be a 1-D array of at least 2 samples; got shape {t.shape}")
         if q.shape != t.shape:
             raise ValueError(f"inflow must have the shape of time {t.shape}; got {q.shape}")
-        for name, arr in (("time", t), ("inflow", q)):
-            bad = ~np.isfinite(arr)
-            if np.any(bad):
-                i = int(np.argmax(bad))
-                raise ValueError(f"{name} must be finite; got {arr[i]!r} at index {i}")
+        bad = ~np.isfinite(t)
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            raise ValueError(f"time must be finite; got {float(t[i])!r} at index {i}")
+        bad = ~np.isfinite(q)
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            raise ValueError(
+                f"inflow must be finite; got {float(q[i])!r} at index {i} (time {float(t[i])!r} s)"
+            )
         dt = np.diff(t)
         if np.any(dt <= 0):
             i = int(np.argmax(dt <= 0))
             raise ValueError(
-                f"time must be strictly increasing; time[{i + 1}] = {t[i + 1]!r} "
-                f"follows time[{i}] = {t[i]!r}"
+                f"time must be strictly increasing; time[{i + 1}] = {float(t[i + 1])!r} "
+                f"follows time[{i}] = {float(t[i])!r}"
             )
-        segs = [
-            Segment("ramp", float(q[i]), float(q[i + 1]), float(dt[i]), None, basis)
-            for i in range(t.size - 1)
-        ]
-        return cls(segs)
+        if not merge:
+            return cls(
+                Segment("ramp", float(q[i]), float(q[i + 1]), float(dt[i]), None, basis)
+                for i in range(t.size - 1)
+            )
+        qmax = float(np.max(np.abs(q)))
+        kept, start, end = merge_ramps(t, q, tol * qmax)
+        span = t[kept[1:]] - t[kept[:-1]]
+        logger.debug(
+            "from_recording: %d samples merged into %d ramps (tolerance %g of max|q| = %g)",
+            t.size,
+            span.size,
+            tol,
+            qmax,
+        )
+        return cls(
+            Segment("ramp", float(r0), float(r1), float(d), None, basis)
+            for r0, r1, d in zip(start, end, span, strict=True)
+        )
 
     @classmethod
     def inflate_hold_deflate(
