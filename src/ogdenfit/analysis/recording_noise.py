@@ -22,7 +22,7 @@ __all__ = ["MAD_TO_SD", "WINDOW", "local_noise", "rms_noise"]
 Array = NDArray[np.float64]
 
 #: frames in the moving window of the local MAD
-WINDOW = 41
+WINDOW = 81
 #: MAD of a normal variable times this is its sd
 MAD_TO_SD = 1.482602218505602
 
