@@ -125,7 +125,7 @@ def test_the_offset_fit_recovers_a_known_shift(name, shift):
     tr, rec = truth_trajectory(name), shifted(recording(name), shift)
     c = of.compare(tr, rec, origin=0.0, fit_offset=True)
     assert c.offset_fitted and c.offset_stderr is not None and c.offset_stderr > 0
-    assert abs(c.offset - shift) < 3 * c.offset_stderr, (c.offset, c.offset_stderr)
+    assert abs(c.offset - shift) < 2 * c.offset_stderr, (c.offset, c.offset_stderr)
     lo, hi = c.offset_interval
     assert lo <= shift <= hi
     assert c.sequence_match and c.all_matched
@@ -254,4 +254,4 @@ def test_the_camera_recording_clock_offset_is_recovered():
     rec = of.load_recording(CAMERA, r0=0.01)
     c = of.compare(tr, rec, origin=0.0, fit_offset=True)
     want = truth["clock_offset_s"]
-    assert abs(c.offset - want) < 3 * c.offset_stderr, (c.offset, c.offset_stderr, want)
+    assert abs(c.offset - want) < 2 * c.offset_stderr, (c.offset, c.offset_stderr, want)

@@ -17,10 +17,18 @@ The offset ``d`` (s) says that the recording's time ``origin`` is simulation tim
    a frame, so the grid, not a gradient, finds the right piece; inside it the slopes of the
    stretches set the optimum.
 
-The standard error is Gauss-Newton's, ``1 / sqrt(sum (dlam_sim/dt / s)^2)`` over frames and
-chambers, scaled up by ``sqrt(chi^2 / dof)`` when that exceeds 1 (a model that does not fit
-the recording). The offsets consistent with every paired transition's bracket are reported
-beside it as an interval.
+The standard error starts from Gauss-Newton's, ``1 / sqrt(sum (dlam_sim/dt / s)^2)`` over
+frames and chambers. A frame caught on a snap has a huge slope but answers a shift of the
+clock only until the snap has passed it, so Gauss-Newton is too optimistic there; the error
+reported is the larger of it and the one from the curvature of the sum of squares measured
+over three Gauss-Newton errors either side, scaled up by ``sqrt(chi^2 / dof)`` when that
+exceeds 1 (a model that does not fit the recording). The offsets consistent with every
+paired transition's bracket are reported beside it as an interval.
+
+The weights are one noise sd per chamber (the RMS over its frames), not the local sd of each
+frame: the information sits in a few frames on steep stretches, and a local estimate that
+happens to be low there made the error too small (on chain3_camera: 214 +- 38 s for a true
+120 s; with one sd per chamber 218 +- 100 s).
 """
 
 from __future__ import annotations
@@ -131,7 +139,7 @@ def fit_clock_offset(
     stretch : ndarray, shape (M, N)
         Recorded stretches (NaN: missing).
     noise_sd : ndarray, shape (M, N)
-        Their noise sd.
+        Their noise sd; the fit weights each chamber by its RMS over the frames.
     recorded : sequence of RecordedTransition
         Transitions read from the recording (its clock).
     guess : float
@@ -143,6 +151,8 @@ def fit_clock_offset(
     """
     tr = trajectory
     t_rec = np.asarray(time, dtype=float) - origin
+    sd_in = np.asarray(noise_sd, dtype=float)
+    noise_sd = np.broadcast_to(np.sqrt(np.nanmean(sd_in**2, axis=0)), sd_in.shape)
     gaps = np.diff(t_rec)
     med_gap = float(np.median(gaps)) if gaps.size else 1.0
     sims = tr.transitions()
@@ -191,7 +201,23 @@ def fit_clock_offset(
     j = slope / noise_sd[inside]
     j = j[np.isfinite(stretch[inside]) & np.isfinite(j)]
     info = float(np.sum(j**2))
-    stderr = (1.0 / np.sqrt(info) if info > 0 else float("inf")) * max(1.0, np.sqrt(chi2))
+    gn = 1.0 / np.sqrt(info) if info > 0 else float("inf")
+    # a frame on a snap has a huge slope but answers a shift only until the snap has passed
+    # it: the curvature of the sum of squares over a few Gauss-Newton errors is the honest one
+    stderr = gn
+    if np.isfinite(gn):
+        delta = 3.0 * gn
+        keep = inside & np.isfinite(stretch).any(axis=1)
+
+        def ssq(d: float) -> float:
+            sim, ins = _simulated_stretch(tr, t_rec + d)
+            z = ((stretch - sim) / noise_sd)[keep & ins]
+            return float(np.nansum(z**2))
+
+        curv = (ssq(offset + delta) + ssq(offset - delta) - 2 * ssq(offset)) / delta**2
+        if curv > 0:
+            stderr = max(gn, float(np.sqrt(2.0 / curv)))
+    stderr *= max(1.0, np.sqrt(chi2))
     logger.info(
         "clock offset %.6g +- %.3g s (start %.6g s, %d pairs)", offset, stderr, start, len(pairs)
     )
