@@ -1,0 +1,765 @@
+"""Fit what only a trajectory can tell: least squares with the simulator in the loop.
+
+:func:`fit_trajectory` frees some of a chain's parameters (asymmetry factors, viscosity, tube
+resistances or radii, a clock offset, the law's parameters; see
+:mod:`ogdenfit.analysis.trajectory_parameters`), simulates the chain under the recording's
+own pump for every trial vector, samples the simulation at the frame times through its dense
+output, and minimises
+
+    ``sum_(frames, chambers) ((lam_rec - lam_sim) / s_lam)**2 + ((p_rec - p_sim) / s_p)**2``
+
+(pressure terms where the recording has pressure columns; plus Gaussian prior terms) with
+lmfit's ``least_squares`` (trust-region reflective) in internal coordinates (log ``1 + c``,
+log viscosity, ...). The start comes from the data (:mod:`ogdenfit.analysis.trajectory_starts`),
+the noise levels from the frames unless given (:mod:`ogdenfit.analysis.trajectory_noise`).
+
+Uncertainties come from the Jacobian at the optimum (central differences through the compiled
+simulator, ``2 p`` simulations): covariance ``(J^T J)^-1`` in internal coordinates, mapped to
+natural units by the delta method; 95 % intervals are ``theta +- 1.96 sd`` in internal
+coordinates mapped back (so an interval of ``c`` stays above -1 and one of the viscosity
+above 0).
+
+Identifiability. Under a volume-controlled pump, multiplying every chamber's ``(1 + c_i)`` and
+the viscosity by one factor leaves every stretch unchanged (pressures and resistances scale
+together, the flows do not change). With the law held fixed, stretches alone identify only
+the ratios. The fit therefore holds a reference chamber's ``c`` by default
+(``reference=1``); with ``reference=None`` the recorded pressures (when used), or a prior,
+must fix the scale, and the result flags the degeneracy when nothing does -- found
+numerically, from the Jacobian along that direction, not assumed.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import logging
+import math
+import time
+import warnings
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ogdenfit.analysis.trajectory_noise import NoiseLevels, noise_levels
+from ogdenfit.analysis.trajectory_parameters import ParameterMap, parse_free
+from ogdenfit.analysis.trajectory_pump import pump_protocol
+from ogdenfit.analysis.trajectory_pump import pump_switches as find_pump_switches
+from ogdenfit.analysis.trajectory_starts import data_starts
+from ogdenfit.core.warn import warn_caller
+from ogdenfit.simulation.chain import Chain
+from ogdenfit.simulation.driver import simulate
+from ogdenfit.simulation.trajectory import Trajectory
+
+logger = logging.getLogger(__name__)
+
+Array = NDArray[np.float64]
+
+__all__ = ["fit_trajectory", "TrajectoryFit", "TrajectoryModel"]
+
+#: two-sided 95 % quantile of the standard normal
+Z95 = 1.959963984540054
+#: relative tolerance of the simulations inside a fit (tighter than the lag-derived default,
+#: so that finite differences of the residual are not dominated by the step-size control)
+FIT_RTOL = 1e-8
+#: step of the central differences, in internal coordinates. Small: chambers on the flat big
+#: branch share their volume through tiny pressure differences, so the stretches respond to
+#: log(1 + c) nonlinearly already on the scale of 1e-4 (measured on chain3_asym: the
+#: Jacobian's columns change by 2x between steps 1e-3 and 1e-5, by < 1 % between 1e-5 and
+#: 1e-6); at rtol 1e-8 the simulation's own error is far below this step's signal
+FD_STEP = 1e-6
+#: singular-value ratio (column-scaled Jacobian) below which a combination is flagged
+SINGULAR_RATIO = 1e-3
+#: |correlation| above which a pair is flagged
+CORRELATION_FLAG = 0.99
+#: sd of log k along the (1 + c, viscosity) scale direction above which it is unidentified
+SCALE_SD_FLAG = 0.05
+#: residual of a failed simulation (per entry): far above any real residual
+FAILED_RESIDUAL = 1e3
+
+
+# ---------------------------------------------------------------------------- replay
+def _initial_stretch(chain: Chain, recording: Any, initial: Any) -> Any:
+    if isinstance(initial, str):
+        if initial == "rest":
+            return None
+        first = np.asarray(recording.stretch[0], dtype=float)
+        if initial == "first-frame":
+            return np.maximum(first, 1.0)
+        if initial == "auto":
+            return None if np.all(np.abs(first - 1.0) < 0.05) else np.maximum(first, 1.0)
+        raise ValueError(
+            f"initial must be 'auto', 'rest', 'first-frame' or an array; got {initial!r}"
+        )
+    return initial
+
+
+def replay_recording(
+    chain: Chain,
+    recording: Any,
+    initial: Any = "auto",
+    switch_times: Array | None = None,
+    **kwargs: Any,
+) -> Any:
+    """Simulate ``chain`` under ``recording``'s pump (simulation time 0 = ``time[0]``).
+
+    With ``switch_times`` (the pump's steps inside frame gaps,
+    :func:`~ogdenfit.analysis.trajectory_pump.pump_protocol`) the pump is built here. Without,
+    :func:`ogdenfit.analysis.replay.replay` when that module is installed; until then the
+    recording's pump with runs of equal inflow merged and its switches at mid-gap.
+    """
+    if switch_times is None and importlib.util.find_spec("ogdenfit.analysis.replay") is not None:
+        from ogdenfit.analysis.replay import replay
+
+        return replay(chain, recording, initial=initial, **kwargs)
+    init = _initial_stretch(chain, recording, initial)
+    return simulate(chain, pump_protocol(recording, switch_times), initial_stretch=init, **kwargs)
+
+
+# ---------------------------------------------------------------------------- priors
+def _prior_rows(
+    pmap: ParameterMap, prior: Any
+) -> tuple[Callable[[Array], Array] | None, str, Array | None]:
+    """Gaussian prior residual on the natural values, its description, law start values."""
+    if prior is None:
+        return None, "", None
+    names = pmap.names
+    if isinstance(prior, Mapping):
+        idx, mean, sd = [], [], []
+        for key, val in prior.items():
+            if key not in names:
+                raise ValueError(f"prior names {key!r}, which is not free; free: {list(names)}")
+            try:
+                mu, s = (float(v) for v in val)
+            except (TypeError, ValueError):
+                raise ValueError(f"prior[{key!r}] must be a (mean, sd) pair; got {val!r}") from None
+            if not (math.isfinite(mu) and math.isfinite(s) and s > 0):
+                raise ValueError(f"prior[{key!r}] needs a finite mean and sd > 0; got {val!r}")
+            idx.append(names.index(key))
+            mean.append(mu)
+            sd.append(s)
+        ia, ma, sa = np.array(idx), np.array(mean), np.array(sd)
+
+        def rows(values: Array) -> Array:
+            return (values[ia] - ma) / sa
+
+        desc = "Gaussian priors on " + ", ".join(
+            f"{names[i]} ~ N({m:.4g}, {s:.3g})" for i, m, s in zip(idx, mean, sd, strict=True)
+        )
+        return rows, desc, None
+    if not all(hasattr(prior, a) for a in ("names", "values", "covariance", "law")):
+        raise ValueError(
+            "prior must be a FittedModel (its law's covariance becomes a Gaussian prior) or a "
+            f"mapping {{name: (mean, sd)}}; got {prior!r}"
+        )
+    law_free = pmap.of_kind("law")
+    if not law_free:
+        raise ValueError(
+            "prior= a FittedModel constrains the law's parameters, but none is free; add "
+            "'law' (or law parameter names) to free"
+        )
+    law0 = pmap.chain.chambers[0].law
+    if prior.law.name != law0.name:
+        raise ValueError(
+            f"prior's law is {prior.law.name!r} but the chain's chambers have {law0.name!r}"
+        )
+    pnames = list(prior.names)
+    pick = [(k, p) for k, p in enumerate(pmap.params) if p.kind == "law" and p.name in pnames]
+    if not pick:
+        raise ValueError(
+            f"prior holds none of the free law parameters {[p.name for p in law_free]}"
+        )
+    rows_idx = np.array([k for k, _ in pick])
+    cols = [pnames.index(p.name) for _, p in pick]
+    mean = np.asarray(prior.values, dtype=float)[cols]
+    cov = np.asarray(prior.covariance, dtype=float)[np.ix_(cols, cols)]
+    try:
+        chol = np.linalg.cholesky(cov)
+    except np.linalg.LinAlgError:
+        raise ValueError(
+            "prior's covariance of the free law parameters is not positive definite"
+        ) from None
+    inv_l = np.linalg.inv(chol)
+
+    def rows_m(values: Array) -> Array:
+        return inv_l @ (values[rows_idx] - mean)
+
+    desc = (
+        f"the fitted model's covariance of {', '.join(p.name for _, p in pick)} enters as a "
+        "Gaussian prior (balloon calibration)"
+    )
+    return rows_m, desc, np.asarray(prior.law.to_vector(), dtype=float)
+
+
+# ---------------------------------------------------------------------------- model
+@dataclass(eq=False)
+class TrajectoryModel:
+    """The weighted residual of a trajectory fit (simulator in the loop).
+
+    Built by :func:`fit_trajectory`; kept by the result so that a posterior
+    (:meth:`TrajectoryFit.sample`) runs on the same residual. Plain data only (the chain, the
+    recording's arrays, the noise levels), so that it pickles to pool workers.
+    """
+
+    pmap: ParameterMap
+    recording: Any
+    noise: NoiseLevels
+    initial: Any
+    use_pressure: bool
+    simulate_kwargs: dict[str, Any]
+    prior: Any = None
+    n_sims: int = 0
+    _prior_fn: Callable[[Array], Array] | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        rec = self.recording
+        self.t_rel = np.asarray(rec.time, dtype=float) - float(rec.time[0])
+        self.lam_rec = np.asarray(rec.stretch, dtype=float)
+        self.sd_lam = np.asarray(self.noise.stretch, dtype=float)
+        p = rec.pressure
+        if self.use_pressure and p is not None and self.noise.pressure is not None:
+            self.p_rec = np.asarray(p, dtype=float)
+            self.sd_p = np.asarray(self.noise.pressure, dtype=float)
+            self.p_mask = np.isfinite(self.p_rec) & np.isfinite(self.sd_p)
+        else:
+            self.p_rec = None
+            self.sd_p = None
+            self.p_mask = np.zeros(self.lam_rec.shape, dtype=bool)
+        if self._prior_fn is None and self.prior is not None:
+            self._prior_fn, _, _ = _prior_rows(self.pmap, self.prior)
+        self.n_stretch = self.lam_rec.size
+        self.n_pressure = int(self.p_mask.sum())
+        n_prior = 0 if self._prior_fn is None else len(self._prior_fn(self.pmap.chain_values()))
+        self.size = self.n_stretch + self.n_pressure + n_prior
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        state["_prior_fn"] = None  # rebuilt from ``prior`` (a closure does not pickle)
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        if self.prior is not None:
+            self._prior_fn, _, _ = _prior_rows(self.pmap, self.prior)
+
+    def simulate(self, theta: Array) -> tuple[Trajectory, float]:
+        """Trajectory and clock offset (s) at internal coordinates ``theta``."""
+        chain, offset, switch_times = self.pmap.build(theta)
+        self.n_sims += 1
+        traj = replay_recording(
+            chain, self.recording, self.initial, switch_times, **self.simulate_kwargs
+        )
+        return traj, offset
+
+    def predict(self, traj: Trajectory, offset: float) -> tuple[Array, Array]:
+        """Simulated stretches and pressures at the frames, shape (M, N) each."""
+        ts = np.clip(self.t_rel + offset, 0.0, traj.t_end)
+        v = traj.volumes_at(ts)
+        lam = traj.chain.stretch(np.maximum(v, 1e-300))
+        p = np.column_stack([ch.pressure(lam[:, j]) for j, ch in enumerate(traj.chain.chambers)])
+        return lam, p
+
+    def residual_of(self, traj: Trajectory, offset: float, theta: Array) -> Array:
+        lam, p = self.predict(traj, offset)
+        parts = [((self.lam_rec - lam) / self.sd_lam).ravel()]
+        if self.n_pressure:
+            parts.append(((self.p_rec - p) / self.sd_p)[self.p_mask])
+        if self._prior_fn is not None:
+            parts.append(self._prior_fn(self.pmap.natural(theta)))
+        return np.concatenate(parts)
+
+    def residual(self, theta: Array) -> Array:
+        """Weighted residual at internal coordinates ``theta`` (failed run: a large one)."""
+        theta = np.asarray(theta, dtype=float)
+        try:
+            with warnings.catch_warnings():
+                # a trial vector may stop a run at the floor: its residual says so
+                warnings.simplefilter("ignore")
+                traj, offset = self.simulate(theta)
+            r = self.residual_of(traj, offset, theta)
+        except (ValueError, ArithmeticError, RuntimeError) as exc:
+            logger.debug("simulation failed at %s: %s", theta, exc)
+            return np.full(self.size, FAILED_RESIDUAL)
+        if not np.all(np.isfinite(r)):
+            return np.full(self.size, FAILED_RESIDUAL)
+        return r
+
+    def jacobian(self, theta: Array, step: float = FD_STEP) -> Array:
+        """Central-difference Jacobian of :meth:`residual` (``2 p`` simulations)."""
+        theta = np.asarray(theta, dtype=float)
+        cols = []
+        for j in range(theta.size):
+            e = np.zeros_like(theta)
+            e[j] = step
+            cols.append((self.residual(theta + e) - self.residual(theta - e)) / (2 * step))
+        return np.column_stack(cols)
+
+
+# ---------------------------------------------------------------------------- result
+@dataclass(frozen=True, eq=False)
+class TrajectoryFit:
+    """Result of :func:`fit_trajectory`.
+
+    Attributes
+    ----------
+    names : tuple of str
+        Free parameters, in vector order.
+    params, stderr : dict
+        Fitted values and standard errors (natural units: ``c`` dimensionless, viscosity
+        Pa s, resistance factors dimensionless, radii m, offset s, law parameters SI).
+    covariance, correlation : ndarray
+        (p, p), natural units.
+    intervals : dict
+        95 % intervals ``{name: (low, high)}`` (symmetric in the internal coordinates).
+    chain : Chain
+        The fitted chain.
+    trajectory : Trajectory
+        Its simulation under the recording's pump.
+    chi2, redchi : float
+        Weighted sum of squares and ``chi2 / (n_residuals - p)``.
+    n_frames, n_residuals, nfev : int
+        Frames, residual entries, simulations run (fit and Jacobian).
+    success : bool
+    message : str
+    reference : int or None
+        Chamber whose ``c`` was held.
+    tie_breaker : str
+        What fixed the (1 + c_i, viscosity) scale (a sentence).
+    identifiability : tuple of str
+        Flags: what the recording could not identify (empty when everything was).
+    degenerate : bool
+        True when the scale degeneracy (or another near-singular combination) was found.
+    start : dict
+        Starting values; ``start_notes`` says how each was found.
+    noise : str
+        Where the noise levels came from.
+    prior : str
+        The prior terms, if any.
+    elapsed : float
+        Wall time of the fit, s.
+    """
+
+    names: tuple[str, ...]
+    params: dict[str, float]
+    stderr: dict[str, float]
+    covariance: Array
+    correlation: Array
+    intervals: dict[str, tuple[float, float]]
+    chain: Chain
+    trajectory: Trajectory
+    chi2: float
+    redchi: float
+    n_frames: int
+    n_residuals: int
+    nfev: int
+    success: bool
+    message: str
+    reference: int | None
+    tie_breaker: str
+    identifiability: tuple[str, ...]
+    degenerate: bool
+    start: dict[str, float]
+    start_notes: dict[str, str]
+    noise: str
+    prior: str
+    elapsed: float
+    theta: Array = field(repr=False)
+    theta_covariance: Array = field(repr=False)
+    singular_values: Array = field(repr=False)
+    model: TrajectoryModel = field(repr=False)
+
+    @cached_property
+    def comparison(self) -> Any:
+        """:func:`ogdenfit.analysis.comparison.compare` of the fitted trajectory and the recording."""
+        if importlib.util.find_spec("ogdenfit.analysis.comparison") is None:
+            raise RuntimeError("ogdenfit.analysis.comparison is not available in this version")
+        from ogdenfit.analysis.comparison import compare
+
+        return compare(self.trajectory, self.model.recording)
+
+    def sample(
+        self,
+        n_walkers: int | None = None,
+        n_steps: int | None = None,
+        *,
+        seed: int | np.random.Generator = 0,
+        processes: int | None = 1,
+        **kwargs: Any,
+    ) -> Any:
+        """emcee posterior on the same residual (see :mod:`ogdenfit.analysis.trajectory_posterior`)."""
+        from ogdenfit.analysis.trajectory_posterior import sample_trajectory
+
+        return sample_trajectory(
+            self, n_walkers=n_walkers, n_steps=n_steps, seed=seed, processes=processes, **kwargs
+        )
+
+    def summary(self) -> dict[str, Any]:
+        """Plain JSON-able summary."""
+
+        def num(x: float) -> float | None:
+            return float(x) if math.isfinite(x) else None
+
+        return {
+            "params": {k: num(v) for k, v in self.params.items()},
+            "stderr": {k: num(v) for k, v in self.stderr.items()},
+            "intervals_95": {k: [num(a), num(b)] for k, (a, b) in self.intervals.items()},
+            "correlation": [[num(x) for x in row] for row in self.correlation.tolist()],
+            "chi2": num(self.chi2),
+            "redchi": num(self.redchi),
+            "n_frames": self.n_frames,
+            "n_residuals": self.n_residuals,
+            "nfev": self.nfev,
+            "success": self.success,
+            "message": self.message,
+            "reference": self.reference,
+            "tie_breaker": self.tie_breaker,
+            "identifiability": list(self.identifiability),
+            "degenerate": self.degenerate,
+            "start": {k: num(v) for k, v in self.start.items()},
+            "start_notes": dict(self.start_notes),
+            "noise": self.noise,
+            "prior": self.prior,
+            "elapsed_s": num(self.elapsed),
+            "states": self.trajectory.states(),
+        }
+
+    def report(self) -> str:
+        """Plain-text report: parameters with intervals, fit statistics, flags."""
+        lines = [
+            f"trajectory fit: {len(self.names)} free parameter(s), {self.n_frames} frames, "
+            f"{self.nfev} simulations, {self.elapsed:.2f} s",
+            f"  success: {self.success} ({self.message})",
+            f"  chi2 = {self.chi2:.6g}, redchi = {self.redchi:.4g} ({self.n_residuals} residuals)",
+            f"  {self.tie_breaker}",
+            f"  {self.noise}",
+        ]
+        if self.prior:
+            lines.append(f"  prior: {self.prior}")
+        lines.append(f"  {'name':<14} {'value':>12} {'stderr':>11} {'95 % interval':>27} start")
+        for k in self.names:
+            lo, hi = self.intervals[k]
+            lines.append(
+                f"  {k:<14} {self.params[k]:>12.6g} {self.stderr[k]:>11.3g} "
+                f"[{lo:>12.6g}, {hi:>12.6g}] {self.start[k]:.6g}"
+            )
+        if self.identifiability:
+            lines.append("  identifiability:")
+            lines += [f"    - {f}" for f in self.identifiability]
+        else:
+            lines.append("  identifiability: every free parameter is determined by the recording")
+        lines.append(f"  states: {' -> '.join(self.trajectory.states())}")
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        vals = ", ".join(f"{k}={self.params[k]:.4g}+-{self.stderr[k]:.2g}" for k in self.names)
+        return f"TrajectoryFit({vals}, redchi={self.redchi:.3g}, success={self.success})"
+
+
+# ---------------------------------------------------------------------------- fit
+def _check_inputs(chain: Any, recording: Any) -> None:
+    if not isinstance(chain, Chain):
+        raise ValueError(f"chain must be a Chain; got {chain!r}")
+    for attr in ("time", "stretch", "inflow", "n_chambers"):
+        if not hasattr(recording, attr):
+            raise ValueError(
+                f"recording must be a Recording (of.load_recording); got {type(recording).__name__}"
+            )
+    if recording.n_chambers != chain.n:
+        raise ValueError(
+            f"the recording has {recording.n_chambers} chambers but the chain has {chain.n}"
+        )
+    if len(recording) < 12:
+        raise ValueError(f"the recording has {len(recording)} frames; a fit needs at least 12")
+
+
+def _identifiability(
+    model: TrajectoryModel, jac: Array, cov_u: Array, names: tuple[str, ...], corr: Array
+) -> tuple[list[str], bool, Array, float | None, float | None]:
+    flags: list[str] = []
+    degenerate = False
+    norms = np.linalg.norm(jac, axis=0)
+    scaled = jac / np.where(norms > 0, norms, 1.0)
+    sv = np.linalg.svd(scaled, compute_uv=False) if jac.size else np.zeros(0)
+    _, _, vt = np.linalg.svd(scaled, full_matrices=False)
+    for j, nrm in enumerate(norms):
+        if nrm == 0:
+            flags.append(f"{names[j]} does not change the residual at all (not identified)")
+            degenerate = True
+    if sv.size and sv[0] > 0 and sv[-1] / sv[0] < SINGULAR_RATIO:
+        v = vt[-1]
+        combo = " ".join(
+            f"{v[j]:+.2f} {names[j]}" for j in np.argsort(-np.abs(v)) if abs(v[j]) > 0.1
+        )
+        flags.append(
+            f"a near-degenerate combination (singular value ratio {sv[-1] / sv[0]:.1e} of the "
+            f"column-scaled Jacobian): {combo} (internal coordinates)"
+        )
+        degenerate = True
+    p = len(names)
+    for i in range(p):
+        for j in range(i + 1, p):
+            if abs(corr[i, j]) > CORRELATION_FLAG:
+                flags.append(f"{names[i]} and {names[j]} are correlated {corr[i, j]:+.3f}")
+    d = model.pmap.scale_direction()
+    sd_all = sd_stretch = None
+    if d is not None:
+        sd_all = float(np.sqrt(max(d @ cov_u @ d, 0.0)))
+        js = jac[: model.n_stretch] @ d
+        sd_stretch = float(1.0 / np.linalg.norm(js)) if np.any(js != 0) else math.inf
+        if not math.isfinite(sd_all) or sd_all > SCALE_SD_FLAG:
+            flags.append(
+                "scale degeneracy: multiplying every (1 + c_i) and the viscosity (tube "
+                f"resistances) by one factor k leaves the fit unchanged (sd of log k = "
+                f"{sd_all:.3g}); only their ratios are identified. Hold a reference chamber "
+                "(reference=1), use pressure columns, or give a prior"
+            )
+            degenerate = True
+    return flags, degenerate, sv, sd_all, sd_stretch
+
+
+def fit_trajectory(
+    chain: Chain,
+    recording: Any,
+    free: str | Iterable[str] = ("c", "viscosity"),
+    *,
+    reference: int | None = 1,
+    noise: Any = None,
+    initial: Any = "auto",
+    start: Mapping[str, float] | str | None = None,
+    prior: Any = None,
+    posterior: bool = False,
+    pressure: bool = True,
+    pump_switches: str = "fit",
+    max_nfev: int = 200,
+    simulate_kwargs: Mapping[str, Any] | None = None,
+    sample_kwargs: Mapping[str, Any] | None = None,
+) -> TrajectoryFit:
+    """Fit a chain's parameters to a recorded trajectory (simulator in the loop).
+
+    Parameters
+    ----------
+    chain : Chain
+        The chain; parameters that are not free keep its values (law, geometry, fluid).
+    recording : Recording
+        The recorded frames (:func:`ogdenfit.load_recording`): its pump drives the
+        simulation, its stretches (and pressures) are fitted.
+    free : str or iterable of str, default ("c", "viscosity")
+        What to fit: ``"c"`` (every chamber's asymmetry factor but the reference's),
+        ``"c2"`` (one chamber), ``"viscosity"`` (Pa s, fitted in log), ``"resistance"`` /
+        ``"resistance_<i>"`` (factor on a tube's resistance), ``"radius"`` /
+        ``"radius_<i>"`` (tube radius, m), ``"offset"`` (clock offset, s: frame ``k`` is
+        compared with the simulation at ``time[k] - time[0] + offset``; the pump runs on
+        the recording's clock), ``"law"`` or law parameter names (``"mu_1"``...). Unknown
+        names raise with the closest valid ones.
+    reference : int or None, default 1
+        Chamber (1-based) whose ``c`` stays at its chain value, which fixes the
+        (1 + c_i, viscosity) scale that stretches alone cannot see. None frees every ``c``;
+        then the pressures or a prior must fix it, or the result flags the degeneracy.
+    noise : None, float, array_like or mapping, optional
+        Noise sd: None estimates it from the frames
+        (:func:`~ogdenfit.analysis.trajectory_noise.estimate_noise`); a number or array is the
+        stretch sd; ``{"stretch": ..., "pressure": ... (Pa)}`` gives either or both.
+    initial : "auto", "rest", "first-frame" or array_like
+        Initial state of the simulation (stretch per chamber).
+    start : mapping, "chain" or None
+        Starting values: None reads them from the data
+        (:mod:`~ogdenfit.analysis.trajectory_starts`); ``"chain"`` takes the chain's own;
+        a mapping ``{name: value}`` (natural units) overrides the data's for those names.
+    prior : FittedModel or mapping, optional
+        A balloon calibration (:class:`~ogdenfit.FittedModel`) whose covariance of the law's
+        parameters enters as a Gaussian prior residual (needs law parameters free), or
+        ``{name: (mean, sd)}`` Gaussian priors on any free parameters.
+    posterior : bool, default False
+        Also run :meth:`TrajectoryFit.sample` (``sample_kwargs`` passed on); the result is
+        then returned as ``(fit, posterior)``.
+    pressure : bool, default True
+        Fit the recorded pressures where the recording has pressure columns.
+    pump_switches : {"fit", "midpoint"}, default "fit"
+        Where the recorded inflow steps between two frames (inflate -> hold -> deflate), the
+        switch happened at an unrecorded time inside that gap: ``"fit"`` fits each such time
+        as a nuisance parameter ``switch_<j>`` (s from the first frame), ``"midpoint"``
+        puts it at the gap's middle. See :mod:`~ogdenfit.analysis.trajectory_pump` for why
+        this matters.
+    max_nfev : int, default 200
+        Largest number of residual evaluations of the least-squares stage.
+    simulate_kwargs : mapping, optional
+        Passed to the simulation (default ``rtol = 1e-8``).
+
+    Returns
+    -------
+    TrajectoryFit
+        (or ``(TrajectoryFit, TrajectoryPosterior)`` with ``posterior=True``)
+
+    Raises
+    ------
+    ValueError
+        Unknown or no free names, a chamber count that differs between chain and recording,
+        bad noise, start or prior arguments.
+    """
+    from ogdenfit.fitting.least_squares import _import_lmfit
+
+    t_start = time.perf_counter()
+    _check_inputs(chain, recording)
+    dt = float(np.median(np.diff(np.asarray(recording.time, dtype=float))))
+    if pump_switches not in ("fit", "midpoint"):
+        raise ValueError(f"pump_switches must be 'fit' or 'midpoint'; got {pump_switches!r}")
+    switches = find_pump_switches(recording) if pump_switches == "fit" else ()
+    pmap = parse_free(chain, free, reference=reference, frame_interval=dt, switches=switches)
+    levels = noise_levels(recording, noise)
+    prior_fn, prior_desc, law_start = _prior_rows(pmap, prior)
+    sim_kw = {"rtol": FIT_RTOL}
+    sim_kw.update(dict(simulate_kwargs or {}))
+    model = TrajectoryModel(
+        pmap, recording, levels, initial, bool(pressure), sim_kw, prior, 0, prior_fn
+    )
+
+    # ------------------------------------------------------------------ start
+    if isinstance(start, str):
+        if start != "chain":
+            raise ValueError(f"start must be None, 'chain' or a mapping; got {start!r}")
+        x0 = pmap.chain_values()
+        notes = {k: "the chain's value" for k in pmap.names}
+    else:
+        st = data_starts(
+            pmap,
+            recording,
+            levels,
+            simulate=lambda v: model.simulate(pmap.internal(v)),
+            law_values=law_start,
+        )
+        x0, notes = st.values, dict(st.notes)
+        if start is not None:
+            if not isinstance(start, Mapping):
+                raise ValueError(f"start must be None, 'chain' or a mapping; got {start!r}")
+            x0 = pmap.as_values(start, x0)
+            for k in start:
+                notes[k] = "given"
+    theta0 = pmap.internal(x0)
+
+    # ------------------------------------------------------------------ least squares
+    lmfit = _import_lmfit()
+    params = lmfit.Parameters()
+    keys = [f"u{j}" for j in range(pmap.size)]
+    for key, u in zip(keys, theta0.tolist(), strict=True):
+        params.add(key, value=u)
+
+    def fcn(p: Any) -> Array:
+        return model.residual(np.array([p[k].value for k in keys]))
+
+    mini = lmfit.Minimizer(fcn, params)
+    out = mini.minimize(
+        method="least_squares",
+        max_nfev=int(max_nfev),
+        jac=lambda p, *args, **kws: model.jacobian(np.array([p[k].value for k in keys])),
+        x_scale=1.0,
+    )
+    theta = np.array([out.params[k].value for k in keys])
+    success = bool(out.success)
+    message = str(out.message)
+
+    # ------------------------------------------------------------------ uncertainties
+    jac = model.jacobian(theta)
+    r = model.residual(theta)
+    chi2 = float(r @ r)
+    dof = max(model.size - pmap.size, 1)
+    _, s, vt = np.linalg.svd(jac, full_matrices=False)
+    s_floor = np.maximum(s, (s[0] if s.size else 1.0) * 1e-15 + 1e-300)
+    cov_u = (vt.T / s_floor**2) @ vt
+    sd_u = np.sqrt(np.clip(np.diag(cov_u), 0, None))
+    dnat = pmap.jacobian(theta)
+    cov = cov_u * np.outer(dnat, dnat)
+    values = pmap.natural(theta)
+    stderr = np.sqrt(np.clip(np.diag(cov), 0, None))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(stderr, stderr)
+    names = pmap.names
+    intervals = {
+        k: (
+            pmap.params[j].to_natural(theta[j] - Z95 * sd_u[j])
+            if math.isfinite(sd_u[j])
+            else -math.inf,
+            pmap.params[j].to_natural(theta[j] + Z95 * sd_u[j])
+            if math.isfinite(sd_u[j])
+            else math.inf,
+        )
+        for j, k in enumerate(names)
+    }
+    flags, degenerate, sv, sd_scale, sd_scale_stretch = _identifiability(
+        model, jac, cov_u, names, np.nan_to_num(corr)
+    )
+    # ------------------------------------------------------------------ tie breaker
+    if reference is not None:
+        ref_c = chain.chambers[reference - 1].c
+        tie = (
+            f"chamber {reference}'s c is held at its chain value ({ref_c:g}); it fixes the "
+            "(1 + c_i, viscosity) scale that the stretches of a volume-driven chain cannot "
+            "see, so the other c are relative to it"
+        )
+    elif pmap.scale_direction() is None:
+        tie = (
+            "no reference chamber; the free parameters have no (1 + c_i, viscosity) scale "
+            "direction (not every c, or neither the viscosity nor every tube, is free)"
+        )
+    elif degenerate and sd_scale is not None and sd_scale > SCALE_SD_FLAG:
+        tie = (
+            "no reference chamber and nothing fixes the (1 + c_i, viscosity) scale: only "
+            "ratios are identified (see identifiability)"
+        )
+    else:
+        what = []
+        if model.n_pressure and (sd_scale_stretch is None or sd_scale_stretch > SCALE_SD_FLAG):
+            what.append("the recorded pressures")
+        if prior_fn is not None:
+            what.append("the prior")
+        if not what:
+            what.append("the recording")
+        tie = (
+            "no reference chamber; " + " and ".join(what) + " fix the (1 + c_i, viscosity) "
+            f"scale (sd of log k = {sd_scale:.2g})"
+        )
+    traj, _ = model.simulate(theta)
+    fitted_chain, _, _ = pmap.build(theta)
+    redchi = chi2 / dof
+    if success and redchi > 2.0:
+        flags.append(
+            f"redchi = {redchi:.3g}: the model does not explain the recording to its noise "
+            "(wrong law, geometry or noise level?); the intervals are too narrow"
+        )
+    if not success:
+        warn_caller(f"fit_trajectory did not converge: {message}")
+    fit = TrajectoryFit(
+        names=names,
+        params=pmap.values_dict(values),
+        stderr=pmap.values_dict(stderr),
+        covariance=cov,
+        correlation=corr,
+        intervals=intervals,
+        chain=fitted_chain,
+        trajectory=traj,
+        chi2=chi2,
+        redchi=redchi,
+        n_frames=len(recording),
+        n_residuals=model.size,
+        nfev=model.n_sims,
+        success=success,
+        message=message,
+        reference=reference,
+        tie_breaker=tie,
+        identifiability=tuple(flags),
+        degenerate=degenerate,
+        start=pmap.values_dict(x0),
+        start_notes=notes,
+        noise=levels.describe(),
+        prior=prior_desc,
+        elapsed=time.perf_counter() - t_start,
+        theta=theta,
+        theta_covariance=cov_u,
+        singular_values=sv,
+        model=model,
+    )
+    logger.info("%r", fit)
+    if posterior:
+        return fit, fit.sample(**dict(sample_kwargs or {}))  # type: ignore[return-value]
+    return fit

@@ -1,0 +1,114 @@
+"""The recording's pump for a trajectory fit, with the switch times inside frame gaps.
+
+A recording's inflow column is the pump's flow at the frame times. Where it stays constant
+over consecutive frames, those frames are one constant segment (no restart of the
+integration per frame). Where it changes from one constant run to the next between two frames
+``k`` and ``k + 1`` (the pump switched: inflate -> hold -> deflate), the switch happened at an
+unrecorded time inside that gap. Spreading it over the gap (the linear interpolation of
+:meth:`~ogdenfit.simulation.protocol.Protocol.from_recording`) or putting it at the gap's
+middle moves the pumped volume by up to ``|dq| gap / 2``; on chambers that share their
+volume on the flat big branch of p(lam) that shifts the fitted parameters by many standard
+errors (measured on the bundled chain3_asym: viscosity 22 sd, c_2 9 sd). So a trajectory fit
+treats each such switch time as a nuisance parameter inside its gap
+(:func:`pump_switches`, :func:`pump_protocol`); elsewhere (a varying inflow) the samples are
+joined linearly, as ``Protocol.from_recording`` does.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ogdenfit.simulation.protocol import Protocol, Segment
+
+Array = NDArray[np.float64]
+
+__all__ = ["PumpSwitch", "pump_switches", "pump_protocol"]
+
+
+@dataclass(frozen=True)
+class PumpSwitch:
+    """A step of the pump between frames ``frame`` and ``frame + 1``.
+
+    Attributes
+    ----------
+    frame : int
+        Index of the last frame before the switch.
+    low, high : float
+        The gap, s from the recording's first frame.
+    before, after : float
+        Inflow before and after, m^3/s.
+    """
+
+    frame: int
+    low: float
+    high: float
+    before: float
+    after: float
+
+
+def pump_switches(recording: Any) -> tuple[PumpSwitch, ...]:
+    """The isolated steps of the recorded inflow (a constant run on each side)."""
+    t = np.asarray(recording.time, dtype=float)
+    q = np.asarray(recording.inflow, dtype=float)
+    m = t.size
+    out = []
+    for k in np.flatnonzero(q[1:] != q[:-1]).tolist():
+        left = k == 0 or q[k - 1] == q[k]
+        right = k + 1 == m - 1 or q[k + 2] == q[k + 1]
+        if left and right:
+            out.append(
+                PumpSwitch(
+                    k, float(t[k] - t[0]), float(t[k + 1] - t[0]), float(q[k]), float(q[k + 1])
+                )
+            )
+    return tuple(out)
+
+
+def pump_protocol(recording: Any, switch_times: Array | None = None) -> Protocol:
+    """The recording's pump as a Protocol (simulation time 0 = the first frame).
+
+    Parameters
+    ----------
+    recording : Recording
+    switch_times : array_like, optional
+        Time of each :func:`pump_switches` step, s from the first frame, inside its gap
+        (default: the gap's middle).
+    """
+    t = np.asarray(recording.time, dtype=float)
+    t = t - t[0]
+    q = np.asarray(recording.inflow, dtype=float)
+    switches = {s.frame: s for s in pump_switches(recording)}
+    if switch_times is None:
+        times = {k: 0.5 * (s.low + s.high) for k, s in switches.items()}
+    else:
+        st = np.asarray(switch_times, dtype=float)
+        if st.shape != (len(switches),):
+            raise ValueError(
+                f"switch_times must hold {len(switches)} times (one per pump switch); got "
+                f"shape {st.shape}"
+            )
+        times = dict(zip(sorted(switches), st.tolist(), strict=True))
+    segs: list[Segment] = []
+
+    def add(q0: float, q1: float, dur: float) -> None:
+        if dur <= 0:
+            return
+        if segs and q0 == q1 and segs[-1].rate == segs[-1].end_rate == q0:
+            last = segs.pop()
+            dur += float(last.duration or 0.0)
+        segs.append(Segment("ramp", q0, q1, dur, None, "volume"))
+
+    m = t.size
+    for k in range(m - 1):
+        if k in switches:
+            s = switches[k]
+            ts = min(max(times[k], s.low), s.high)
+            add(s.before, s.before, ts - s.low)
+            add(s.after, s.after, s.high - ts)
+        else:
+            add(float(q[k]), float(q[k + 1]), float(t[k + 1] - t[k]))
+    return Protocol(segs)
