@@ -18,8 +18,6 @@ from ogdenfit.plots import COLORS
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-    from ogdenfit.analysis.comparison import Comparison
-
 __all__ = ["draw_comparison"]
 
 
@@ -31,12 +29,14 @@ def _time_unit(span: float) -> tuple[float, str]:
     return 1.0, "s"
 
 
-def draw_comparison(comparison: Comparison, fig: Figure | None = None) -> Figure:
+def draw_comparison(comparison: Any, fig: Figure | None = None) -> Figure:
     """Draw ``comparison`` on ``fig`` (a new figure when None) and return the figure.
 
     Parameters
     ----------
     comparison : Comparison
+        From :func:`ogdenfit.analysis.comparison.compare` (not imported here: that module
+        imports this one to draw).
     fig : matplotlib.figure.Figure, optional
         Drawn on after clearing; None makes one with pyplot.
 
