@@ -5,13 +5,17 @@ Examples::
     ogdenfit simulate --n 3                                  # paper chain, paper protocol
     ogdenfit simulate --model model.json --n 5 --rate 1e-9 --out traj.csv
     ogdenfit simulate --law gent --steps 1e-8:6e5,0:2e4,-1e-8:6e5 --tube-radius '0.5 mm'
-    ogdenfit simulate --recording data/recordings/chain2_slow.csv
+    ogdenfit simulate --recording data/recordings/chain2_slow.csv  # N from the recording
+    ogdenfit simulate --recording late.csv --initial first-frame --r0 '10 mm'
 
 The chambers are N copies of one chamber (a law from the registry with its default
 parameters, or a fitted model; ``--chambers A,B`` takes a model's fitted chambers instead),
 each with its asymmetry factor (``--c``); the protocol is the paper's family (inflate at
 ``--rate`` past the last snap, hold, deflate), explicit ``--steps``, or the inflow of a
-recording. Prints the tolerance used and why, the state sequence (chamber 1 rightmost), the
+recording (the recording is replayed: its pump drives the chain, simulated time 0 is its first
+frame, the chain starts at rest or, with ``--initial first-frame``, from the first frame's
+stretches; N defaults to the recording's chamber count, and a chain of another size is an
+error). Prints the tolerance used and why, the state sequence (chamber 1 rightmost), the
 transitions, the volume invariant and the plausibility check; ``--out`` writes the trajectory
 frame as CSV (units in the headers; written atomically, never over an input).
 
@@ -49,7 +53,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="with --model: its fitted chambers by id, comma separated, in chain order "
         "(sets N; each keeps its r0, d0 and asymmetry)",
     )
-    p.add_argument("--n", type=int, default=2, help="number of chambers (default 2)")
+    p.add_argument(
+        "--n",
+        type=int,
+        help="number of chambers (default 2; with --recording, the recording's count)",
+    )
     p.add_argument("--r0", help="stress-free radius: metres or e.g. '10 mm' (default 10 mm)")
     p.add_argument("--d0", help="wall thickness: metres or e.g. '0.3 mm' (default 0.3 mm)")
     p.add_argument("--c", help="asymmetry factor: one value or N comma-separated values")
@@ -67,9 +75,20 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="piecewise-constant inflow RATE:DURATION,... in m^3/s and s "
         "(e.g. 1e-8:6e5,0:2e4,-1e-8:6e5)",
     )
-    proto.add_argument("--recording", help="inflow taken from a recording (CSV)")
+    proto.add_argument(
+        "--recording",
+        help="replay a recording (CSV): its inflow drives the chain from its first frame "
+        "(radius/diameter columns are converted with --r0)",
+    )
     p.add_argument("--hold", type=float, default=2e4, help="hold of the protocol family, s")
     p.add_argument("--initial-stretch", help="stretch at t = 0: one value or N values (1)")
+    p.add_argument(
+        "--initial",
+        choices=("auto", "rest", "first-frame"),
+        help="with --recording: start at rest if the first frame is at rest within the "
+        "recording's noise, else refuse (auto, default); at rest anyway (rest); or from the "
+        "first frame's stretches (first-frame)",
+    )
     p.add_argument("--method", default="rodas4", help="integrator (default rodas4)")
     p.add_argument("--rtol", type=float, help="relative tolerance (default: from the lag)")
     p.add_argument(
@@ -111,8 +130,9 @@ def _steps(text: str) -> list[tuple[float, float]]:
     return out
 
 
-def _chambers(args: argparse.Namespace) -> tuple[list[Any], str]:
-    """The chain's chambers and a one-line description of them."""
+def _chambers(args: argparse.Namespace, default_n: int = 2) -> tuple[list[Any], str]:
+    """The chain's chambers (``default_n`` of them unless ``--n`` or ``--chambers`` says)
+    and a one-line description of them."""
     import dataclasses
 
     import ogdenfit as of
@@ -135,15 +155,16 @@ def _chambers(args: argparse.Namespace) -> tuple[list[Any], str]:
             raise ValueError("--chambers takes r0 and d0 from the model; drop --r0/--d0")
         chambers = [law.chamber(cid.strip()) for cid in args.chambers.split(",")]
     else:
-        if args.n < 1:
-            raise ValueError(f"--n must be >= 1; got {args.n}")
+        n = default_n if args.n is None else args.n
+        if n < 1:
+            raise ValueError(f"--n must be >= 1; got {n}")
         if args.model and r0 is None and d0 is None and law.geometry:
             base = law.chamber()  # the model's reference chamber
         elif args.model:
             base = law.chamber(r0=0.01 if r0 is None else r0, d0=3e-4 if d0 is None else d0)
         else:
             base = of.Chamber(law, r0=0.01 if r0 is None else r0, d0=3e-4 if d0 is None else d0)
-        chambers = [base] * args.n
+        chambers = [base] * n
     cs = _numbers(args.c, len(chambers), "--c")
     if cs is not None:
         chambers = [dataclasses.replace(ch, c=c) for ch, c in zip(chambers, cs, strict=True)]
@@ -154,6 +175,31 @@ def _chambers(args: argparse.Namespace) -> tuple[list[Any], str]:
     return chambers, f"{len(chambers)} chambers of {name}; {geo}; c = {asym}"
 
 
+def _load_recording(args: argparse.Namespace) -> Any:
+    """The ``--recording`` file, radii/diameters turned into stretches with ``--r0``."""
+    from ogdenfit.data import load_recording
+    from ogdenfit.data.units import as_length
+
+    try:
+        return load_recording(args.recording, r0=as_length(args.r0, "--r0"))
+    except ValueError as exc:
+        if "needs r0" in str(exc):
+            raise ValueError(f"{exc} (on the command line: --r0 '10 mm')") from None
+        raise
+
+
+def _replay_start(args: argparse.Namespace, n: int) -> Any:
+    """``initial`` of the replay: --initial, or the --initial-stretch values."""
+    if args.initial and args.initial_stretch:
+        raise ValueError(
+            "give --initial (auto, rest, first-frame) or --initial-stretch, not both; got "
+            f"--initial {args.initial} and --initial-stretch {args.initial_stretch}"
+        )
+    if args.initial_stretch:
+        return _numbers(args.initial_stretch, n, "--initial-stretch")
+    return args.initial or "auto"
+
+
 def _protocol(args: argparse.Namespace, chain: Any) -> tuple[Any, str, Path | None]:
     import ogdenfit as of
 
@@ -161,18 +207,6 @@ def _protocol(args: argparse.Namespace, chain: Any) -> tuple[Any, str, Path | No
         steps = _steps(args.steps)
         text = ", ".join(f"{q:g} m^3/s for {d:g} s" for q, d in steps)
         return of.Protocol.steps(steps), text, None
-    if args.recording:
-        from ogdenfit.data import load_recording
-
-        rec = load_recording(args.recording)
-        if rec.n_chambers != chain.n:
-            print(
-                f"{PROG}: note: the recording has {rec.n_chambers} chambers, the chain "
-                f"{chain.n}; only its inflow is used",
-                file=sys.stderr,
-            )
-        text = f"inflow of {args.recording} ({len(rec)} samples, linear between them)"
-        return of.Protocol.from_recording(rec), text, Path(args.recording)
     rate = positive_quantity(args.rate or "1e-9", "volume_rate", "--rate")
     proto = of.Protocol.inflate_hold_deflate(chain, rate=rate, hold=args.hold)
     text = (
@@ -212,15 +246,39 @@ def run(args: argparse.Namespace) -> int:
 
     if args.method not in METHODS:
         raise ValueError(f"--method must be one of {', '.join(METHODS)}; got {args.method!r}")
-    chambers, chamber_text = _chambers(args)
+    rec = None
+    if args.recording:
+        rec = _load_recording(args)
+    elif args.initial:
+        raise ValueError(
+            f"--initial {args.initial} needs --recording (without one, --initial-stretch "
+            "sets the stretches at t = 0)"
+        )
+    chambers, chamber_text = _chambers(args, default_n=2 if rec is None else rec.n_chambers)
+    if rec is not None and len(chambers) != rec.n_chambers:
+        given = f"--chambers {args.chambers}" if args.chambers else f"--n {args.n}"
+        raise ValueError(
+            f"--recording {args.recording} has {rec.n_chambers} chambers and the chain "
+            f"{len(chambers)} ({given}); a replay needs one chamber per recorded chamber: "
+            f"give {rec.n_chambers} chambers, or leave --n out to take the recording's count"
+        )
     tube = of.Tube(
         positive_quantity(args.tube_length, "length", "--tube-length"),
         positive_quantity(args.tube_radius, "length", "--tube-radius"),
     )
     fluid = of.Fluid(viscosity=args.viscosity, density=args.density)
     chain = of.Chain(chambers, tubes=tube if len(chambers) > 1 else None, fluid=fluid)
-    proto, proto_text, rec_path = _protocol(args, chain)
-    lam0 = _numbers(args.initial_stretch, chain.n, "--initial-stretch")
+    if rec is None:
+        proto, proto_text, rec_path = _protocol(args, chain)
+        lam0 = _numbers(args.initial_stretch, chain.n, "--initial-stretch")
+    else:
+        initial = _replay_start(args, chain.n)
+        start = initial if isinstance(initial, str) else "the given stretches"
+        proto_text = (
+            f"replay of {args.recording} ({len(rec)} samples, inflow linear between them; "
+            f"time 0 = its first frame, t = {rec.time[0]:g} s; start: {start})"
+        )
+        rec_path = Path(args.recording)
     refuse_input(args.out, [args.model, rec_path])  # before any work
 
     print(f"chain: {chamber_text}")
@@ -232,18 +290,22 @@ def run(args: argparse.Namespace) -> int:
         )
     print(f"protocol: {proto_text}")
     with recorded_warnings(RuntimeWarning) as caught:
+        run_kwargs = {"method": args.method, "rtol": args.rtol, "on_empty": args.on_empty}
         try:
-            traj = simulate(
-                chain,
-                proto,
-                initial_stretch=lam0,
-                method=args.method,
-                rtol=args.rtol,
-                on_empty=args.on_empty,
-            )
+            if rec is None:
+                traj = simulate(chain, proto, initial_stretch=lam0, **run_kwargs)
+            else:
+                from ogdenfit.analysis.replay import replay
+
+                traj = replay(chain, rec, initial=initial, **run_kwargs)
         except IntegrationError as exc:
             print(f"{PROG}: integration failed: {exc}", file=sys.stderr)
             return 1
+    if rec is not None:
+        print(
+            f"replay: {len(rec)} frames as {len(traj.protocol)} protocol segments (frame "
+            "intervals on one line merged)"
+        )
     tol = traj.tolerance
     print(f"tolerance: rtol {tol.rtol:.3g} ({tol.reason})")
     print(f"states: {' -> '.join(traj.states())}   (chamber 1 rightmost)")
