@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 import numpy as np
@@ -88,12 +88,21 @@ class Chamber:
         Stress-free wall thickness, m.
     c : float, default 0.0
         Asymmetry factor: ``p = (1 + c) (d0/r0) T(lam)``; must exceed -1.
+    calibrated_stretch : (float, float) or None, optional
+        Stretch range ``(min, max)`` over which the law was calibrated: by default that of a
+        fitted model passed as ``law`` (:attr:`ogdenfit.FittedModel.calibrated_stretch`),
+        None for a plain law. A simulation warns when the chamber goes beyond it
+        (:attr:`ogdenfit.Trajectory.calibration_warnings`). It describes the law's data, not
+        the chamber's physics: it takes no part in equality (two chambers of the same law,
+        r0, d0 and c are identical) and copies made with :func:`dataclasses.replace` or
+        :meth:`with_law` keep it.
     """
 
     law: HyperelasticLaw
     r0: float
     d0: float
     c: float = 0.0
+    calibrated_stretch: tuple[float, float] | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "r0", positive_scalar(self.r0, "r0", "m"))
@@ -104,6 +113,24 @@ class Chamber:
                 f"c must be > -1 (the pressure factor 1 + c must be positive); got {c!r}"
             )
         object.__setattr__(self, "c", c)
+        cal = self.calibrated_stretch
+        if cal is None and not isinstance(self.law, HyperelasticLaw):
+            cal = getattr(self.law, "calibrated_stretch", None)  # a FittedModel's range
+        if cal is not None:
+            try:
+                if isinstance(cal, (str, bytes)):
+                    raise TypeError
+                lo, hi = (float(x) for x in cal)
+            except (TypeError, ValueError):
+                raise ValueError(
+                    f"calibrated_stretch must be a pair (min, max) of stretches; got {cal!r}"
+                ) from None
+            if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo <= hi):
+                raise ValueError(
+                    f"calibrated_stretch must hold finite stretches 0 < min <= max; got {cal!r}"
+                )
+            cal = (lo, hi)
+        object.__setattr__(self, "calibrated_stretch", cal)
         try:
             object.__setattr__(self, "law", as_law(self.law))
         except TypeError as exc:

@@ -39,8 +39,25 @@ SCHEMA = "ogdenfit.fitted-model"
 #: version of the fitted-model JSON layout written by this ogdenfit. Additions that older
 #: readers may ignore keep the version: ``"settings"`` (how the residual was set up, for
 #: :func:`ogdenfit.fitting.model_problem.model_problem`) is optional, and files without it
-#: load with the defaults.
+#: load with the defaults; so is ``"calibrated_range"`` (files without it load with None).
 SCHEMA_VERSION = 1
+
+#: deformation modes in which a chamber's wall stretch is the data's stretch: inflation of a
+#: thin sphere is equibiaxial, so these give :attr:`FittedModel.calibrated_stretch`
+CHAMBER_MODES = ("inflation", "equibiaxial")
+
+
+def _stretch_range(value: Any, where: str) -> tuple[float, float]:
+    """``(lo, hi)`` from a pair of finite stretches with ``0 < lo <= hi``."""
+    try:
+        if isinstance(value, (str, bytes)):
+            raise TypeError
+        lo, hi = (float(x) for x in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{where} must be a pair (min, max) of stretches; got {value!r}") from None
+    if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo <= hi):
+        raise ValueError(f"{where} must hold finite stretches 0 < min <= max; got {value!r}")
+    return lo, hi
 
 
 def _ro(arr: ArrayLike) -> Array:
@@ -82,6 +99,12 @@ class FittedModel:
         covariance_scaled).
     provenance : mapping
         ``data_sha256``, ``data_name``, ``sources``, ``ogdenfit_version``, ``created_utc``.
+    calibrated_range : mapping or None
+        ``{kind: (min, max)}``: the stretch range of the data this law was fitted on, per
+        deformation mode (``"inflation"``, ``"uniaxial"``, ``"equibiaxial"``, ``"planar"``),
+        over the fitted branches (``settings["branches"]``) and, for a per-chamber law, that
+        chamber's points only. None for files written before ogdenfit recorded it.
+        :attr:`calibrated_stretch` is its range for a chamber's wall.
     settings : mapping
         How the fit's residual was set up, so that
         :func:`~ogdenfit.fitting.model_problem.model_problem` rebuilds it:
@@ -103,12 +126,38 @@ class FittedModel:
     fit: Mapping[str, Any] = field(default_factory=dict)
     provenance: Mapping[str, Any] = field(default_factory=dict)
     settings: Mapping[str, Any] = field(default_factory=dict)
+    calibrated_range: Mapping[str, tuple[float, float]] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "values", _ro(self.values))
         object.__setattr__(self, "covariance", _ro(self.covariance))
         for name in ("asymmetry", "geometry", "fixed", "fit", "provenance", "settings"):
             object.__setattr__(self, name, types.MappingProxyType(dict(getattr(self, name))))
+        if self.calibrated_range is not None:
+            rng = {
+                str(k): _stretch_range(v, f"calibrated_range[{k!r}]")
+                for k, v in dict(self.calibrated_range).items()
+            }
+            object.__setattr__(self, "calibrated_range", types.MappingProxyType(rng))
+
+    @property
+    def calibrated_stretch(self) -> tuple[float, float] | None:
+        """Stretch range ``(min, max)`` of the fitted data in a chamber's own deformation.
+
+        The union of the :attr:`calibrated_range` of :data:`CHAMBER_MODES` (inflation, and
+        equibiaxial tension, which is the wall's state in a thin sphere). None when the model
+        does not record its range (older files) or was fitted on uniaxial or planar data only
+        (their stretch is not a chamber's). Chambers built from this model carry it
+        (:attr:`ogdenfit.Chamber.calibrated_stretch`), and a simulation warns when a chamber
+        goes beyond it.
+        """
+        if self.calibrated_range is None:
+            found = []
+        else:
+            found = [self.calibrated_range[k] for k in CHAMBER_MODES if k in self.calibrated_range]
+        if not found:
+            return None
+        return min(lo for lo, _ in found), max(hi for _, hi in found)
 
     @property
     def converged(self) -> bool:
@@ -151,7 +200,9 @@ class FittedModel:
         if r0 is not None or d0 is not None:
             if r0 is None or d0 is None:
                 raise ValueError("give both r0 and d0 (m) for a new chamber")
-            return Chamber(self.law, r0=r0, d0=d0 * self.scale)
+            return Chamber(
+                self.law, r0=r0, d0=d0 * self.scale, calibrated_stretch=self.calibrated_stretch
+            )
         if not self.geometry:
             raise ValueError(
                 "this model was fitted without inflation chambers; give r0=..., d0=... (m)"
@@ -163,7 +214,13 @@ class FittedModel:
                 f"{', '.join(map(repr, self.geometry))}"
             )
         r0_, d0_ = self.geometry[key]
-        return Chamber(self.law, r0=r0_, d0=d0_ * self.scale, c=self.asymmetry.get(key, 0.0))
+        return Chamber(
+            self.law,
+            r0=r0_,
+            d0=d0_ * self.scale,
+            c=self.asymmetry.get(key, 0.0),
+            calibrated_stretch=self.calibrated_stretch,
+        )
 
     def chambers(self) -> dict[str, Chamber]:
         """Every fitted chamber ``{id: Chamber}``."""
@@ -173,7 +230,7 @@ class FittedModel:
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-able data; ``"law"`` and ``"params"`` as in ``law.to_dict()``."""
         cov = [[_num(x) for x in row] for row in self.covariance.tolist()]
-        return {
+        out = {
             "schema": SCHEMA,
             "schema_version": SCHEMA_VERSION,
             **self.law.to_dict(),
@@ -192,6 +249,12 @@ class FittedModel:
             "provenance": _jsonable(dict(self.provenance)),
             "settings": _jsonable(dict(self.settings)),
         }
+        if self.calibrated_range is not None:
+            out["calibrated_range"] = {
+                k: {"min_stretch": lo, "max_stretch": hi}
+                for k, (lo, hi) in self.calibrated_range.items()
+            }
+        return out
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], source: str = "<dict>") -> FittedModel:
@@ -240,6 +303,7 @@ class FittedModel:
                 fit=dict(data.get("fit", {})),
                 provenance=dict(data.get("provenance", {})),
                 settings=dict(data.get("settings", {})),
+                calibrated_range=_read_range(data.get("calibrated_range")),
             )
         except (KeyError, TypeError, ValueError) as exc:
             raise ValueError(f"{source}: malformed fitted-model file: {exc}") from None
@@ -249,11 +313,25 @@ class FittedModel:
         text = json.dumps(self.to_dict(), indent=2, allow_nan=False)
         return write_text_atomic(path, text + "\n", mkdir=True)
 
+    def range_text(self) -> str:
+        """The calibrated range in words: ``"inflation 1..4, uniaxial 1..7.6"``."""
+        if self.calibrated_range is None:
+            return "not recorded"
+        return ", ".join(f"{k} {lo:.4g}..{hi:.4g}" for k, (lo, hi) in self.calibrated_range.items())
+
     def __repr__(self) -> str:
         ps = ", ".join(f"{k}={v:.6g}" for k, v in self.params.items())
         extra = f", asymmetry={dict(self.asymmetry)}" if len(self.asymmetry) > 1 else ""
         state = "" if self.converged else " NOT converged"
-        return f"FittedModel({self.name}{state}: {ps}{extra})"
+        cal = "" if self.calibrated_range is None else f"; stretch {self.range_text()}"
+        return f"FittedModel({self.name}{state}: {ps}{extra}{cal})"
+
+
+def _read_range(value: Any) -> dict[str, tuple[float, float]] | None:
+    """``calibrated_range`` of a model file: ``{kind: {"min_stretch", "max_stretch"}}``."""
+    if value is None:
+        return None
+    return {str(k): (v["min_stretch"], v["max_stretch"]) for k, v in dict(value).items()}
 
 
 def load_model(path: str | os.PathLike[str]) -> FittedModel:

@@ -323,10 +323,16 @@ def test_fitted_models_from_fit_drive_the_chain_like_their_laws():
     runs = []
     for chambers in (fitted, plain):
         ch = of.Chain(chambers, tubes=TUBE, fluid=GLY)
-        runs.append(quiet(ch, of.Protocol.inflate_hold_deflate(ch, rate=1e-9)))
+        proto = of.Protocol.inflate_hold_deflate(ch, rate=1e-9)
+        if chambers is fitted:  # the big branch lies beyond the data's stretch 4: it says so
+            with pytest.warns(RuntimeWarning, match="beyond the stretch range"):
+                runs.append(of.simulate(ch, proto))
+        else:
+            runs.append(quiet(ch, proto))
     a, b = runs
     assert a.solver.method == b.solver.method == "rodas4 (numba)"
-    assert a.states() == b.states() and a.plausible
+    assert a.states() == b.states() and b.plausible
+    assert a.warnings == a.calibration_warnings != ()  # no other warning
     np.testing.assert_allclose(a._dense.y, b._dense.y, rtol=1e-13)
     json.dumps(a.summary())
     json.dumps(a.chain.to_dict())

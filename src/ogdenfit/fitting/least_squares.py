@@ -108,6 +108,18 @@ def _lmfit_polish(problem: Problem, u0: np.ndarray, *, max_nfev: int | None, tol
     return out, keys
 
 
+def _calibrated_range(kind: ArrayLike, stretch: ArrayLike) -> dict[str, tuple[float, float]]:
+    """``{kind: (min, max)}`` of the stretches fitted, per deformation mode, in order of
+    first appearance (the :attr:`~ogdenfit.model.FittedModel.calibrated_range` of a fit)."""
+    kind = np.asarray(kind)
+    lam = np.asarray(stretch, dtype=float)
+    out: dict[str, tuple[float, float]] = {}
+    for k in dict.fromkeys(kind.tolist()):
+        sel = lam[kind == k]
+        out[str(k)] = (float(sel.min()), float(sel.max()))
+    return out
+
+
 def _resolve_covariance_policy(weighting: str, scale_covar: bool | None) -> tuple[bool, str]:
     if scale_covar is None:
         scale_covar = weighting != "sigma"
@@ -398,6 +410,7 @@ def _assemble(
         ]
         sel = cols + (extra if slot == "*" else [])
         chambers = [c for c in problem.inflation_chambers if slot == "*" or c == slot]
+        rows = np.ones(len(obs), dtype=bool) if slot == "*" else obs.chamber == slot
         models[slot] = FittedModel(
             law=un.laws[slot],
             names=tuple(problem.names[j] for j in sel),
@@ -420,6 +433,7 @@ def _assemble(
                 "asymmetry": bool(problem.asymmetry_chambers),
                 "fit_scale": problem.fit_scale,
             },
+            calibrated_range=_calibrated_range(obs.kind[rows], obs.stretch[rows]),
         )
     kinds = ", ".join(f"{c}/{k} {idx.size}" for c, k, idx in obs.blocks())
     data_summary = f"{obs.name}: {n} points ({kinds}); sha256 {obs.sha256[:16]}"

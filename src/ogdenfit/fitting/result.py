@@ -265,6 +265,7 @@ class FitResult:
             ("status", self._status_line()),
             ("method", self.method),
             ("data", self.data_summary),
+            ("stretch", self._range_line()),
             ("multi-start", self._multistart_line()),
             ("weighting", _WEIGHT_TEXT.get(self.weighting, self.weighting)),
             ("covariance", self.covariance_note),
@@ -350,6 +351,14 @@ class FitResult:
             lines += [f"  - {n}" for n in self.notes]
         return "\n".join(lines)
 
+    def _range_line(self) -> str:
+        """The calibrated stretch range of each fitted law (beyond it the law extrapolates)."""
+        if set(self.models) == {"*"}:
+            text = self.models["*"].range_text()
+        else:
+            text = "; ".join(f"{slot}: {m.range_text()}" for slot, m in self.models.items())
+        return f"{text} (calibrated range: a simulation warns beyond it)"
+
     def _multistart_line(self) -> str:
         ms = self.multistart
         if not ms:
@@ -370,6 +379,7 @@ class FitResult:
         ]
         for k, v in (
             ("data", self.data_summary),
+            ("stretch", self._range_line()),
             ("weighting", _WEIGHT_TEXT.get(self.weighting, self.weighting)),
             ("covariance", self.covariance_note),
             ("multi-start", self._multistart_line()),

@@ -71,7 +71,8 @@ class Trajectory:
         Largest ``|sum V_i - (V_tot(0) + integral of inflow)| / V_tot(0)`` over the output
         samples (the volume invariant).
     warnings : tuple of str
-        Plausibility warnings (also emitted with :func:`warnings.warn`).
+        Plausibility warnings (also emitted with :func:`warnings.warn`), including the
+        :attr:`calibration_warnings`.
 
     Notes
     -----
@@ -98,6 +99,7 @@ class Trajectory:
     _unstable: tuple[tuple[float, float], ...] = field(repr=False)
     _windows: tuple[tuple[tuple[float, float], ...], ...] = field(repr=False)
     _n_grid: int = field(default=1001, repr=False)
+    _calibration: tuple[str, ...] = field(default=(), repr=False)
 
     # ------------------------------------------------------------------ evaluation
     @property
@@ -109,6 +111,17 @@ class Trajectory:
     def plausible(self) -> bool:
         """True when no plausibility warning was raised."""
         return not self.warnings
+
+    @property
+    def calibration_warnings(self) -> tuple[str, ...]:
+        """The :attr:`warnings` about chambers that went beyond their calibrated stretch.
+
+        A chamber built from a fitted model knows the stretch range of the data its law was
+        fitted on (:attr:`ogdenfit.Chamber.calibrated_stretch`); each message names the
+        chamber, that range, the largest stretch reached and when (s). Empty when every
+        chamber stayed within 1 % of the top of its range or has no recorded range.
+        """
+        return self._calibration
 
     @property
     def unstable_intervals(self) -> tuple[tuple[float, float], ...]:
@@ -260,5 +273,6 @@ class Trajectory:
             },
             "volume_error": self.volume_error,
             "warnings": list(self.warnings),
+            "calibration_warnings": list(self._calibration),
             "solver": vars(self.solver),
         }

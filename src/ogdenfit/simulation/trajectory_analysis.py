@@ -41,6 +41,9 @@ Array = NDArray[np.float64]
 #: e-folds beyond ln(1/initial difference) that identical chambers started together on
 #: the falling branch may take to part (see :func:`_overlap_warning`)
 EFOLD_MARGIN = 5.0
+#: a chamber may exceed the top of its calibrated stretch range by this fraction before the
+#: run warns (the law is extrapolated beyond it; a percent is within the data's own scatter)
+CALIBRATION_MARGIN = 0.01
 
 
 def analyse(
@@ -91,7 +94,8 @@ def analyse(
     total = np.sum(y_nodes, axis=1)
     vol_err = float(np.max(np.abs(total - expected)) / np.sum(v0))
 
-    warns: list[str] = []
+    calibration = calibration_warnings(chain, t_nodes, ode.stretch(y_nodes))
+    warns: list[str] = list(calibration)
     lam0 = lam_first
     for a, b, chs in window_overlaps(windows, chain.identical_groups):
         w = _overlap_warning(ode, dense, lam0, a, b, chs)
@@ -123,7 +127,43 @@ def analyse(
         _unstable=tuple(unstable),
         _windows=tuple(tuple(w) for w in windows),
         _n_grid=n_grid,
+        _calibration=tuple(calibration),
     )
+
+
+def calibration_warnings(chain: Chain, t: Array, lam: Array) -> list[str]:
+    """One warning per chamber whose stretch went above its calibrated range.
+
+    Parameters
+    ----------
+    chain : Chain
+        Its chambers' :attr:`~ogdenfit.Chamber.calibrated_stretch` (None: no claim).
+    t : ndarray
+        Sample times, s, shape (M,) (the step nodes: the solution's own points).
+    lam : ndarray
+        Stretches at ``t``, shape (M, N).
+
+    Returns
+    -------
+    list of str
+        For each chamber whose largest stretch exceeds ``max * (1 + CALIBRATION_MARGIN)``:
+        the chamber, its calibrated range, the stretch reached and when.
+    """
+    out = []
+    for j, ch in enumerate(chain.chambers):
+        cal = ch.calibrated_stretch
+        if cal is None or lam.shape[0] == 0:
+            continue
+        lo, hi = cal
+        k = int(np.argmax(lam[:, j]))
+        top = float(lam[k, j])
+        if top > hi * (1.0 + CALIBRATION_MARGIN):
+            out.append(
+                f"chamber {j + 1} reached stretch {top:.4g} at t = {t[k]:.6g} s, beyond the "
+                f"stretch range its law was calibrated on ({lo:.4g}..{hi:.4g}): the law is "
+                f"extrapolated there (by {top / hi - 1:.1%})"
+            )
+    return out
 
 
 def _nodes_until(dense: Any, t_end: float) -> tuple[Array, Array]:

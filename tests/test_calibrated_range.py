@@ -1,0 +1,166 @@
+"""The calibrated stretch range: a fitted model knows the stretches of its data, its chambers
+carry it, and a simulation that drives a chamber beyond it says so.
+
+One chamber fed at a constant rate holds V(t) = V0 + q t exactly, so the stretch it reaches is
+known in closed form (lam = cbrt(1 + q t / V0)) and the runs below go to chosen stretches.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+import ogdenfit as of
+
+TUBE = of.Tube(0.4, 1.5e-3)
+FLUID = of.Fluid(1.2, 1260.0)
+RATE = 3e-9  # m^3/s
+
+
+@pytest.fixture(scope="module")
+def data():
+    return of.datasets.load("synthetic_balloons")
+
+
+@pytest.fixture(scope="module")
+def result(data):
+    return of.fit("ogden2", data)
+
+
+@pytest.fixture(scope="module")
+def model(result):
+    return result.model
+
+
+def _inflate_to(chamber: of.Chamber, lam_end: float) -> of.Protocol:
+    """Constant inflow that brings a lone ``chamber`` from rest to ``lam_end`` exactly."""
+    return of.Protocol.steps([(RATE, chamber.volume0 * (lam_end**3 - 1.0) / RATE)])
+
+
+def test_a_fitted_model_knows_the_stretch_range_of_its_data(data, model) -> None:
+    lam = data.stretch
+    assert dict(model.calibrated_range) == {"inflation": (lam.min(), lam.max())}
+    assert model.calibrated_stretch == (1.0, lam.max())
+    assert 3.99 <= lam.max() <= 4.01  # the bundled set runs from 1 to 4
+    # its chambers keep it, however they are built; a plain law claims nothing
+    for ch in (
+        model.chamber(),
+        model.chamber("C"),
+        model.chamber(r0=0.01, d0=3e-4),
+        of.Chamber(model, 0.01, 3e-4),
+    ):
+        assert ch.calibrated_stretch == model.calibrated_stretch
+    assert of.Chamber(model.law, 0.01, 3e-4).calibrated_stretch is None
+    # the range is not physics: chambers of the same law and geometry are equal
+    assert of.Chamber(model, 0.01, 3e-4) == of.Chamber(model.law, 0.01, 3e-4)
+
+
+def test_the_range_is_that_of_the_points_fitted(data) -> None:
+    # loading branch only: the unloading points (half a step in between) are not in it
+    loading = data.frame[data.frame.branch == "loading"].stretch
+    m = of.fit("ogden2", data, branches="loading").model
+    assert m.calibrated_range["inflation"] == (loading.min(), loading.max())
+    # one law per chamber: each model its own chamber's points
+    res = of.fit("ogden2", data.select(chamber=["A", "B"]), per_chamber_law=True)
+    for cid, sub in res.models.items():
+        lam = data.select(chamber=cid).stretch
+        assert sub.calibrated_range["inflation"] == (lam.min(), lam.max())
+    # nominal-stress modes per mode; a chamber's range only from its own (equibiaxial) mode
+    t = of.fit("ogden3", of.datasets.load("treloar1944")).model
+    frame = of.datasets.load("treloar1944").frame
+    for kind in ("uniaxial", "equibiaxial", "planar"):
+        lam = frame[frame.kind == kind].stretch
+        assert t.calibrated_range[kind] == (lam.min(), lam.max())
+    assert t.calibrated_stretch == t.calibrated_range["equibiaxial"]
+
+
+def test_json_round_trip_keeps_the_range_and_old_files_load_without_it(model, tmp_path) -> None:
+    path = model.save(tmp_path / "m.json")
+    doc = json.loads(path.read_text(encoding="utf-8"))
+    lo, hi = model.calibrated_range["inflation"]
+    assert doc["calibrated_range"] == {"inflation": {"min_stretch": lo, "max_stretch": hi}}
+    back = of.load_model(path)
+    assert dict(back.calibrated_range) == dict(model.calibrated_range)
+    assert back.chamber("A").calibrated_stretch == (lo, hi)
+    # a file written before the field existed
+    del doc["calibrated_range"]
+    old = tmp_path / "old.json"
+    old.write_text(json.dumps(doc), encoding="utf-8")
+    legacy = of.load_model(old)
+    assert legacy.calibrated_range is None and legacy.calibrated_stretch is None
+    assert legacy.chamber("A").calibrated_stretch is None
+    assert "calibrated_range" not in legacy.to_dict()
+    # a malformed range is refused, naming it
+    doc["calibrated_range"] = {"inflation": {"min_stretch": 4.0, "max_stretch": 1.0}}
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(doc), encoding="utf-8")
+    with pytest.raises(ValueError, match=r"calibrated_range\['inflation'\]"):
+        of.load_model(bad)
+
+
+def test_repr_and_report_show_the_range(result, model) -> None:
+    hi = model.calibrated_range["inflation"][1]
+    assert f"stretch inflation 1..{hi:.4g}" in repr(model)
+    assert f"<td>inflation 1..{hi:.4g} (calibrated range" in result._repr_html_()
+    report = result.report()
+    assert f"stretch      inflation 1..{hi:.4g} (calibrated range" in report
+
+
+def test_chamber_checks_an_explicit_range(paper_law) -> None:
+    ch = of.Chamber(paper_law, 0.01, 3e-4, calibrated_stretch=(1, 2.5))
+    assert ch.calibrated_stretch == (1.0, 2.5)
+    for bad in ((2.5, 1.0), (0.0, 2.0), (1.0, math.inf), (1.0,), "12", 3.0):
+        with pytest.raises(ValueError, match="calibrated_stretch"):
+            of.Chamber(paper_law, 0.01, 3e-4, calibrated_stretch=bad)
+
+
+def test_a_chamber_driven_beyond_its_calibrated_range_warns(model) -> None:
+    ch = model.chamber("A")
+    hi = ch.calibrated_stretch[1]
+    proto = _inflate_to(ch, 1.1 * hi)
+    with pytest.warns(RuntimeWarning, match="beyond the stretch range") as rec:
+        tr = of.simulate(of.Chain([ch], tubes=[], fluid=FLUID), proto)
+    assert not tr.plausible
+    (msg,) = tr.calibration_warnings
+    assert msg in tr.warnings and msg in [str(w.message) for w in rec]
+    assert msg.startswith(f"chamber 1 reached stretch {1.1 * hi:.4g} at t = {tr.t_end:.6g} s")
+    assert f"({1.0:.4g}..{hi:.4g})" in msg and "by 10.0%" in msg
+    assert tr.summary()["calibration_warnings"] == [msg]
+
+
+def test_a_chamber_kept_within_its_range_or_without_one_does_not(model) -> None:
+    ch = model.chamber("A")
+    hi = ch.calibrated_stretch[1]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        # up to the top of the data, and just inside the 1 % margin
+        for lam_end in (hi, 1.009 * hi):
+            tr = of.simulate(of.Chain([ch], tubes=[], fluid=FLUID), _inflate_to(ch, lam_end))
+            assert tr.calibration_warnings == () and tr.plausible
+            assert tr.at([tr.t_end])["stretch_1"].iloc[0] == pytest.approx(lam_end, rel=1e-6)
+        # the same run beyond the range with a plain law: no claim, no warning
+        plain = of.Chamber(model.law, ch.r0, ch.d0)
+        tr = of.simulate(of.Chain([plain], tubes=[], fluid=FLUID), _inflate_to(ch, 1.1 * hi))
+        assert tr.calibration_warnings == ()
+
+
+def test_in_a_chain_only_the_chambers_beyond_their_range_are_named(model) -> None:
+    # chamber 1 from the model, chamber 2 the same law without a range; both end near
+    # the same stretch well beyond 4 (equal pressures on the rising branch at the end)
+    a = model.chamber(r0=0.01, d0=3e-4)
+    b = of.Chamber(model.law, 0.01, 3e-4 * model.scale)
+    chain = of.Chain([a, b], tubes=[TUBE], fluid=FLUID)
+    total = 2 * a.volume0 * (4.6**3 - 1.0)
+    proto = of.Protocol.steps([(RATE, total / RATE), (0.0, 5e5)])
+    with pytest.warns(RuntimeWarning, match="beyond the stretch range"):
+        tr = of.simulate(chain, proto)
+    (msg,) = tr.calibration_warnings
+    assert msg.startswith("chamber 1 reached stretch ")
+    top = float(msg.split()[4].rstrip(","))
+    lam1 = tr.frame["stretch_1"].to_numpy()
+    assert top == pytest.approx(lam1.max(), rel=1e-3) and top > 4.04
+    assert np.max(tr.frame["stretch_2"]) > 4.04  # chamber 2 went as far, with no claim
