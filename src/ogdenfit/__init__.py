@@ -38,7 +38,7 @@ _LAZY: dict[str, str] = {
     "Protocol": "ogdenfit.simulation.protocol",
     "simulate": "ogdenfit.simulation.driver",
     "Trajectory": "ogdenfit.simulation.trajectory",
-    "replay": "ogdenfit.analysis.replay",
+    "replay": "ogdenfit.analysis.recording_replay",
     "compare": "ogdenfit.analysis.comparison",
     "Comparison": "ogdenfit.analysis.comparison",
     "fit_trajectory": "ogdenfit.analysis.trajectory_fit",

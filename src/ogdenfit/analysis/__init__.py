@@ -1,6 +1,6 @@
 """Analysis of simulated chains against recordings: replay, comparison, trajectory fits.
 
-- :func:`~ogdenfit.analysis.replay.replay`: simulate a chain under a recording's own pump,
+- :func:`~ogdenfit.analysis.recording_replay.replay`: simulate a chain under a recording's own pump,
   from the recording's first frame.
 - :func:`~ogdenfit.analysis.comparison.compare`: a trajectory against a recording
   (:class:`~ogdenfit.analysis.comparison.Comparison`: per-chamber errors, state sequences,
@@ -17,7 +17,7 @@ import importlib
 from typing import Any
 
 _LAZY: dict[str, str] = {
-    "replay": "ogdenfit.analysis.replay",
+    "replay": "ogdenfit.analysis.recording_replay",
     "compare": "ogdenfit.analysis.comparison",
     "Comparison": "ogdenfit.analysis.comparison",
     "fit_trajectory": "ogdenfit.analysis.trajectory_fit",

@@ -295,7 +295,7 @@ def run(args: argparse.Namespace) -> int:
             if rec is None:
                 traj = simulate(chain, proto, initial_stretch=lam0, **run_kwargs)
             else:
-                from ogdenfit.analysis.replay import replay
+                from ogdenfit.analysis.recording_replay import replay
 
                 traj = replay(chain, rec, initial=initial, **run_kwargs)
         except IntegrationError as exc:
