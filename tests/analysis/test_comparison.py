@@ -133,6 +133,18 @@ def test_the_offset_fit_recovers_a_known_shift(name, shift):
     bad = of.compare(tr, rec, origin=0.0)
     assert bad.chambers.stretch_rmse.max() > 1.5 * c.chambers.stretch_rmse.max()
     assert c.summary()["offset_fitted"] is True
+    assert not any("own inflow" in w for w in c.warnings)  # the truth's programmed pump
+
+
+def test_an_offset_fitted_against_a_replay_is_said_to_be_no_camera_delay():
+    # a replay's pump is the recording's inflow column: both clocks are one, and an offset
+    # fitted there only absorbs where the pump switched inside a frame gap (-866 s here,
+    # many of its own standard errors from the true 0)
+    rec = recording("chain3_asym")
+    tr = of.replay(chain_and_protocol(truth_of("chain3_asym"))[0], rec)
+    c = of.compare(tr, rec, fit_offset=True)
+    assert any("own inflow (a replay)" in w and "not a camera delay" in w for w in c.warnings)
+    assert not any("own inflow" in w for w in of.compare(tr, rec).warnings)  # no fit: no word
 
 
 def test_frames_outside_the_simulation_are_counted():
@@ -247,7 +259,6 @@ def test_edit_distance_hand_cases(a, b, d):
 CAMERA = RECORDINGS / "chain3_camera.csv"
 
 
-@pytest.mark.skipif(not CAMERA.exists(), reason="chain3_camera.csv not bundled yet")
 def test_the_camera_recording_clock_offset_is_recovered():
     truth = json.loads((RECORDINGS / "chain3_camera_truth.json").read_text(encoding="utf-8"))
     tr = of.simulate(*chain_and_protocol(truth))

@@ -437,9 +437,11 @@ def compare(
 
     # ---- clock
     fit: OffsetFit | None = None
+    tied = False
     if fit_offset:
         fit = fit_clock_offset(tr, t_rec, origin_v, lam, sd, states.transitions, guess=offset_v)
         offset_v = fit.offset
+        tied = _driven_by_own_inflow(tr, rec, t_rec, origin_v)
     shift = offset_v - origin_v  # recording time + shift = simulation time
     t_sim = t_rec + shift
     inside = (t_sim >= 0) & (t_sim <= tr.t_end * (1 + 1e-12))
@@ -637,6 +639,13 @@ def compare(
     for i, k in p_missing.items():
         if k:
             warnings.append(f"chamber {i}: {k} frame(s) with a missing (NaN) pressure left out")
+    if tied:
+        warnings.append(
+            f"the simulation was driven by this recording's own inflow (a replay), so its "
+            f"clock is the recording's: the fitted offset ({offset_v:.4g} s) is not a camera "
+            "delay; it only absorbs where, inside frame gaps, the pump changed rate. Fit an "
+            "offset against a simulation of the programmed pump protocol instead"
+        )
     warnings += [str(w) for w in getattr(tr, "calibration_warnings", ())]
     for w in warnings:
         logger.info("compare %s: %s", rec.name, w)
@@ -664,3 +673,20 @@ def compare(
         recording_name=rec.name,
         _trajectory=tr,
     )
+
+
+def _driven_by_own_inflow(tr: Any, rec: Any, t_rec: Array, origin: float) -> bool:
+    """True when the trajectory's pump was built from the recording's frames (a replay).
+
+    :meth:`ogdenfit.Protocol.from_recording` puts every breakpoint of the pump on a frame
+    time, a programmed protocol (steps at the pump's own times) does not: the test is that
+    the trajectory has at least one breakpoint inside the run and all of them fall on frame
+    times ``t - origin`` (within 1e-9 of the run's length).
+    """
+    cuts = np.array([p.t0 for p in tr.pieces[1:]], dtype=float)
+    if cuts.size == 0:
+        return False
+    frames = np.sort(t_rec - origin)
+    k = np.clip(np.searchsorted(frames, cuts), 1, frames.size - 1)
+    nearest = np.minimum(np.abs(frames[k] - cuts), np.abs(frames[k - 1] - cuts))
+    return bool(np.all(nearest <= 1e-9 * max(tr.t_end, 1.0)))
