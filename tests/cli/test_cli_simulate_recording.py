@@ -94,3 +94,39 @@ def test_initial_errors(capsys):
     assert "invalid choice: 'middle'" in capsys.readouterr().err
     assert main(["simulate", "--initial", "first-frame"]) == 2
     assert "--initial first-frame needs --recording" in capsys.readouterr().err
+
+
+def test_compare_prints_the_metrics_and_strict_fails_a_wrong_model(capsys):
+    # the bundled name instead of a file; the truth's chain: errors at the noise, states match
+    assert main(["simulate", "--recording", "chain3_asym", "--c", "0,0.3,0", "--compare"]) == 0
+    out = capsys.readouterr().out
+    assert "comparison with 'chain3_asym': 2954 of 2954 frames compared" in out
+    assert "states: match" in out
+    ratios = [
+        float(x.split()[2])
+        for x in out.splitlines()
+        if x.strip()[:2] in ("1 ", "2 ", "3 ") and len(x.split()) == 6
+    ]
+    assert len(ratios) == 3 and all(0.8 < r < 1.2 for r in ratios), ratios  # RMSE / noise
+    # c = 0 where the truth has 0.3: the sequences differ; --strict turns that into exit 1
+    argv = ["simulate", "--recording", "chain3_asym", "--compare"]
+    assert main(argv) == 0
+    assert "states: DIFFER" in capsys.readouterr().out
+    assert main([*argv, "--strict"]) == 1
+    assert "--strict: the recorded state sequence differs" in capsys.readouterr().err
+
+
+def test_compare_option_errors(capsys):
+    assert main(["simulate", "--n", "2", "--compare"]) == 2
+    assert "--compare needs --recording" in capsys.readouterr().err
+    assert main(["simulate", "--recording", "chain2_slow", "--strict"]) == 2
+    assert "--strict needs --compare" in capsys.readouterr().err
+    argv = ["simulate", "--recording", "chain2_slow", "--compare", "--noise"]
+    assert main([*argv, "-0.01"]) == 2
+    assert "--noise must be > 0" in capsys.readouterr().err
+    assert main([*argv, "0.01,0.01,0.01"]) == 2
+    assert "--noise" in capsys.readouterr().err
+    assert main(["simulate", "--recording", "treloar1944"]) == 2
+    assert "calibration dataset, not a recording" in capsys.readouterr().err
+    assert main(["simulate", "--recording", "chain3_asymm"]) == 2
+    assert "did you mean chain3_asym or" in capsys.readouterr().err

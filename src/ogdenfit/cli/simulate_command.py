@@ -7,6 +7,8 @@ Examples::
     ogdenfit simulate --law gent --steps 1e-8:6e5,0:2e4,-1e-8:6e5 --tube-radius '0.5 mm'
     ogdenfit simulate --recording data/recordings/chain2_slow.csv  # N from the recording
     ogdenfit simulate --recording late.csv --initial first-frame --r0 '10 mm'
+    ogdenfit simulate --recording chain3_asym --c 0,0.3,0 --compare --strict  # bundled name
+
 
 The chambers are N copies of one chamber (a law from the registry with its default
 parameters, or a fitted model; ``--chambers A,B`` takes a model's fitted chambers instead),
@@ -15,17 +17,22 @@ each with its asymmetry factor (``--c``); the protocol is the paper's family (in
 recording (the recording is replayed: its pump drives the chain, simulated time 0 is its first
 frame, the chain starts at rest or, with ``--initial first-frame``, from the first frame's
 stretches; N defaults to the recording's chamber count, and a chain of another size is an
-error). Prints the tolerance used and why, the state sequence (chamber 1 rightmost), the
-transitions, the volume invariant and the plausibility check; ``--out`` writes the trajectory
-frame as CSV (units in the headers; written atomically, never over an input).
+error; a bundled recording may be named instead of a file). ``--compare`` then compares the
+simulation with the recording frame by frame (:func:`ogdenfit.compare`: per-chamber errors
+against the noise, recorded against simulated states, switching-time errors). Prints the
+tolerance used and why, the state sequence (chamber 1 rightmost), the transitions, the
+volume invariant and the plausibility check; ``--out`` writes the trajectory frame as CSV
+(units in the headers; written atomically, never over an input).
 
 Exit status: 0 simulated (a documented stop at the deflation floor included); 1 the
-integration failed or the plausibility check warned; 2 bad input.
+integration failed or the plausibility check warned, or, with ``--compare --strict``, the
+recorded and simulated state sequences differ; 2 bad input.
 """
 
 from __future__ import annotations
 
 import argparse
+import difflib
 import sys
 from pathlib import Path
 from typing import Any
@@ -77,8 +84,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     proto.add_argument(
         "--recording",
-        help="replay a recording (CSV): its inflow drives the chain from its first frame "
-        "(radius/diameter columns are converted with --r0)",
+        help="replay a recording (a CSV file or a bundled recording's name, e.g. chain3_asym): "
+        "its inflow drives the chain from its first frame (radius/diameter columns are "
+        "converted with --r0)",
     )
     p.add_argument("--hold", type=float, default=2e4, help="hold of the protocol family, s")
     p.add_argument("--initial-stretch", help="stretch at t = 0: one value or N values (1)")
@@ -96,6 +104,22 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         default="stop",
         choices=("stop", "raise"),
         help="a chamber deflated to its stress-free size: stop there (default) or fail",
+    )
+    p.add_argument(
+        "--compare",
+        action="store_true",
+        help="with --recording: compare the simulation with the recording and print the "
+        "per-chamber errors, the state sequences and the switching-time errors",
+    )
+    p.add_argument(
+        "--strict",
+        action="store_true",
+        help="with --compare: exit 1 when the recorded and simulated state sequences differ",
+    )
+    p.add_argument(
+        "--noise",
+        help="with --compare: stretch noise sd, one value or N values (default: estimated "
+        "from the recording)",
     )
     p.add_argument("--out", help="write the trajectory frame here (CSV)")
     p.set_defaults(func=run)
@@ -177,11 +201,29 @@ def _chambers(args: argparse.Namespace, default_n: int = 2) -> tuple[list[Any], 
 
 def _load_recording(args: argparse.Namespace) -> Any:
     """The ``--recording`` file, radii/diameters turned into stretches with ``--r0``."""
-    from ogdenfit.data import load_recording
+    from ogdenfit.data import datasets, load_recording
     from ogdenfit.data.units import as_length
 
+    r0 = as_length(args.r0, "--r0")
     try:
-        return load_recording(args.recording, r0=as_length(args.r0, "--r0"))
+        if not Path(args.recording).exists() and args.recording in datasets.names():
+            if datasets.info(args.recording).kind != "recording":
+                raise ValueError(
+                    f"--recording {args.recording} is a bundled calibration dataset, not a "
+                    "recording (bundled recordings: "
+                    + ", ".join(n for n in datasets.names() if datasets.info(n).kind == "recording")
+                    + ")"
+                )
+            return datasets.load(args.recording, **({} if r0 is None else {"r0": r0}))
+        if not Path(args.recording).exists():
+            bundled = [n for n in datasets.names() if datasets.info(n).kind == "recording"]
+            close = difflib.get_close_matches(args.recording, bundled, n=2, cutoff=0.6)
+            hint = f"; did you mean {' or '.join(close)}?" if close else ""
+            raise ValueError(
+                f"--recording {args.recording!r} is neither a file nor a bundled recording"
+                f"{hint} (bundled: {', '.join(bundled)})"
+            )
+        return load_recording(args.recording, r0=r0)
     except ValueError as exc:
         if "needs r0" in str(exc):
             raise ValueError(f"{exc} (on the command line: --r0 '10 mm')") from None
@@ -249,7 +291,9 @@ def run(args: argparse.Namespace) -> int:
     rec = None
     if args.recording:
         rec = _load_recording(args)
-    elif args.initial:
+    elif args.initial or args.compare:
+        if args.compare:
+            raise ValueError("--compare needs --recording (the recording to compare with)")
         raise ValueError(
             f"--initial {args.initial} needs --recording (without one, --initial-stretch "
             "sets the stretches at t = 0)"
@@ -279,6 +323,11 @@ def run(args: argparse.Namespace) -> int:
             f"time 0 = its first frame, t = {rec.time[0]:g} s; start: {start})"
         )
         rec_path = Path(args.recording)
+    if (args.strict or args.noise) and not args.compare:
+        raise ValueError(f"{'--strict' if args.strict else '--noise'} needs --compare")
+    noise = None if args.noise is None else _numbers(args.noise, chain.n, "--noise")
+    if noise is not None and not all(x > 0 for x in noise):
+        raise ValueError(f"--noise must be > 0 (stretch sd); got {args.noise!r}")
     refuse_input(args.out, [args.model, rec_path])  # before any work
 
     print(f"chain: {chamber_text}")
@@ -332,4 +381,18 @@ def run(args: argparse.Namespace) -> int:
     if args.out:
         path = _write_frame(traj, Path(args.out))
         print(f"trajectory ({len(traj.frame)} rows) written to {path}")
-    return 0 if traj.plausible else 1
+    status = 0 if traj.plausible else 1
+    if args.compare:
+        from ogdenfit.analysis.comparison import compare
+
+        cmp = compare(traj, rec, noise=noise)
+        print()
+        print(cmp.text())
+        if args.strict and not cmp.sequence_match:
+            print(
+                f"{PROG}: --strict: the recorded state sequence differs from the simulated "
+                f"one (edit distance {cmp.edit_distance})",
+                file=sys.stderr,
+            )
+            status = 1
+    return status
