@@ -33,6 +33,7 @@ STAGE_NAMES: tuple[str, ...] = (
     "sample",
     "chamber",
     "simulate",
+    "compare",
     "workprecision",
     "provenance",
 )

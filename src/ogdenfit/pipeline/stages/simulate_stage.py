@@ -22,12 +22,22 @@ Scene table::
     method = "rodas4"                  # optional: any of ogdenfit.simulation.methods.METHODS
     rtol = 1e-6                        # optional (default: derived from the pressure lag)
 
+or, instead of ``protocol``, the pump of a recorded run (:func:`ogdenfit.replay`)::
+
+    recording = "chain3_asym"          # a bundled recording (ogdenfit.datasets) or a CSV path
+    initial = "auto"                   # "auto" | "rest" | "first-frame": where the run starts
+    # chambers = 3                     # optional with a recording: default its chamber count
+
+The chain's r0 (from ``[chamber]``) reads a recording given as radii or diameters. A
+``[compare]`` stage then compares the simulation with that recording.
+
 The chamber comes from the ``[chamber]`` stage (a registered law or the calibrated one).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -35,13 +45,17 @@ import numpy as np
 from ogdenfit.core.formatting import fmt
 from ogdenfit.core.warn import recorded_warnings
 from ogdenfit.pipeline.scene import SceneInfo
-from ogdenfit.pipeline.scene_reader import SceneError, TableReader, to_si
+from ogdenfit.pipeline.scene_reader import SceneError, TableReader, close_matches, to_si
 from ogdenfit.pipeline.stage import Stage, StageContext, scene_errors
 from ogdenfit.report.sections import Section, Table
 
-__all__ = ["STAGE", "SimulateConfig", "SimulateValue", "SegmentSpec"]
+__all__ = ["STAGE", "RecordingSpec", "SimulateConfig", "SimulateValue", "SegmentSpec"]
+
+INITIAL_CHOICES = ("auto", "rest", "first-frame")
 
 MAX_CHAMBERS = 1000
+#: rows of the protocol table (a recording's pump may have many segments)
+MAX_PROTOCOL_ROWS = 30
 
 
 @dataclass(frozen=True)
@@ -81,16 +95,37 @@ class SimulateConfig:
     method: str
     rtol: float | None
     n_grid: int
+    recording: RecordingSpec | None = None
+
+
+@dataclass(frozen=True)
+class RecordingSpec:
+    """Where the pump comes from when ``[simulate]`` names a recording."""
+
+    dataset: str | None  # a bundled recording's name
+    file: Path | None  # or a file
+    initial: str  # "auto" | "rest" | "first-frame"
+
+    @property
+    def label(self) -> str:
+        """The name a reader knows it by."""
+        return self.dataset if self.dataset is not None else str(self.file)
 
 
 @dataclass(frozen=True)
 class SimulateValue:
-    """Result of the simulate stage: the chain, the protocol and the trajectory."""
+    """Result of the simulate stage: the chain, the protocol and the trajectory.
+
+    ``recording`` is the :class:`~ogdenfit.data.Recording` whose pump drove the run (None
+    for a written protocol).
+    """
 
     chain: Any
     protocol: Any
     trajectory: Any
     initial_stretch: Any
+    recording: Any = None
+    recording_initial: str | None = None
 
 
 def _duration(seconds: float | None) -> str:
@@ -189,7 +224,17 @@ class SimulateStage(Stage):
         assert reader is not None
         from ogdenfit.simulation.methods import METHODS
 
-        n = reader.integer("chambers", minimum=1, maximum=MAX_CHAMBERS)
+        recording = _recording(reader) if reader.has("recording") else None
+        if recording is not None and reader.has("protocol"):
+            raise reader.where.error(
+                "give 'protocol' or 'recording' (whose pump drives the chain), not both"
+            )
+        if recording is None:
+            n = reader.integer("chambers", minimum=1, maximum=MAX_CHAMBERS)
+        else:  # default: the recording's chamber count
+            n = reader.integer("chambers", default=None, minimum=1, maximum=MAX_CHAMBERS)
+            if n is None:
+                n = _recording_chambers(recording, reader)
         asym = reader.numbers("asymmetry", default=None, length=n)
         if asym is not None:
             for i, c in enumerate(asym):
@@ -233,8 +278,10 @@ class SimulateStage(Stage):
             viscosity = f.number("viscosity", unit="viscosity", positive=True)
             density = f.number("density", default=1000.0, unit="density", positive=True)
             f.finish()
-        if isinstance(reader.raw("protocol"), dict):
-            segs: tuple[SegmentSpec, ...] | FamilySpec = _family(reader.table("protocol"))
+        if recording is not None:
+            segs: tuple[SegmentSpec, ...] | FamilySpec = ()
+        elif isinstance(reader.raw("protocol"), dict):
+            segs = _family(reader.table("protocol"))
         else:
             segs = tuple(_segment(s) for s in reader.tables("protocol"))
         init = reader.raw("initial_stretch", default=None)
@@ -246,9 +293,42 @@ class SimulateStage(Stage):
         method = reader.string("method", default="rodas4", choices=METHODS)
         rtol = reader.number("rtol", default=None, positive=True, maximum=0.1)
         n_grid = reader.integer("grid", default=1001, minimum=2, maximum=100_000)
+        if recording is not None and init is not None:
+            raise reader.where.at("initial_stretch").error(
+                "with a recording, say where the run starts with initial = "
+                f"{' | '.join(repr(c) for c in INITIAL_CHOICES)}",
+                init,
+            )
         return SimulateConfig(
-            n, asym, tuple(tubes), viscosity, density, segs, init, method, rtol, n_grid
+            n, asym, tuple(tubes), viscosity, density, segs, init, method, rtol, n_grid, recording
         )
+
+    def inputs(self, config: SimulateConfig) -> tuple[Path, ...]:
+        rec = config.recording
+        if rec is None:
+            return ()
+        if rec.file is not None:
+            return (rec.file,)
+        from ogdenfit.data import datasets
+
+        try:  # the bundled file is an input too: a report must never replace it
+            return (Path(str(datasets.path(rec.dataset))),)
+        except FileNotFoundError:
+            return ()
+
+    def load_recording(self, cfg: SimulateConfig, r0: float) -> Any:
+        """The recording of ``cfg`` (None without one); ``r0`` (m) reads radii as stretch."""
+        rec = cfg.recording
+        if rec is None:
+            return None
+        with scene_errors("[simulate] recording"):
+            if rec.dataset is not None:
+                from ogdenfit.data import datasets
+
+                return datasets.load(rec.dataset, r0=r0)
+            from ogdenfit.data import load_recording
+
+            return load_recording(rec.file, r0=r0)
 
     # ------------------------------------------------------------------ building
     def build(self, ctx: StageContext) -> tuple[Any, Any]:
@@ -265,6 +345,8 @@ class SimulateStage(Stage):
         tubes = [Tube(length=a, radius=b) for a, b in cfg.tubes]
         fluid = Fluid(viscosity=cfg.viscosity, density=cfg.density)
         chain = Chain(chambers, tubes=tubes[0] if len(tubes) == 1 else (tubes or None), fluid=fluid)
+        if cfg.recording is not None:
+            return chain, None
         if isinstance(cfg.protocol, FamilySpec):
             return chain, Protocol.inflate_hold_deflate(chain, **dict(cfg.protocol.options))
         v0 = float(np.sum(chain.volume0))
@@ -291,6 +373,13 @@ class SimulateStage(Stage):
         cfg: SimulateConfig = ctx.config
         with scene_errors("[simulate]"):
             chain, protocol = self.build(ctx)
+        recording = self.load_recording(cfg, chain.chambers[0].r0)
+        if recording is not None and recording.n_chambers != chain.n:
+            raise SceneError(
+                f"[simulate] recording: {cfg.recording.label} has {recording.n_chambers} "
+                f"chambers, the chain {chain.n} (chambers = {chain.n}); leave 'chambers' out "
+                "to take the recording's count"
+            )
         if all(lp is None or lp.lam_b is None for lp in chain.limit_points):
             note = [
                 "the chambers have no bistable window (p(λ) has no maximum followed by a "
@@ -303,18 +392,31 @@ class SimulateStage(Stage):
             kwargs["rtol"] = cfg.rtol
         if cfg.initial_stretch is not None:
             kwargs["initial_stretch"] = cfg.initial_stretch
-        # e.g. an until_volume target on the wrong side
-        with recorded_warnings() as caught, scene_errors("[simulate] protocol"):
-            traj = simulate(chain, protocol, **kwargs)
+        if recording is not None:
+            from ogdenfit.analysis.recording_replay import replay
+
+            with recorded_warnings() as caught, scene_errors("[simulate] recording"):
+                traj = replay(chain, recording, initial=cfg.recording.initial, **kwargs)
+            protocol = traj.protocol
+        else:
+            # e.g. an until_volume target on the wrong side
+            with recorded_warnings() as caught, scene_errors("[simulate] protocol"):
+                traj = simulate(chain, protocol, **kwargs)
         note += caught
         for w in traj.warnings:
             if w not in note:
                 note.append(w)
-        return self._section(ctx, chain, protocol, traj, note)
+        return self._section(ctx, chain, protocol, traj, note, recording)
 
     # ------------------------------------------------------------------ report
     def _section(
-        self, ctx: StageContext, chain: Any, protocol: Any, traj: Any, notes: list[str]
+        self,
+        ctx: StageContext,
+        chain: Any,
+        protocol: Any,
+        traj: Any,
+        notes: list[str],
+        recording: Any = None,
     ) -> Section:
         from ogdenfit import plots
         from ogdenfit.report.figures import new_figure
@@ -442,7 +544,8 @@ class SimulateStage(Stage):
             )
         ]
         proto_rows = []
-        for i, seg in enumerate(protocol.segments):
+        shown = protocol.segments[:MAX_PROTOCOL_ROWS]
+        for i, seg in enumerate(shown):
             pieces = [pc for pc in traj.pieces if pc.segment == i]
             span = (pieces[0].t0, min(pieces[-1].t1, traj.t_end)) if pieces else (None, None)
             cells = [fmt(None if x is None else x / per_unit, 5, style="report") for x in span]
@@ -450,12 +553,16 @@ class SimulateStage(Stage):
         caption = "Pump protocol" + (
             f" ({cfg.protocol.family})" if isinstance(cfg.protocol, FamilySpec) else ""
         )
+        if recording is not None:
+            caption += f" (the inflow of {cfg.recording.label}, {len(recording)} frames)"
+        hidden = len(protocol.segments) - len(shown)
         tables.append(
             Table(
                 "protocol",
                 caption,
                 ("segment", "inflow", f"start [{t_unit}]", f"end [{t_unit}]"),
                 proto_rows,
+                note=f"{hidden} more segments not shown" if hidden else "",
             )
         )
         tube_rows = [
@@ -521,8 +628,12 @@ class SimulateStage(Stage):
             "chain": f"{n} chambers (c = {', '.join(f'{ch.c:g}' for ch in chain.chambers)}), "
             f"tubes {', '.join(f'{t.length:g} m x {t.radius:g} m' for t in chain.tubes) or '-'}"
             f", viscosity {chain.fluid.viscosity:g} Pa s, density {chain.fluid.density:g} kg/m^3",
-            "protocol": " + ".join(_describe(seg) for seg in protocol.segments),
+            "protocol": " + ".join(_describe(seg) for seg in protocol.segments[:MAX_PROTOCOL_ROWS])
+            + (" + ..." if len(protocol.segments) > MAX_PROTOCOL_ROWS else ""),
         }
+        if recording is not None:
+            prov["recording"] = f"{cfg.recording.label} ({len(recording)} frames)"
+            prov.update({f"sha256 {src.name}": src.sha256 for src in recording.sources})
         return self.section(
             summary=summary,
             figures=figures,
@@ -530,9 +641,60 @@ class SimulateStage(Stage):
             facts=facts,
             notes=notes,
             provenance=prov,
-            value=SimulateValue(chain, protocol, traj, cfg.initial_stretch),
+            value=SimulateValue(
+                chain,
+                protocol,
+                traj,
+                cfg.initial_stretch,
+                recording,
+                None if cfg.recording is None else cfg.recording.initial,
+            ),
             extra={"states": states},
         )
+
+
+def _recording(reader: TableReader) -> RecordingSpec:
+    """``recording = "<bundled name>" | "<file>"`` and ``initial``."""
+    from ogdenfit.data import datasets
+
+    raw = reader.raw("recording")
+    where = reader.where.at("recording")
+    if not isinstance(raw, str) or not raw.strip():
+        raise where.error("expected a bundled recording's name or a CSV file path", raw)
+    initial = reader.string("initial", default="auto", choices=INITIAL_CHOICES)
+    bundled = [n for n in datasets.names() if datasets.info(n).kind == "recording"]
+    if raw in bundled:
+        return RecordingSpec(raw, None, initial)
+    if raw in datasets.names():
+        raise where.error("is a calibration dataset, not a recording", raw)
+    looks_like_file = any(ch in raw for ch in "/\\.")
+    if not looks_like_file:
+        raise where.error(
+            f"no bundled recording of that name{close_matches(raw, bundled)} (bundled: "
+            f"{', '.join(bundled)}; a file path needs its extension)",
+            raw,
+        )
+    return RecordingSpec(None, reader.path("recording"), initial)
+
+
+def _recording_chambers(spec: RecordingSpec | None, reader: TableReader) -> int:
+    """The chamber count of a recording (loaded once here, at configure time)."""
+    assert spec is not None
+    from ogdenfit.data import datasets
+
+    try:
+        if spec.dataset is not None:
+            rec = datasets.load(spec.dataset)
+        else:
+            from ogdenfit.data import load_recording
+
+            rec = load_recording(spec.file)
+    except ValueError:
+        # radii without r0 and the like: the stage loads it again with the chain's r0
+        raise reader.missing(
+            "chambers", " (the recording could not be read without the chamber's r0)"
+        ) from None
+    return int(rec.n_chambers)
 
 
 def _family(table: TableReader) -> FamilySpec:
