@@ -30,7 +30,6 @@ numerically, from the Jacobian along that direction, not assumed.
 
 from __future__ import annotations
 
-import importlib.util
 import logging
 import math
 import time
@@ -76,24 +75,32 @@ SINGULAR_RATIO = 1e-3
 CORRELATION_FLAG = 0.99
 #: sd of log k along the (1 + c, viscosity) scale direction above which it is unidentified
 SCALE_SD_FLAG = 0.05
+#: ``pump_switches="auto"`` fits the switches' pumped volume when moving them to a quarter
+#: or three quarters of their gaps changes chi^2 by more than this at the start
+SWITCH_CHI2 = 1.0
+#: redchi above which the fit is flagged as not explaining the recording to its noise
+REDCHI_FLAG = 1.5
+#: sd in a log coordinate above which a parameter is flagged as poorly identified (its 95 %
+#: interval spans more than a factor exp(2 * 1.96 * 0.25) = 2.7)
+WEAK_LOG_SD = 0.25
+#: a pump_volume whose 95 % interval covers more than this fraction of its range
+WEAK_RANGE = 0.9
 #: residual of a failed simulation (per entry): far above any real residual
 FAILED_RESIDUAL = 1e3
 
 
 # ---------------------------------------------------------------------------- replay
-def _initial_stretch(chain: Chain, recording: Any, initial: Any) -> Any:
-    if isinstance(initial, str):
-        if initial == "rest":
-            return None
-        first = np.asarray(recording.stretch[0], dtype=float)
-        if initial == "first-frame":
-            return np.maximum(first, 1.0)
-        if initial == "auto":
-            return None if np.all(np.abs(first - 1.0) < 0.05) else np.maximum(first, 1.0)
-        raise ValueError(
-            f"initial must be 'auto', 'rest', 'first-frame' or an array; got {initial!r}"
-        )
-    return initial
+def initial_state(chain: Chain, recording: Any, initial: Any, min_stretch: float = 1.0) -> Any:
+    """The chain's stretches at simulation time 0 for ``initial`` (None: at rest).
+
+    The rules of :func:`~ogdenfit.analysis.recording_replay.replay` (``"auto"``, ``"rest"``,
+    ``"first-frame"`` or N stretches), with its errors.
+    """
+    from ogdenfit.analysis.recording_replay import _initial_stretch
+
+    if initial is None:
+        return None
+    return _initial_stretch(chain, recording, initial, min_stretch)
 
 
 def replay_recording(
@@ -101,21 +108,34 @@ def replay_recording(
     recording: Any,
     initial: Any = "auto",
     switch_times: Array | None = None,
+    offset: float = 0.0,
     **kwargs: Any,
-) -> Any:
-    """Simulate ``chain`` under ``recording``'s pump (simulation time 0 = ``time[0]``).
+) -> Trajectory:
+    """Simulate ``chain`` under ``recording``'s pump.
 
-    With ``switch_times`` (the pump's steps inside frame gaps,
-    :func:`~ogdenfit.analysis.trajectory_pump.pump_protocol`) the pump is built here. Without,
-    :func:`ogdenfit.analysis.replay.replay` when that module is installed; until then the
-    recording's pump with runs of equal inflow merged and its switches at mid-gap.
+    Parameters
+    ----------
+    chain : Chain
+    recording : Recording
+    initial : {"auto", "rest", "first-frame"} or array_like
+        The state at simulation time 0 (:func:`initial_state`); an array is used as given.
+    switch_times : array_like, optional
+        Pump switch times inside frame gaps (s from the first frame,
+        :func:`~ogdenfit.analysis.trajectory_pump.pump_protocol`); None: the recorded inflow
+        joined linearly between frames, as :func:`~ogdenfit.analysis.recording_replay.replay`.
+    offset : float, default 0
+        Clock offset, s: the first frame is at simulation time ``offset``.
+    **kwargs
+        Passed to :func:`~ogdenfit.simulation.driver.simulate`.
+
+    Returns
+    -------
+    Trajectory
+        Simulation time ``offset`` is the recording's first frame.
     """
-    if switch_times is None and importlib.util.find_spec("ogdenfit.analysis.replay") is not None:
-        from ogdenfit.analysis.replay import replay
-
-        return replay(chain, recording, initial=initial, **kwargs)
-    init = _initial_stretch(chain, recording, initial)
-    return simulate(chain, pump_protocol(recording, switch_times), initial_stretch=init, **kwargs)
+    lam0 = initial_state(chain, recording, initial, float(kwargs.get("min_stretch", 1.0)))
+    protocol = pump_protocol(recording, switch_times, offset)
+    return simulate(chain, protocol, initial_stretch=lam0, **kwargs)
 
 
 # ---------------------------------------------------------------------------- priors
@@ -215,6 +235,14 @@ class TrajectoryModel:
 
     def __post_init__(self) -> None:
         rec = self.recording
+        if isinstance(self.initial, str):
+            # resolved once: the rules read the recording, not the trial chain
+            self.initial = initial_state(
+                self.pmap.chain,
+                rec,
+                self.initial,
+                float(self.simulate_kwargs.get("min_stretch", 1.0)),
+            )
         self.t_rel = np.asarray(rec.time, dtype=float) - float(rec.time[0])
         self.lam_rec = np.asarray(rec.stretch, dtype=float)
         self.sd_lam = np.asarray(self.noise.stretch, dtype=float)
@@ -249,7 +277,7 @@ class TrajectoryModel:
         chain, offset, switch_times = self.pmap.build(theta)
         self.n_sims += 1
         traj = replay_recording(
-            chain, self.recording, self.initial, switch_times, **self.simulate_kwargs
+            chain, self.recording, self.initial, switch_times, offset, **self.simulate_kwargs
         )
         return traj, offset
 
@@ -339,6 +367,9 @@ class TrajectoryFit:
         The prior terms, if any.
     elapsed : float
         Wall time of the fit, s.
+    notes : tuple of str
+        How the pump was built (pump switches fitted or not) and whether the covariance
+        was scaled by redchi.
     """
 
     names: tuple[str, ...]
@@ -369,15 +400,16 @@ class TrajectoryFit:
     theta_covariance: Array = field(repr=False)
     singular_values: Array = field(repr=False)
     model: TrajectoryModel = field(repr=False)
+    notes: tuple[str, ...] = ()
 
     @cached_property
     def comparison(self) -> Any:
-        """:func:`ogdenfit.analysis.comparison.compare` of the fitted trajectory and the recording."""
-        if importlib.util.find_spec("ogdenfit.analysis.comparison") is None:
-            raise RuntimeError("ogdenfit.analysis.comparison is not available in this version")
+        """:func:`~ogdenfit.analysis.comparison.compare` of the fitted trajectory, recording."""
         from ogdenfit.analysis.comparison import compare
 
-        return compare(self.trajectory, self.model.recording)
+        return compare(
+            self.trajectory, self.model.recording, offset=float(self.params.get("offset", 0.0))
+        )
 
     def sample(
         self,
@@ -388,7 +420,7 @@ class TrajectoryFit:
         processes: int | None = 1,
         **kwargs: Any,
     ) -> Any:
-        """emcee posterior on the same residual (see :mod:`ogdenfit.analysis.trajectory_posterior`)."""
+        """emcee posterior on the same residual (:mod:`~ogdenfit.analysis.trajectory_posterior`)."""
         from ogdenfit.analysis.trajectory_posterior import sample_trajectory
 
         return sample_trajectory(
@@ -437,6 +469,7 @@ class TrajectoryFit:
         ]
         if self.prior:
             lines.append(f"  prior: {self.prior}")
+        lines += [f"  {n}" for n in self.notes]
         lines.append(f"  {'name':<14} {'value':>12} {'stderr':>11} {'95 % interval':>27} start")
         for k in self.names:
             lo, hi = self.intervals[k]
@@ -458,6 +491,57 @@ class TrajectoryFit:
 
 
 # ---------------------------------------------------------------------------- fit
+def _interval(p: Any, u: float, sd: float) -> tuple[float, float]:
+    """95 % interval of a parameter: ``u +- Z95 sd`` in internal coordinates, mapped."""
+    if not math.isfinite(sd):
+        lo_hi = (p.to_natural(-math.inf), p.to_natural(math.inf))
+    else:
+        lo_hi = (p.to_natural(u - Z95 * sd), p.to_natural(u + Z95 * sd))
+    return (min(lo_hi), max(lo_hi))
+
+
+def _weak_parameters(
+    pmap: ParameterMap, sd_u: Array, intervals: Mapping[str, tuple[float, float]]
+) -> list[str]:
+    """Flags for single parameters the recording hardly determines."""
+    out = []
+    for p, sd in zip(pmap.params, sd_u.tolist(), strict=True):
+        lo, hi = intervals[p.name]
+        if p.transform in ("log", "log1p") and sd > WEAK_LOG_SD:
+            what = "1 + " + p.name if p.transform == "log1p" else p.name
+            out.append(
+                f"{p.name} is poorly identified: the 95 % interval of {what} spans a factor "
+                f"{math.exp(2 * Z95 * sd):.3g} ([{lo:.4g}, {hi:.4g}] {p.unit})".rstrip()
+            )
+        elif p.transform == "logit" and (hi - lo) > WEAK_RANGE * abs(p.scale):
+            out.append(
+                f"{p.name} is not identified: its 95 % interval [{lo:.3g}, {hi:.3g}] {p.unit} "
+                "covers most of what the frame gaps allow"
+            )
+    return out
+
+
+def _sequence_check(traj: Trajectory, recording: Any, offset: float) -> str:
+    """A flag when the fitted trajectory's state sequence differs from the recorded one."""
+    from ogdenfit.analysis.comparison import compare
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            cmp = compare(traj, recording, offset=offset)
+    except (ValueError, TypeError) as exc:  # a check only
+        logger.info("state-sequence check skipped: %s", exc)
+        return ""
+    if cmp.sequence_match:
+        return ""
+    return (
+        "the fitted trajectory's state sequence "
+        f"{' -> '.join(cmp.simulated_states)} differs from the recorded "
+        f"{' -> '.join(cmp.recorded_states)} (edit distance {cmp.edit_distance}): the fit "
+        "may sit in a wrong local minimum; try another start"
+    )
+
+
 def _check_inputs(chain: Any, recording: Any) -> None:
     if not isinstance(chain, Chain):
         raise ValueError(f"chain must be a Chain; got {chain!r}")
@@ -531,7 +615,7 @@ def fit_trajectory(
     prior: Any = None,
     posterior: bool = False,
     pressure: bool = True,
-    pump_switches: str = "fit",
+    pump_switches: str = "auto",
     max_nfev: int = 200,
     simulate_kwargs: Mapping[str, Any] | None = None,
     sample_kwargs: Mapping[str, Any] | None = None,
@@ -576,12 +660,19 @@ def fit_trajectory(
         then returned as ``(fit, posterior)``.
     pressure : bool, default True
         Fit the recorded pressures where the recording has pressure columns.
-    pump_switches : {"fit", "midpoint"}, default "fit"
+    pump_switches : {"auto", "fit", "interpolate"}, default "auto"
         Where the recorded inflow steps between two frames (inflate -> hold -> deflate), the
-        switch happened at an unrecorded time inside that gap: ``"fit"`` fits each such time
-        as a nuisance parameter ``switch_<j>`` (s from the first frame), ``"midpoint"``
-        puts it at the gap's middle. See :mod:`~ogdenfit.analysis.trajectory_pump` for why
-        this matters.
+        switch happened at an unrecorded time inside that gap, and the pumped volume after
+        it is uncertain by up to ``|dq| gap / 2`` per switch. ``"fit"`` adds one nuisance
+        parameter ``pump_volume`` (m^3: the pumped volume after the switches minus the
+        frame interpolation's; every switch at one common fraction of its gap, see
+        :meth:`~ogdenfit.analysis.trajectory_parameters.ParameterMap.switch_times`).
+        ``"interpolate"``: the recorded inflow joined linearly between frames, as
+        :func:`~ogdenfit.analysis.recording_replay.replay` does. ``"auto"``: ``"fit"`` when
+        moving the switches over their gaps changes chi^2 by more than
+        :data:`SWITCH_CHI2` at the start (the recording can see it), else
+        ``"interpolate"`` (no meaningless parameter); the result's notes say which. See
+        :mod:`~ogdenfit.analysis.trajectory_pump` for why this matters.
     max_nfev : int, default 200
         Largest number of residual evaluations of the least-squares stage.
     simulate_kwargs : mapping, optional
@@ -603,9 +694,11 @@ def fit_trajectory(
     t_start = time.perf_counter()
     _check_inputs(chain, recording)
     dt = float(np.median(np.diff(np.asarray(recording.time, dtype=float))))
-    if pump_switches not in ("fit", "midpoint"):
-        raise ValueError(f"pump_switches must be 'fit' or 'midpoint'; got {pump_switches!r}")
-    switches = find_pump_switches(recording) if pump_switches == "fit" else ()
+    if pump_switches not in ("auto", "fit", "interpolate"):
+        raise ValueError(
+            f"pump_switches must be 'auto', 'fit' or 'interpolate'; got {pump_switches!r}"
+        )
+    switches = find_pump_switches(recording) if pump_switches != "interpolate" else ()
     pmap = parse_free(chain, free, reference=reference, frame_interval=dt, switches=switches)
     levels = noise_levels(recording, noise)
     prior_fn, prior_desc, law_start = _prior_rows(pmap, prior)
@@ -627,6 +720,7 @@ def fit_trajectory(
             recording,
             levels,
             simulate=lambda v: model.simulate(pmap.internal(v)),
+            objective=lambda v: float(np.sum(model.residual(pmap.internal(v)) ** 2)),
             law_values=law_start,
         )
         x0, notes = st.values, dict(st.notes)
@@ -637,6 +731,43 @@ def fit_trajectory(
             for k in start:
                 notes[k] = "given"
     theta0 = pmap.internal(x0)
+    pump_note = "the recorded inflow, linear between frames (no pump switch inside a gap)"
+    if pmap.has("switch"):
+        j = pmap.names.index("pump_volume")
+        pump_note = (
+            f"{len(pmap.switches)} pump switch(es) inside frame gaps: their pumped volume is "
+            "fitted (pump_volume)"
+        )
+        if pump_switches == "auto":
+            r_mid = model.residual(theta0)
+            dchi = []
+            for f in (0.25, 0.75):
+                th = theta0.copy()
+                th[j] = math.log(f / (1 - f))
+                r = model.residual(th)
+                dchi.append(abs(float(r @ r - r_mid @ r_mid)))
+            if max(dchi) < SWITCH_CHI2:
+                n_pre = model.n_sims
+                keep = [k for k, p in enumerate(pmap.params) if p.kind != "switch"]
+                pmap = ParameterMap(pmap.chain, tuple(pmap.params[k] for k in keep), reference)
+                x0, theta0 = x0[keep], theta0[keep]
+                model = TrajectoryModel(
+                    pmap,
+                    recording,
+                    levels,
+                    model.initial,
+                    bool(pressure),
+                    sim_kw,
+                    prior,
+                    0,
+                    prior_fn,
+                )
+                model.n_sims = n_pre
+                pump_note = (
+                    f"the recorded inflow, linear between frames: moving the "
+                    f"{len(switches)} pump switch(es) over their frame gaps changes chi^2 by "
+                    f"{max(dchi):.2g} < {SWITCH_CHI2:g}, so their pumped volume is not fitted"
+                )
 
     # ------------------------------------------------------------------ least squares
     lmfit = _import_lmfit()
@@ -664,9 +795,13 @@ def fit_trajectory(
     r = model.residual(theta)
     chi2 = float(r @ r)
     dof = max(model.size - pmap.size, 1)
+    redchi = chi2 / dof
+    # the noise levels are estimates: when the fit's scatter exceeds them, the covariance is
+    # scaled up by redchi (never down: a good fit does not shrink the intervals)
+    cov_scale = max(redchi, 1.0)
     _, s, vt = np.linalg.svd(jac, full_matrices=False)
     s_floor = np.maximum(s, (s[0] if s.size else 1.0) * 1e-15 + 1e-300)
-    cov_u = (vt.T / s_floor**2) @ vt
+    cov_u = cov_scale * ((vt.T / s_floor**2) @ vt)
     sd_u = np.sqrt(np.clip(np.diag(cov_u), 0, None))
     dnat = pmap.jacobian(theta)
     cov = cov_u * np.outer(dnat, dnat)
@@ -675,20 +810,11 @@ def fit_trajectory(
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov / np.outer(stderr, stderr)
     names = pmap.names
-    intervals = {
-        k: (
-            pmap.params[j].to_natural(theta[j] - Z95 * sd_u[j])
-            if math.isfinite(sd_u[j])
-            else -math.inf,
-            pmap.params[j].to_natural(theta[j] + Z95 * sd_u[j])
-            if math.isfinite(sd_u[j])
-            else math.inf,
-        )
-        for j, k in enumerate(names)
-    }
+    intervals = {k: _interval(pmap.params[j], theta[j], sd_u[j]) for j, k in enumerate(names)}
     flags, degenerate, sv, sd_scale, sd_scale_stretch = _identifiability(
         model, jac, cov_u, names, np.nan_to_num(corr)
     )
+    flags += _weak_parameters(pmap, sd_u, intervals)
     # ------------------------------------------------------------------ tie breaker
     if reference is not None:
         ref_c = chain.chambers[reference - 1].c
@@ -719,13 +845,26 @@ def fit_trajectory(
             "no reference chamber; " + " and ".join(what) + " fix the (1 + c_i, viscosity) "
             f"scale (sd of log k = {sd_scale:.2g})"
         )
-    traj, _ = model.simulate(theta)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        traj, offset_fit = model.simulate(theta)
+    for w in caught:
+        flags.append(f"the fitted chain's simulation warns: {w.message}")
     fitted_chain, _, _ = pmap.build(theta)
-    redchi = chi2 / dof
-    if success and redchi > 2.0:
+    if redchi > REDCHI_FLAG:
         flags.append(
             f"redchi = {redchi:.3g}: the model does not explain the recording to its noise "
-            "(wrong law, geometry or noise level?); the intervals are too narrow"
+            "(wrong law, geometry or noise level, or a wrong local minimum?); the intervals "
+            f"are scaled by sqrt(redchi) = {math.sqrt(redchi):.3g} but may still be too narrow"
+        )
+    seq = _sequence_check(traj, recording, offset_fit)
+    if seq:
+        flags.append(seq)
+    fit_notes = [f"pump: {pump_note}"]
+    if cov_scale > 1.0:
+        fit_notes.append(
+            f"covariance scaled by redchi = {cov_scale:.4g} (the scatter about the fit exceeds "
+            "the noise levels)"
         )
     if not success:
         warn_caller(f"fit_trajectory did not converge: {message}")
@@ -758,6 +897,7 @@ def fit_trajectory(
         theta_covariance=cov_u,
         singular_values=sv,
         model=model,
+        notes=tuple(fit_notes),
     )
     logger.info("%r", fit)
     if posterior:

@@ -4,7 +4,8 @@ The estimate needs no model of the chain. Each interior frame ``k`` is compared 
 cubic through its four neighbours ``k-2, k-1, k+1, k+2`` (Lagrange weights ``L_j`` at
 ``t_k``, irregular gaps allowed): ``e_k = x_k - sum_j L_j x_j``. For independent noise of sd
 ``s`` that difference has sd ``s sqrt(1 + sum_j L_j**2)``, and where the signal is smooth on
-the scale of a few frame gaps the signal itself cancels (to its fourth derivative). The sd is modelled per chamber as
+the scale of a few frame gaps the signal itself cancels (to its fourth derivative). The sd
+is modelled per chamber as
 
     ``s(x)**2 = a**2 + (b x)**2``
 
@@ -101,6 +102,11 @@ def _level_fit(t: Array, x: Array) -> tuple[float, float]:
         rhs.append(s**2)
     a_mat = np.array(rows)
     b_vec = np.array(rhs)
+    # a bin's variance estimate has an sd proportional to the variance itself: weigh each
+    # row by its inverse (relative least squares), or the high-level bins decide the floor
+    w = 1.0 / np.maximum(b_vec, 1e-300)
+    a_mat = a_mat * w[:, None]
+    b_vec = b_vec * w
     if len(rows) == 1 or np.ptp(a_mat[:, 1]) <= 1e-12 * max(float(a_mat[:, 1].max()), 1e-300):
         return float(np.sqrt(np.mean(b_vec))), 0.0
     from scipy.optimize import nnls

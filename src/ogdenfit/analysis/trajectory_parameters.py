@@ -145,6 +145,7 @@ class ParameterMap:
     chain: Chain
     params: tuple[FreeParameter, ...]
     reference: int | None
+    switches: tuple[Any, ...] = ()
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -230,9 +231,7 @@ class ParameterMap:
         fluid = base.fluid
         offset = 0.0
         law_vec = None
-        switches = [
-            x for p, x in zip(self.params, vals.tolist(), strict=True) if p.kind == "switch"
-        ]
+        sw = None
         for p, x in zip(self.params, vals.tolist(), strict=True):
             if p.kind == "c":
                 chambers[p.index] = replace(chambers[p.index], c=x)
@@ -246,7 +245,7 @@ class ParameterMap:
             elif p.kind == "offset":
                 offset = x
             elif p.kind == "switch":
-                continue
+                sw = self.switch_times(x)
             else:
                 if law_vec is None:
                     law_vec = base.chambers[0].law.to_vector().astype(float)
@@ -254,8 +253,19 @@ class ParameterMap:
         if law_vec is not None:
             law = base.chambers[0].law.from_vector(law_vec)
             chambers = [replace(ch, law=law) for ch in chambers]
-        sw = np.array(switches) if switches else None
         return Chain(chambers, tubes=tubes, fluid=fluid), offset, sw
+
+    def switch_times(self, volume: float) -> Array:
+        """Pump switch times (s from the first frame) for a pumped-volume shift (m^3).
+
+        Every switch sits at the same fraction ``f`` of its frame gap, ``f`` chosen so that
+        the volume pumped by the end of the last gap exceeds the frame interpolation's
+        (switches at mid-gap) by ``volume``: ``volume = (f - 1/2) sum_j dq_j gap_j`` with
+        ``dq_j`` the inflow before minus after switch ``j``.
+        """
+        total = switch_volume_range(self.switches)
+        f = 0.5 + volume / total
+        return np.array([s.low + f * (s.high - s.low) for s in self.switches], dtype=float)
 
     def scale_direction(self) -> Array | None:
         """Internal direction of the (1 + c_i, viscosity) scale degeneracy, or None.
@@ -449,15 +459,26 @@ def parse_free(
                 f"tube {i}'s resistance and radius cannot both be free (R is a function of "
                 "the radius): free one"
             )
-    for j, sw in enumerate(switches):
-        selected[("switch", j)] = FreeParameter(
-            f"switch_{j + 1}", "switch", j, "logit", float(sw.high - sw.low), "s", float(sw.low)
-        )
+    switches = tuple(switches)
+    if switches:
+        total = switch_volume_range(switches)
+        if total != 0:
+            selected[("switch", 0)] = FreeParameter(
+                "pump_volume", "switch", 0, "logit", total, "m^3", -0.5 * total
+            )
+        else:
+            switches = ()
     order = {k: j for j, k in enumerate(_KINDS)}
     params = tuple(
         p for (_, _), p in sorted(selected.items(), key=lambda kv: (order[kv[0][0]], kv[0][1]))
     )
-    return ParameterMap(chain, params, reference)
+    return ParameterMap(chain, params, reference, switches)
+
+
+def switch_volume_range(switches: Sequence[Any]) -> float:
+    """``sum_j (q_before_j - q_after_j) gap_j`` (m^3): the pumped volume's range over the
+    switches' frame gaps (a switch at the gap's start pumps the after-rate over the gap)."""
+    return float(sum((s.before - s.after) * (s.high - s.low) for s in switches))
 
 
 def spec_unit(spec: Any) -> str:

@@ -68,30 +68,71 @@ def pump_switches(recording: Any) -> tuple[PumpSwitch, ...]:
     return tuple(out)
 
 
-def pump_protocol(recording: Any, switch_times: Array | None = None) -> Protocol:
-    """The recording's pump as a Protocol (simulation time 0 = the first frame).
+def _shifted(protocol: Protocol, offset: float, first_rate: float) -> Protocol:
+    """``protocol`` on a clock that runs ``offset`` s ahead of the recording's.
+
+    ``offset > 0``: the pump ran ``offset`` s before the first frame, at the first frame's
+    rate (a constant segment is prepended). ``offset < 0``: the chain was at rest until the
+    recording's time ``-offset``; the recorded pump's first ``-offset`` s are cut.
+    """
+    if offset == 0.0:
+        return protocol
+    segs = list(protocol.segments)
+    if offset > 0:
+        return Protocol([Segment("ramp", first_rate, first_rate, offset, None, "volume"), *segs])
+    cut = -offset
+    out: list[Segment] = []
+    for seg in segs:
+        dur = float(seg.duration or 0.0)
+        if cut >= dur:
+            cut -= dur
+            continue
+        if cut > 0:
+            r0 = seg.rate + (seg.end_rate - seg.rate) * cut / dur
+            seg = Segment("ramp", r0, seg.end_rate, dur - cut, None, seg.basis)
+            cut = 0.0
+        out.append(seg)
+    if not out:
+        raise ValueError(f"a clock offset of {offset:g} s leaves none of the recorded pump")
+    return Protocol(out)
+
+
+def pump_protocol(
+    recording: Any, switch_times: Array | None = None, offset: float = 0.0
+) -> Protocol:
+    """The recording's pump as a Protocol (simulation time 0 = the first frame - offset).
 
     Parameters
     ----------
     recording : Recording
     switch_times : array_like, optional
-        Time of each :func:`pump_switches` step, s from the first frame, inside its gap
-        (default: the gap's middle).
+        Time of each :func:`pump_switches` step, s from the first frame, inside its gap.
+        None: the recorded inflow joined linearly between frames, runs on one line merged
+        (:meth:`~ogdenfit.simulation.protocol.Protocol.from_recording`, as
+        :func:`~ogdenfit.analysis.recording_replay.replay` drives a chain).
+    offset : float, default 0
+        Clock offset, s: the recording's first frame is at simulation time ``offset``.
+        Positive: the pump ran that long before the first frame at the first frame's rate;
+        negative: the chain was at rest until ``-offset`` s after the first frame.
+
+    Returns
+    -------
+    Protocol
+        Volume-basis ramps, m^3/s.
     """
+    q = np.asarray(recording.inflow, dtype=float)
+    if switch_times is None:
+        return _shifted(Protocol.from_recording(recording), float(offset), float(q[0]))
     t = np.asarray(recording.time, dtype=float)
     t = t - t[0]
-    q = np.asarray(recording.inflow, dtype=float)
     switches = {s.frame: s for s in pump_switches(recording)}
-    if switch_times is None:
-        times = {k: 0.5 * (s.low + s.high) for k, s in switches.items()}
-    else:
-        st = np.asarray(switch_times, dtype=float)
-        if st.shape != (len(switches),):
-            raise ValueError(
-                f"switch_times must hold {len(switches)} times (one per pump switch); got "
-                f"shape {st.shape}"
-            )
-        times = dict(zip(sorted(switches), st.tolist(), strict=True))
+    st = np.asarray(switch_times, dtype=float)
+    if st.shape != (len(switches),):
+        raise ValueError(
+            f"switch_times must hold {len(switches)} times (one per pump switch); got "
+            f"shape {st.shape}"
+        )
+    times = dict(zip(sorted(switches), st.tolist(), strict=True))
     segs: list[Segment] = []
 
     def add(q0: float, q1: float, dur: float) -> None:
@@ -111,4 +152,4 @@ def pump_protocol(recording: Any, switch_times: Array | None = None) -> Protocol
             add(s.after, s.after, s.high - ts)
         else:
             add(float(q[k]), float(q[k + 1]), float(t[k + 1] - t[k]))
-    return Protocol(segs)
+    return _shifted(Protocol(segs), float(offset), float(q[0]))

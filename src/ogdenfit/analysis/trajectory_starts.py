@@ -48,6 +48,14 @@ __all__ = ["Starts", "data_starts", "recorded_snaps"]
 HALF_WINDOW = 4
 #: a jump between two frames beyond this many noise sd is a snap
 SNAP_SD = 8.0
+#: jumps of one chamber and sign at most this many frames apart belong to one snap
+SNAP_GAP = 5
+#: an offset start from the snaps beyond this fraction of the recording's length is not used
+OFFSET_START_MAX = 0.01
+#: factors of the resistance scale (viscosity, tube factors, radii**-4) tried around the
+#: quasi-static estimate: the stretches alone fix it poorly, one simulation per factor
+#: picks the best
+SCAN_FACTORS = tuple(float(x) for x in np.logspace(-1.5, 1.5, 13))
 
 
 @dataclass(frozen=True)
@@ -86,9 +94,24 @@ def recorded_snaps(time: Array, stretch: Array, sd: Array) -> list[tuple[int, fl
     out = []
     d = np.diff(stretch, axis=0)
     s = np.sqrt(sd[1:] ** 2 + sd[:-1] ** 2)
-    for k, i in np.argwhere(np.abs(d) > SNAP_SD * s):
-        tm = 0.5 * (time[k] + time[k + 1]) - time[0]
-        out.append((int(i) + 1, float(tm), int(np.sign(d[k, i]))))
+    big = np.abs(d) > SNAP_SD * s
+    for i in range(stretch.shape[1]):
+        ks = np.flatnonzero(big[:, i])
+        # a snap spans several frames when it is slower than the frame interval: the
+        # jumps of one sign within SNAP_GAP frames of each other are one event, timed at
+        # the gap of its largest jump
+        start = 0
+        for j in range(1, ks.size + 1):
+            if (
+                j == ks.size
+                or ks[j] - ks[j - 1] > SNAP_GAP
+                or np.sign(d[ks[j], i]) != np.sign(d[ks[j - 1], i])
+            ):
+                run = ks[start:j]
+                k = int(run[np.argmax(np.abs(d[run, i]))])
+                tm = 0.5 * (time[k] + time[k + 1]) - time[0]
+                out.append((i + 1, float(tm), int(np.sign(d[k, i]))))
+                start = j
     out.sort(key=lambda r: r[1])
     return out
 
@@ -125,6 +148,7 @@ def data_starts(
     noise: NoiseLevels,
     *,
     simulate: Callable[[Array], tuple[Any, float]] | None = None,
+    objective: Callable[[Array], float] | None = None,
     law_values: Array | None = None,
 ) -> Starts:
     """Starting values of the free parameters from the recording (see the module notes).
@@ -137,6 +161,10 @@ def data_starts(
     simulate : callable, optional
         ``simulate(values) -> (Trajectory, offset)`` at natural values; used only for the
         clock offset's start.
+    objective : callable, optional
+        ``objective(values) -> chi2`` at natural values; with it the resistance scale
+        (viscosity, tube factors, radii) is scanned over :data:`SCAN_FACTORS` around the
+        quasi-static estimate and the best factor kept (13 simulations).
     law_values : ndarray, optional
         Start of the law's parameters (full law vector; default the chain's law).
     """
@@ -226,6 +254,29 @@ def data_starts(
         elif prm.kind == "law":
             vals[k] = float(law_vec[prm.index])
             notes[prm.name] = "the prior's value" if law_values is not None else "the chain's law"
+    res_kinds = ("viscosity", "resistance", "radius")
+    if objective is not None and any(pmap.has(kd) for kd in res_kinds):
+        has_visc = pmap.has("viscosity")
+
+        def scaled(f: float) -> Array:
+            v = vals.copy()
+            for k, prm in enumerate(pmap.params):
+                if prm.kind == "viscosity" or (prm.kind == "resistance" and not has_visc):
+                    v[k] = vals[k] * f
+                elif prm.kind == "radius" and not has_visc:
+                    v[k] = vals[k] * f**-0.25
+            return v
+
+        chi = [objective(scaled(f)) for f in SCAN_FACTORS]
+        best = int(np.argmin(chi))
+        if SCAN_FACTORS[best] != 1.0:
+            vals = scaled(SCAN_FACTORS[best])
+            for prm in pmap.params:
+                if prm.kind in res_kinds:
+                    notes[prm.name] += (
+                        f"; scaled by {SCAN_FACTORS[best]:.3g}, the best of a scan of the "
+                        "resistance scale over x0.03..x30 (chi^2 of one simulation each)"
+                    )
     if pmap.has("offset"):
         k = pmap.names.index("offset")
         vals[k] = 0.0
@@ -245,9 +296,16 @@ def data_starts(
                     rec_t = [s[1] for s in snaps if s[0] == i]
                     sim_t = sim.loc[sim["chamber"] == i, "time"].tolist()
                     diffs += [b - a_ for a_, b in zip(sim_t, rec_t, strict=False)]
-            if diffs:
+            span = float(t[-1] - t[0])
+            if diffs and abs(float(np.median(diffs))) <= OFFSET_START_MAX * span:
                 vals[k] = -float(np.median(diffs))
                 notes["offset"] = (
                     f"median lag of {len(diffs)} recorded snaps behind the simulated ones"
+                )
+            elif diffs:
+                notes["offset"] = (
+                    f"0: the recorded snaps lag the simulated ones by {np.median(diffs):.4g} s "
+                    f"(median of {len(diffs)}), more than {OFFSET_START_MAX:g} of the "
+                    "recording, which the other starting values explain better than a clock"
                 )
     return Starts(vals, notes)
