@@ -124,7 +124,7 @@ def test_a_chamber_driven_beyond_its_calibrated_range_warns(model) -> None:
     proto = _inflate_to(ch, 1.1 * hi)
     with pytest.warns(RuntimeWarning, match="beyond the stretch range") as rec:
         tr = of.simulate(of.Chain([ch], tubes=[], fluid=FLUID), proto)
-    assert not tr.plausible
+    assert tr.plausible  # the numerics are sound: the law is extrapolated, and it says so
     (msg,) = tr.calibration_warnings
     assert msg in tr.warnings and msg in [str(w.message) for w in rec]
     assert msg.startswith(f"chamber 1 reached stretch {1.1 * hi:.4g} at t = {tr.t_end:.6g} s")

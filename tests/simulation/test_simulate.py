@@ -331,7 +331,7 @@ def test_fitted_models_from_fit_drive_the_chain_like_their_laws():
             runs.append(quiet(ch, proto))
     a, b = runs
     assert a.solver.method == b.solver.method == "rodas4 (numba)"
-    assert a.states() == b.states() and b.plausible
+    assert a.states() == b.states() and a.plausible and b.plausible
     assert a.warnings == a.calibration_warnings != ()  # no other warning
     np.testing.assert_allclose(a._dense.y, b._dense.y, rtol=1e-13)
     json.dumps(a.summary())

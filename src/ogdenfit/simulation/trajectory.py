@@ -109,8 +109,14 @@ class Trajectory:
 
     @property
     def plausible(self) -> bool:
-        """True when no plausibility warning was raised."""
-        return not self.warnings
+        """True when no plausibility warning of the numerics was raised.
+
+        A chamber beyond its law's calibrated stretch (:attr:`calibration_warnings`) does not
+        make a run implausible: the integration is sound, the law is extrapolated. That
+        warning stays in :attr:`warnings` and in every report.
+        """
+        calibration = set(self._calibration)
+        return all(w in calibration for w in self.warnings)
 
     @property
     def calibration_warnings(self) -> tuple[str, ...]:

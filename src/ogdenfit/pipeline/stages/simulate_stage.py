@@ -609,6 +609,22 @@ class SimulateStage(Stage):
             ("volume invariant", f"max relative error {fmt(traj.volume_error, 2, style='report')}"),
             ("plausibility", "passed" if traj.plausible else "WARNINGS (see notes)"),
         ]
+        ranges = {ch.calibrated_stretch for ch in chain.chambers} - {None}
+        if ranges:
+            text = ", ".join(f"{lo:.4g}..{hi:.4g}" for lo, hi in sorted(ranges))
+            beyond = len(traj.calibration_warnings)
+            facts.append(
+                (
+                    "calibrated stretch",
+                    f"the law was fitted on stretches {text}; "
+                    + (
+                        f"EXTRAPOLATED: {beyond} chamber{'s' if beyond > 1 else ''} went "
+                        "beyond it (see notes)"
+                        if beyond
+                        else "every chamber stayed within it"
+                    ),
+                )
+            )
         if traj.stopped is not None:
             facts.append(
                 (
