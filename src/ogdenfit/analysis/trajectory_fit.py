@@ -214,6 +214,10 @@ def _prior_rows(
 
 
 # ---------------------------------------------------------------------------- model
+class _RecordingState:
+    """Marker of a pickled Recording inside a TrajectoryModel's state."""
+
+
 @dataclass(eq=False)
 class TrajectoryModel:
     """The weighted residual of a trajectory fit (simulator in the loop).
@@ -265,9 +269,21 @@ class TrajectoryModel:
     def __getstate__(self) -> dict[str, Any]:
         state = dict(self.__dict__)
         state["_prior_fn"] = None  # rebuilt from ``prior`` (a closure does not pickle)
+        rec = state["recording"]
+        slots = getattr(type(rec), "__slots__", None)
+        if slots:
+            # Recording is immutable (__slots__, __setattr__ raises), which the default
+            # pickle protocol trips over: carry its slot values and rebuild it
+            state["recording"] = (_RecordingState, type(rec), {k: getattr(rec, k) for k in slots})
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
+        rec = state.get("recording")
+        if isinstance(rec, tuple) and len(rec) == 3 and rec[0] is _RecordingState:
+            obj = object.__new__(rec[1])
+            for k, v in rec[2].items():
+                object.__setattr__(obj, k, v)
+            state["recording"] = obj
         self.__dict__.update(state)
         if self.prior is not None:
             self._prior_fn, _, _ = _prior_rows(self.pmap, self.prior)
@@ -513,11 +529,19 @@ def _weak_parameters(
                 f"{p.name} is poorly identified: the 95 % interval of {what} spans a factor "
                 f"{math.exp(2 * Z95 * sd):.3g} ([{lo:.4g}, {hi:.4g}] {p.unit})".rstrip()
             )
-        elif p.transform == "logit" and (hi - lo) > WEAK_RANGE * abs(p.scale):
-            out.append(
-                f"{p.name} is not identified: its 95 % interval [{lo:.3g}, {hi:.3g}] {p.unit} "
-                "covers most of what the frame gaps allow"
-            )
+        elif p.kind == "switch":
+            half = abs(p.scale)  # the gaps allow -half..half
+            if (hi - lo) > WEAK_RANGE * 2 * half:
+                out.append(
+                    f"{p.name} is not identified: its 95 % interval [{lo:.3g}, {hi:.3g}] "
+                    f"{p.unit} covers most of what the frame gaps allow (+-{half:.3g})"
+                )
+            elif not -half <= 0.5 * (lo + hi) <= half:
+                out.append(
+                    f"{p.name} = {0.5 * (lo + hi):.3g} {p.unit} lies outside what the pump "
+                    f"switching inside its frame gaps can pump (+-{half:.3g}): the recorded "
+                    "inflow does not explain the recording (another pump, a leak?)"
+                )
     return out
 
 
@@ -741,9 +765,9 @@ def fit_trajectory(
         if pump_switches == "auto":
             r_mid = model.residual(theta0)
             dchi = []
-            for f in (0.25, 0.75):
+            for u in (-0.5, 0.5):  # switches at a quarter and three quarters of the gaps
                 th = theta0.copy()
-                th[j] = math.log(f / (1 - f))
+                th[j] = u
                 r = model.residual(th)
                 dchi.append(abs(float(r @ r - r_mid @ r_mid)))
             if max(dchi) < SWITCH_CHI2:
@@ -779,14 +803,44 @@ def fit_trajectory(
     def fcn(p: Any) -> Array:
         return model.residual(np.array([p[k].value for k in keys]))
 
-    mini = lmfit.Minimizer(fcn, params)
-    out = mini.minimize(
-        method="least_squares",
-        max_nfev=int(max_nfev),
-        jac=lambda p, *args, **kws: model.jacobian(np.array([p[k].value for k in keys])),
-        x_scale=1.0,
-    )
-    theta = np.array([out.params[k].value for k in keys])
+    def run(u0: Array) -> tuple[Array, Any]:
+        for key, u in zip(keys, u0.tolist(), strict=True):
+            params[key].set(value=u)
+        res = lmfit.Minimizer(fcn, params).minimize(
+            method="least_squares",
+            max_nfev=int(max_nfev),
+            jac=lambda p, *args, **kws: model.jacobian(np.array([p[k].value for k in keys])),
+            x_scale=1.0,
+        )
+        return np.array([res.params[k].value for k in keys]), res
+
+    theta, out = run(theta0)
+    restart_note = ""
+    if start is not None:
+        # a given start may lie in another basin (snaps in another order): when the fitted
+        # state sequence is not the recording's, start once more from the data
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            traj_a, off_a = model.simulate(theta)
+        if _sequence_check(traj_a, recording, off_a):
+            st = data_starts(
+                pmap,
+                recording,
+                levels,
+                simulate=lambda v: model.simulate(pmap.internal(v)),
+                objective=lambda v: float(np.sum(model.residual(pmap.internal(v)) ** 2)),
+                law_values=law_start,
+            )
+            theta_b, out_b = run(pmap.internal(st.values))
+            chi_a = float(np.sum(model.residual(theta) ** 2))
+            chi_b = float(np.sum(model.residual(theta_b) ** 2))
+            if chi_b < chi_a:
+                restart_note = (
+                    f"the fit from the given start ended with another state sequence than the "
+                    f"recording's (chi^2 {chi_a:.4g}); restarted from the data's starting "
+                    f"values (chi^2 {chi_b:.4g}), which are the start shown"
+                )
+                theta, out, x0, notes = theta_b, out_b, st.values, dict(st.notes)
     success = bool(out.success)
     message = str(out.message)
 
@@ -861,6 +915,8 @@ def fit_trajectory(
     if seq:
         flags.append(seq)
     fit_notes = [f"pump: {pump_note}"]
+    if restart_note:
+        fit_notes.append(restart_note)
     if cov_scale > 1.0:
         fit_notes.append(
             f"covariance scaled by redchi = {cov_scale:.4g} (the scatter about the fit exceeds "

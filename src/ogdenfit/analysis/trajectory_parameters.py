@@ -182,7 +182,7 @@ class ParameterMap:
             elif p.kind == "offset":
                 out.append(offset)
             elif p.kind == "switch":
-                out.append(p.low + 0.5 * p.scale)
+                out.append(0.0)
             else:
                 out.append(float(law_vec[p.index]))
         return np.array(out, dtype=float)
@@ -261,7 +261,10 @@ class ParameterMap:
         Every switch sits at the same fraction ``f`` of its frame gap, ``f`` chosen so that
         the volume pumped by the end of the last gap exceeds the frame interpolation's
         (switches at mid-gap) by ``volume``: ``volume = (f - 1/2) sum_j dq_j gap_j`` with
-        ``dq_j`` the inflow before minus after switch ``j``.
+        ``dq_j`` the inflow before minus after switch ``j``. ``f`` outside ``[0, 1]``
+        (a volume the gaps cannot explain) moves the switches beyond their gaps, into the
+        constant runs around them (up to half a run), so the residual keeps its slope;
+        the fit flags such a result.
         """
         total = switch_volume_range(self.switches)
         f = 0.5 + volume / total
@@ -464,7 +467,7 @@ def parse_free(
         total = switch_volume_range(switches)
         if total != 0:
             selected[("switch", 0)] = FreeParameter(
-                "pump_volume", "switch", 0, "logit", total, "m^3", -0.5 * total
+                "pump_volume", "switch", 0, "linear", 0.5 * abs(total), "m^3"
             )
         else:
             switches = ()

@@ -41,6 +41,11 @@ class PumpSwitch:
         The gap, s from the recording's first frame.
     before, after : float
         Inflow before and after, m^3/s.
+    region : tuple of float
+        Where the switch may be put, s from the first frame: from the middle of the
+        constant run before it to the middle of the run after (so that neighbouring
+        switches never cross, and a fit that pushes a switch beyond its gap still sees a
+        residual that changes).
     """
 
     frame: int
@@ -48,11 +53,13 @@ class PumpSwitch:
     high: float
     before: float
     after: float
+    region: tuple[float, float] = (0.0, 0.0)
 
 
 def pump_switches(recording: Any) -> tuple[PumpSwitch, ...]:
     """The isolated steps of the recorded inflow (a constant run on each side)."""
     t = np.asarray(recording.time, dtype=float)
+    t = t - t[0]
     q = np.asarray(recording.inflow, dtype=float)
     m = t.size
     out = []
@@ -60,9 +67,21 @@ def pump_switches(recording: Any) -> tuple[PumpSwitch, ...]:
         left = k == 0 or q[k - 1] == q[k]
         right = k + 1 == m - 1 or q[k + 2] == q[k + 1]
         if left and right:
+            a = k
+            while a > 0 and q[a - 1] == q[k]:
+                a -= 1
+            b = k + 1
+            while b < m - 1 and q[b + 1] == q[k + 1]:
+                b += 1
+            region = (0.5 * (t[a] + t[k]), 0.5 * (t[k + 1] + t[b]))
             out.append(
                 PumpSwitch(
-                    k, float(t[k] - t[0]), float(t[k + 1] - t[0]), float(q[k]), float(q[k + 1])
+                    k,
+                    float(t[k]),
+                    float(t[k + 1]),
+                    float(q[k]),
+                    float(q[k + 1]),
+                    (float(region[0]), float(region[1])),
                 )
             )
     return tuple(out)
@@ -125,31 +144,33 @@ def pump_protocol(
         return _shifted(Protocol.from_recording(recording), float(offset), float(q[0]))
     t = np.asarray(recording.time, dtype=float)
     t = t - t[0]
-    switches = {s.frame: s for s in pump_switches(recording)}
+    switches = pump_switches(recording)
     st = np.asarray(switch_times, dtype=float)
     if st.shape != (len(switches),):
         raise ValueError(
             f"switch_times must hold {len(switches)} times (one per pump switch); got "
             f"shape {st.shape}"
         )
-    times = dict(zip(sorted(switches), st.tolist(), strict=True))
-    segs: list[Segment] = []
-
-    def add(q0: float, q1: float, dur: float) -> None:
-        if dur <= 0:
-            return
-        if segs and q0 == q1 and segs[-1].rate == segs[-1].end_rate == q0:
-            last = segs.pop()
-            dur += float(last.duration or 0.0)
-        segs.append(Segment("ramp", q0, q1, dur, None, "volume"))
-
+    # knots (time, inflow) of a piecewise-linear inflow; a repeated time is a step
+    knots: list[tuple[float, float]] = []
+    k = 0
     m = t.size
-    for k in range(m - 1):
-        if k in switches:
-            s = switches[k]
-            ts = min(max(times[k], s.low), s.high)
-            add(s.before, s.before, ts - s.low)
-            add(s.after, s.after, s.high - ts)
-        else:
-            add(float(q[k]), float(q[k + 1]), float(t[k + 1] - t[k]))
+    for sw, ts in zip(switches, st.tolist(), strict=True):
+        lo, hi = sw.region
+        while k < m and t[k] < lo:
+            knots.append((float(t[k]), float(q[k])))
+            k += 1
+        ts = min(max(ts, lo), hi)
+        knots += [(lo, sw.before), (ts, sw.before), (ts, sw.after), (hi, sw.after)]
+        while k < m and t[k] <= hi:
+            k += 1
+    knots += [(float(t[i]), float(q[i])) for i in range(k, m)]
+    segs: list[Segment] = []
+    for (t0, q0), (t1, q1) in zip(knots[:-1], knots[1:], strict=True):
+        dur = t1 - t0
+        if dur <= 0:
+            continue
+        if segs and q0 == q1 and segs[-1].rate == segs[-1].end_rate == q0:
+            dur += float(segs.pop().duration or 0.0)
+        segs.append(Segment("ramp", q0, q1, dur, None, "volume"))
     return _shifted(Protocol(segs), float(offset), float(q[0]))
