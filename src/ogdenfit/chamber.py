@@ -192,8 +192,11 @@ class Chamber:
 
         The extrema of the law's tension (:func:`ogdenfit.laws.extrema.tension_extrema`, the
         search shared with a batch of posterior draws): dp/dlam is sampled on a fine
-        logarithmic grid only to bracket its sign changes; each root is then refined by a
-        safeguarded Newton iteration to about machine precision (relative ~1e-15 in lam).
+        logarithmic grid only to bracket its sign changes; a window narrower than the grid
+        (near the threshold of bistability) is found by locating the extremum of dp/dlam
+        between grid points where ``|dp/dlam|`` dips, and checking its sign there; each root
+        is then refined by a safeguarded Newton iteration to about machine precision
+        (relative ~1e-15 in lam).
 
         Parameters
         ----------

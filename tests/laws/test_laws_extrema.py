@@ -130,3 +130,99 @@ def test_bad_arguments():
         tension_extrema(law, lam_max=-2.0)
     with pytest.raises(ValueError, match=r"theta must have 6 columns"):
         tension_extrema(law, np.ones((3, 4)))
+
+
+# --------------------------------------------------------------------- narrow windows
+# Mooney-Rivlin's thin sphere: T' = 4 c10 [A(lam) + k B(lam)] with k = c01/c10,
+# A = -lam**-2 + 7 lam**-8 and B = 1 + 5 lam**-6 > 0, so T' < 0 somewhere iff
+# k < max h with h = -A/B. Evaluated here in 40-digit decimal arithmetic, independently of
+# the law's code and of the closed form of its threshold.
+def _mr_h(lam):
+    return (lam**-2 - 7 * lam**-8) / (1 + 5 * lam**-6)
+
+
+def _mr_slope(lam, k):
+    return -(lam**-2) + 7 * lam**-8 + k * (1 + 5 * lam**-6)
+
+
+def _decimal_threshold():
+    """(lam*, k*) of the peak of h by golden-section search in 40 digits."""
+    from decimal import Decimal, localcontext
+
+    with localcontext() as ctx:
+        ctx.prec = 40
+        a, b = Decimal(1), Decimal(3)
+        g = (Decimal(5).sqrt() - 1) / 2
+        for _ in range(200):
+            c, d = b - g * (b - a), a + g * (b - a)
+            if _mr_h(c) > _mr_h(d):
+                b = d
+            else:
+                a = c
+        lam = (a + b) / 2
+        return lam, _mr_h(lam)
+
+
+def _decimal_root(k, lo, hi):
+    from decimal import localcontext
+
+    with localcontext() as ctx:
+        ctx.prec = 40
+        f_lo = _mr_slope(lo, k)
+        for _ in range(150):
+            mid = (lo + hi) / 2
+            if (_mr_slope(mid, k) > 0) == (f_lo > 0):
+                lo = mid
+            else:
+                hi = mid
+        return (lo + hi) / 2
+
+
+def test_the_mooney_rivlin_threshold_is_the_decimal_peak():
+    from ogdenfit.laws.mooney_rivlin import BISTABILITY_RATIO
+
+    lam_star, k_star = _decimal_threshold()
+    assert float(k_star) == pytest.approx(BISTABILITY_RATIO, rel=1e-15)
+    assert float(lam_star) == pytest.approx(1.841, abs=1e-3)
+
+
+@pytest.mark.parametrize("delta", [1e-3, 1e-5, 1e-6, 3e-7, 1e-7, 1e-8, 1e-9])
+def test_narrow_mooney_rivlin_windows_are_found_down_to_the_threshold(delta):
+    """Below the threshold the window (narrower than the grid's spacing, 1e-3 of lam, from
+    delta ~ 1e-6 on: its width is ~ sqrt(delta)) is found, its ends the decimal roots; a
+    ratio the same distance above has none."""
+    from decimal import Decimal, localcontext
+
+    lam_star, k_star = _decimal_threshold()
+    with localcontext() as ctx:
+        ctx.prec = 40
+        k = k_star * (1 - Decimal(delta))
+        lam_a = _decimal_root(k, Decimal(1), lam_star)
+        lam_b = _decimal_root(k, lam_star, Decimal(3))
+    c10 = 2e5
+    lp = of.Chamber(of.MooneyRivlin(c10=c10, c01=c10 * float(k)), r0=1.0, d0=1.0).limit_points()
+    assert lp is not None, f"no window at k*(1 - {delta})"
+    # a root's float error is ~ eps / |T''| at the root, and |T''| ~ sqrt(delta) there
+    tol = 1e-14 / math.sqrt(delta)
+    assert lp.lam_a == pytest.approx(float(lam_a), rel=tol)
+    assert lp.lam_b == pytest.approx(float(lam_b), rel=tol)
+    assert [e.kind for e in lp.extrema] == ["max", "min"]
+    with localcontext() as ctx:
+        ctx.prec = 40
+        above = float(k_star * (1 + Decimal(delta)))
+    assert (
+        of.Chamber(of.MooneyRivlin(c10=c10, c01=c10 * above), r0=1.0, d0=1.0).limit_points() is None
+    )
+
+
+def test_narrow_windows_in_a_batch_of_rows():
+    """The same search in one batch: rows either side of the threshold."""
+    from ogdenfit.laws.mooney_rivlin import BISTABILITY_RATIO
+
+    deltas = np.array([-1e-4, -1e-7, -1e-9, 1e-9, 1e-7, 1e-4])
+    rows = np.column_stack([np.full(deltas.size, 1e5), 1e5 * BISTABILITY_RATIO * (1 + deltas)])
+    found = tension_extrema(of.MooneyRivlin(c10=1e5, c01=1e4), rows)
+    window = found.first_window()
+    assert np.isfinite(window[:3]).all()
+    assert np.isnan(window[3:]).all()
+    assert np.all(window[:3, 0] < window[:3, 2])

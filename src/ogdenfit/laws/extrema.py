@@ -12,7 +12,19 @@ parameter rows (a batch of posterior draws) in one pass:
    a root lying exactly on a grid point is bracketed too, and a touching zero (no change of
    sign) is not. A row whose law locks up (Gent) is searched up to just below its lock-up
    stretch: the grid points beyond it are left out and the row's end point is added.
-2. Every root of every row is then refined at once by a safeguarded Newton iteration on
+2. A window narrower than the grid's spacing (a maximum and a minimum close together: near
+   the threshold of bistability, e.g. Mooney-Rivlin with ``c01/c10`` just below
+   :data:`~ogdenfit.laws.mooney_rivlin.BISTABILITY_RATIO`) leaves no sign change on the grid.
+   It is found by following the extrema of the slope instead: where ``|dT/dlam|`` has a
+   local minimum on the grid between neighbours of its sign, the slope's extremum there
+   (the inflection of ``T``) is located by bisection on the sign of its derivative (from
+   the analytic ``T''``), and the slope's sign there decides: opposite to the grid's means
+   two roots, bracketed on either side of it. So a window is found however narrow, as long as
+   the inflection itself (a feature of ``T''``, broad where the window is narrow) is no
+   narrower than the grid; a touching zero (no change of sign) gives none. The last
+   interval of a row that locks up (its last grid point to its own end point) is not
+   searched this way.
+3. Every root of every row is then refined at once by a safeguarded Newton iteration on
    the law's ``dT/dlam`` (:meth:`~ogdenfit.laws.base.HyperelasticLaw.batch_tension`, each
    row at its own stretch, ``T''`` analytic): a step that would leave the bracket or does not
    shrink fast enough is replaced by bisection (Numerical Recipes' ``rtsafe``), vectorised
@@ -170,6 +182,12 @@ class _Batch:
         with np.errstate(all="ignore"):
             return self.law.batch_path_combinations(terms, self.theta[rows], [SLOPE_WEIGHTS])[0]
 
+    def point_slope(self, lam: Array, rows: NDArray[np.intp]) -> tuple[Array, Array]:
+        """``dT/dlam`` and a value with the sign of the lam-derivative of the grid's
+        ``lam**4 dT/dlam`` (``4 T' + lam T''``), each row at its own stretch."""
+        t1, t2 = self.paired(lam, rows, (1, 2))
+        return t1, 4.0 * t1 + lam * t2
+
     def paired(self, lam: Array, rows: NDArray[np.intp], orders: tuple[int, ...]) -> list[Array]:
         terms = self.law.path_terms(lam[:, None], "equibiaxial")
         with np.errstate(all="ignore"):
@@ -191,6 +209,11 @@ class _LawLike:
 
     def grid_slope(self, grid: Array, rows: slice) -> Array:
         return np.asarray(self.law.tension(grid, 1), dtype=float)[None, :]
+
+    def point_slope(self, lam: Array, rows: NDArray[np.intp]) -> tuple[Array, Array]:
+        """``dT/dlam`` and ``d2T/dlam2`` (the grid's slope is ``dT/dlam`` itself)."""
+        t1, t2 = self.paired(lam, rows, (1, 2))
+        return t1, t2
 
     def paired(self, lam: Array, rows: NDArray[np.intp], orders: tuple[int, ...]) -> list[Array]:
         return [
@@ -218,7 +241,8 @@ def _evaluator(law: Any, theta: ArrayLike | None) -> _Batch | _LawLike:
 def _brackets(
     ev: _Batch | _LawLike, upper: Array, grid_points: int
 ) -> tuple[NDArray[np.intp], Array, Array, Array, Array]:
-    """Sign changes of ``dT/dlam`` of every row between neighbouring non-zero grid values.
+    """Sign changes of ``dT/dlam`` of every row between neighbouring non-zero grid values,
+    and the pairs of them hidden between two grid points (:func:`_hidden_pairs`).
 
     Returns the rows, the bracket ends (``lo < hi``) and values of the sign of ``dT/dlam``
     there, in order of row and stretch.
@@ -232,11 +256,13 @@ def _brackets(
     chunk = max(1, _CHUNK_VALUES // grid_points)
     cols = np.arange(grid_points)
     parts: list[tuple[Array, ...]] = []
+    candidates: list[tuple[Array, ...]] = []
     for start in range(0, ev.m, chunk):
         stop = min(start + chunk, ev.m)
         rows = np.arange(start, stop)
         slope = ev.grid_slope(grid, slice(start, stop))
         inside = cols[None, :] <= last[rows, None]
+        candidates.append(_pair_candidates(rows, slope, inside))
         bad = (~np.isfinite(slope) | (slope == 0.0)) & inside
         end = np.full(rows.size, np.nan)
         cut = np.flatnonzero(short[rows])
@@ -261,10 +287,104 @@ def _brackets(
         odd = np.flatnonzero(irregular)
         if odd.size:
             parts.append(_irregular_brackets(grid, upper, last, rows[odd], slope[odd], end[odd]))
+    parts.append(_hidden_pairs(ev, grid, candidates))
     rows_all = np.concatenate([p[0] for p in parts]).astype(np.intp)
     lo, hi, f_lo, f_hi = (np.concatenate([p[k] for p in parts]) for k in range(1, 5))
     order = np.lexsort((lo, rows_all))
     return rows_all[order], lo[order], hi[order], f_lo[order], f_hi[order]
+
+
+def _pair_candidates(
+    rows: NDArray[np.intp], slope: Array, inside: NDArray[np.bool_]
+) -> tuple[Array, ...]:
+    """Grid points where ``|slope|`` has a local minimum between neighbours of its sign.
+
+    The points ``k`` (interior, inside the row's range) with finite, non-zero slopes of one
+    sign at ``k - 1``, ``k`` and ``k + 1`` and ``|s[k-1]| > |s[k]| <= |s[k+1]|``: an
+    extremum of the slope towards zero lies between ``k - 1`` and ``k + 1``, and a pair of
+    roots may hide there. Returns the (global) rows, the indices ``k`` and the slopes at
+    ``k - 1``, ``k`` and ``k + 1``.
+    """
+    a = np.abs(slope)
+    with np.errstate(invalid="ignore"):  # NaN compares False
+        r, c = np.nonzero((a[:, 1:-1] < a[:, :-2]) & (a[:, 1:-1] <= a[:, 2:]) & inside[:, 2:])
+    s_l, s_m, s_r = slope[r, c], slope[r, c + 1], slope[r, c + 2]
+    neg = np.signbit(s_m)
+    keep = (
+        np.isfinite(s_l)
+        & np.isfinite(s_r)
+        & (s_m != 0.0)
+        & (np.signbit(s_l) == neg)
+        & (np.signbit(s_r) == neg)
+    )
+    return rows[r[keep]], c[keep] + 1, s_l[keep], s_m[keep], s_r[keep]
+
+
+def _hidden_pairs(
+    ev: _Batch | _LawLike,
+    grid: Array,
+    candidates: list[tuple[Array, ...]],
+) -> tuple[Array, ...]:
+    """Brackets of the root pairs hidden next to candidate grid points (:func:`_pair_candidates`).
+
+    The derivative of the grid's slope (from the analytic ``T''``) is evaluated at the
+    candidate and its neighbours; between the neighbour where ``|slope|`` falls and the one
+    where it rises, the slope's extremum is located by bisection on the sign of that
+    derivative (to a relative width of 4 eps). Where the slope there has the other sign
+    than on the grid, two roots lie either side of it and are bracketed by the extremum and
+    the two grid points. Returns the rows, bracket ends and slope values as
+    :func:`_brackets`.
+    """
+    empty = np.zeros(0)
+    none = (np.zeros(0, dtype=np.intp), empty, empty, empty, empty)
+    row, k, f_l, f_m, f_r = (np.concatenate([p[j] for p in candidates]) for j in range(5))
+    if row.size == 0:
+        return none
+    row = row.astype(np.intp)
+    neg = np.signbit(f_m)  # the slope's sign on the grid there
+    # |s| falls where the derivative's sign differs from the slope's
+    _, d_l = ev.point_slope(grid[k - 1], row)
+    _, d_m = ev.point_slope(grid[k], row)
+    _, d_r = ev.point_slope(grid[k + 1], row)
+    falls_l = np.signbit(d_l) != neg
+    rises_m = (np.signbit(d_m) == neg) & (d_m != 0.0)
+    rises_r = np.signbit(d_r) == neg
+    # the extremum lies in [k-1, k] when |s| rises at k already, else in [k, k+1]
+    first = falls_l & rises_m
+    second = ~rises_m & (d_m != 0.0) & rises_r
+    finite = np.isfinite(d_l) & np.isfinite(d_m) & np.isfinite(d_r)
+    keep = np.flatnonzero((first | second) & finite)
+    if keep.size == 0:
+        return none
+    row, k, neg, first = row[keep], k[keep], neg[keep], first[keep]
+    f_l, f_m, f_r = f_l[keep], f_m[keep], f_r[keep]
+    lo = np.where(first, grid[k - 1], grid[k])
+    hi = np.where(first, grid[k], grid[k + 1])
+    for _ in range(_MAX_ITER):  # lo: |s| falling, hi: |s| rising
+        mid = 0.5 * (lo + hi)
+        _, d_mid = ev.point_slope(mid, row)
+        falling = np.signbit(d_mid) != neg
+        lo = np.where(falling, mid, lo)
+        hi = np.where(falling, hi, mid)
+        if np.all(hi - lo <= _RTOL * hi):
+            break
+    x = 0.5 * (lo + hi)
+    s_x, _ = ev.point_slope(x, row)
+    pair = np.flatnonzero((np.signbit(s_x) != neg) & (s_x != 0.0))
+    if pair.size == 0:
+        return none
+    rp, kp, xp, sp, fp = row[pair], k[pair], x[pair], s_x[pair], first[pair]
+    left_end = np.where(fp, grid[kp - 1], grid[kp])
+    right_end = np.where(fp, grid[kp], grid[kp + 1])
+    f_left = np.where(fp, f_l[pair], f_m[pair])
+    f_right = np.where(fp, f_m[pair], f_r[pair])
+    return (
+        np.concatenate([rp, rp]),
+        np.concatenate([left_end, xp]),
+        np.concatenate([xp, right_end]),
+        np.concatenate([f_left, sp]),
+        np.concatenate([sp, f_right]),
+    )
 
 
 def _irregular_brackets(
