@@ -62,8 +62,9 @@ def locate_crossings(
         Event functions at those times (NaN columns are ignored).
     scalar : callable or None
         ``scalar(t, k)``: event function ``k`` at any time ``t`` (dense output); None
-        locates by linear interpolation between the fine times (enough where only the
-        ordering of events matters, e.g. the stability episodes).
+        locates by linear interpolation between the fine times (enough only where the
+        ordering of events matters: across a kink of ``g`` between the samples, e.g. the
+        stability indicator's where a chamber enters its window, it can be far off).
     name : str
         Threshold name recorded on each crossing.
     xtol : float

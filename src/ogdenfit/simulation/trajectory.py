@@ -131,7 +131,13 @@ class Trajectory:
 
     @property
     def unstable_intervals(self) -> tuple[tuple[float, float], ...]:
-        """Time intervals (s) on which the chain had a growing mode (snaps)."""
+        """Time intervals (s) on which the chain had a growing mode (snaps).
+
+        Their ends are the roots of the stability indicator
+        (:func:`~ogdenfit.simulation.chain_ode.stability_indicator`) on the dense output,
+        located by ``brentq`` to ``1e-10 t_end``: the Jacobian's largest non-zero eigenvalue
+        changes sign there.
+        """
         return self._unstable
 
     @property

@@ -81,7 +81,13 @@ def analyse(
         )
     t_nodes, y_nodes = _nodes_until(dense, t_end)
 
-    s_cross = locate_crossings(t_fine, s_fine[:, None], None, "stability", xtol)
+    def stability_scalar(t: float, _k: int) -> float:
+        y = dense(np.array([t]))
+        return float(_stability_on_samples(ode, ode.stretch(y), y)[0])
+
+    # the indicator has kinks (where a chamber enters its window) between the samples, so the
+    # episodes' ends are roots of the indicator on the dense output, not interpolated
+    s_cross = locate_crossings(t_fine, s_fine[:, None], stability_scalar, "stability", xtol)
     unstable = episodes(0.0, t_end, bool(s_fine[0] < 0), s_cross)
 
     transitions, labels0, windows = label_transitions(
