@@ -448,7 +448,8 @@ class TrajectoryPosterior:
             lo, hi = self.intervals[k]
             lines.append(
                 f"  {k:<12} {self.medians[k]:>12.6g} [{lo:>12.6g}, {hi:>12.6g}] "
-                f"{self.sd[k]:>10.3g} {self.fit_params[k]:>12.6g} {self.fit_stderr[k]:>10.3g} "
+                f"{self.sd[k]:>10.3g} {self.fit_params.get(k, math.nan):>12.6g} "
+                f"{self.fit_stderr.get(k, math.nan):>10.3g} "
                 f"{conv.tau[j]:>6.1f} {conv.ess[j]:>7.0f} {self.r_hat[j]:>6.3f}"
             )
         lines += ["  " + x for x in conv.report().splitlines()]
