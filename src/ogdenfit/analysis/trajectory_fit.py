@@ -37,7 +37,7 @@ import warnings
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -227,6 +227,9 @@ class TrajectoryModel:
     recording's arrays, the noise levels), so that it pickles to pool workers.
     """
 
+    #: the residual entries of a failed simulation (every one)
+    failed_residual: ClassVar[float] = FAILED_RESIDUAL
+
     pmap: ParameterMap
     recording: Any
     noise: NoiseLevels
@@ -330,11 +333,16 @@ class TrajectoryModel:
             return np.full(self.size, FAILED_RESIDUAL)
         return r
 
-    def jacobian(self, theta: Array, step: float = FD_STEP) -> Array:
-        """Central-difference Jacobian of :meth:`residual` (``2 p`` simulations)."""
+    def jacobian(
+        self, theta: Array, step: float = FD_STEP, columns: Iterable[int] | None = None
+    ) -> Array:
+        """Central-difference Jacobian of :meth:`residual` (``2 p`` simulations).
+
+        ``columns``: only these parameters' columns (default all).
+        """
         theta = np.asarray(theta, dtype=float)
         cols = []
-        for j in range(theta.size):
+        for j in range(theta.size) if columns is None else columns:
             e = np.zeros_like(theta)
             e[j] = step
             cols.append((self.residual(theta + e) - self.residual(theta - e)) / (2 * step))
@@ -803,18 +811,50 @@ def fit_trajectory(
     def fcn(p: Any) -> Array:
         return model.residual(np.array([p[k].value for k in keys]))
 
-    def run(u0: Array) -> tuple[Array, Any]:
-        for key, u in zip(keys, u0.tolist(), strict=True):
-            params[key].set(value=u)
+    def run(u0: Array, vary: Any = None) -> tuple[Array, Any]:
+        for j, (key, u) in enumerate(zip(keys, u0.tolist(), strict=True)):
+            params[key].set(value=u, vary=True if vary is None else bool(vary[j]))
         res = lmfit.Minimizer(fcn, params).minimize(
             method="least_squares",
             max_nfev=int(max_nfev),
-            jac=lambda p, *args, **kws: model.jacobian(np.array([p[k].value for k in keys])),
+            jac=lambda p, *args, **kws: model.jacobian(
+                np.array([p[k].value for k in keys]),
+                columns=[j for j, k in enumerate(keys) if p[k].vary],
+            ),
             x_scale=1.0,
         )
         return np.array([res.params[k].value for k in keys]), res
 
-    theta, out = run(theta0)
+    dof_ = max(model.size - pmap.size, 1)
+
+    def chi2_of(u: Array) -> float:
+        return float(np.sum(model.residual(u) ** 2))
+
+    def robust(u0: Array) -> tuple[Array, Any]:
+        # The c directions are stiff and rugged (which chamber snaps first turns on them):
+        # from a rough resistance scale the trust region can shrink to nothing on a slope
+        # (chain5_slow stopped at redchi 17 with chi^2 falling monotonically towards the
+        # truth; chain2_slow did so when staged). So: one fit of everything; if it does not
+        # reach the noise, a staged one (stage 1 holds the c at their data start and fits
+        # the resistance scale, offset, pump volume, law; stage 2 frees all); the best.
+        u, res = run(u0)
+        best = (chi2_of(u), u, res)
+        vary1 = np.array([p.kind != "c" for p in pmap.params])
+        if best[0] / dof_ > REDCHI_FLAG and vary1.any() and not vary1.all():
+            u1, _ = run(u0, vary1)
+            u2, res2 = run(u1)
+            c2 = chi2_of(u2)
+            logger.info("staged refit: chi2 %.6g -> %.6g", best[0], c2)
+            if c2 < best[0]:
+                best = (c2, u2, res2)
+        if best[0] / dof_ > REDCHI_FLAG:
+            u3, res3 = run(best[1])  # a fresh trust region from the best point
+            c3 = chi2_of(u3)
+            if c3 < best[0]:
+                best = (c3, u3, res3)
+        return best[1], best[2]
+
+    theta, out = robust(theta0)
     restart_note = ""
     if start is not None:
         # a given start may lie in another basin (snaps in another order): when the fitted
@@ -831,7 +871,7 @@ def fit_trajectory(
                 objective=lambda v: float(np.sum(model.residual(pmap.internal(v)) ** 2)),
                 law_values=law_start,
             )
-            theta_b, out_b = run(pmap.internal(st.values))
+            theta_b, out_b = robust(pmap.internal(st.values))
             chi_a = float(np.sum(model.residual(theta) ** 2))
             chi_b = float(np.sum(model.residual(theta_b) ** 2))
             if chi_b < chi_a:

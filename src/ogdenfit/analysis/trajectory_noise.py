@@ -33,6 +33,9 @@ MAD_SCALE = 1.482602218505602
 #: frames per bin of the sd-versus-level fit (fewer frames: fewer bins)
 FRAMES_PER_BIN = 150
 MAX_BINS = 12
+#: an estimated sd below this fraction of the signal's largest value is round-off: the
+#: recording is noise-free and needs noise= given
+NOISE_FREE = 1e-9
 
 
 @dataclass(frozen=True)
@@ -102,13 +105,15 @@ def _level_fit(t: Array, x: Array) -> tuple[float, float]:
         rhs.append(s**2)
     a_mat = np.array(rows)
     b_vec = np.array(rhs)
-    # a bin's variance estimate has an sd proportional to the variance itself: weigh each
-    # row by its inverse (relative least squares), or the high-level bins decide the floor
-    w = 1.0 / np.maximum(b_vec, 1e-300)
-    a_mat = a_mat * w[:, None]
-    b_vec = b_vec * w
     if len(rows) == 1 or np.ptp(a_mat[:, 1]) <= 1e-12 * max(float(a_mat[:, 1].max()), 1e-300):
         return float(np.sqrt(np.mean(b_vec))), 0.0
+    if not np.all(b_vec > 0):
+        return float(np.sqrt(np.mean(b_vec))), 0.0
+    # a bin's variance estimate has an sd proportional to the variance itself: weigh each
+    # row by its inverse (relative least squares), or the high-level bins decide the floor
+    w = 1.0 / b_vec
+    a_mat = a_mat * w[:, None]
+    b_vec = b_vec * w
     from scipy.optimize import nnls
 
     coef, _ = nnls(a_mat, b_vec)
@@ -147,19 +152,21 @@ def estimate_noise(recording: Any) -> NoiseLevels:
             a, b = _level_fit(t, p[:, i])
             model["pressure"].append((a, b))
             sd_p[:, i] = np.sqrt(a**2 + (b * p[:, i]) ** 2)
-    _floor(sd_l, "stretch")
+    _floor(sd_l, "stretch", lam)
     if sd_p is not None:
-        _floor(sd_p, "pressure")
+        _floor(sd_p, "pressure", p)
     return NoiseLevels(sd_l, sd_p, "estimated", model)
 
 
-def _floor(sd: Array, what: str) -> None:
-    bad = np.isfinite(sd) & (sd <= 0)
+def _floor(sd: Array, what: str, values: Array) -> None:
+    # round-off of a noise-free signal leaves sd ~ 1e-16 x its size, not 0
+    size = np.nanmax(np.abs(values), axis=0, initial=0.0)
+    bad = np.isfinite(sd) & (sd <= NOISE_FREE * np.maximum(size, 1e-300))
     if np.any(bad):
         k, i = np.argwhere(bad)[0]
         raise ValueError(
-            f"the estimated {what} noise of chamber {i + 1} is 0 (frame {k}): the recording "
-            "looks noise-free; pass noise= explicitly"
+            f"the estimated {what} noise of chamber {i + 1} is {sd[k, i]:.3g} (frame {k}), "
+            "round-off of the signal: the recording looks noise-free; pass noise= explicitly"
         )
 
 
