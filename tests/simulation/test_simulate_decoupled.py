@@ -13,7 +13,7 @@ import warnings
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
-from scipy.optimize import brentq
+from scipy.optimize import brentq, minimize_scalar
 
 import ogdenfit as of
 from testkit.paper import D0, PAPER_ALPHA, PAPER_CHAMBER, PAPER_MU, R0
@@ -43,9 +43,18 @@ P_A = float(pressure(LAM_A))
 
 
 def family_pieces(rate=1e-9, hold=2e4):
-    """The paper's protocol family (Protocol.inflate_hold_deflate), from its definition."""
-    lam_big = brentq(lambda x: pressure(x) - P_A, LAM_B, 50.0)
-    v_hi = 1.1 * V0 * (lam_big**3 + LAM_A**3)
+    """The paper's protocol family (Protocol.inflate_hold_deflate), from its definition: 1.1
+    times the largest total volume with chamber 2 not yet big, at the fold just past its
+    limit point (chamber 1 big at the pressure of chamber 2)."""
+
+    def total(lam2):
+        lam1 = brentq(lambda x: pressure(x) - pressure(lam2), LAM_B, 50.0, xtol=1e-14)
+        return V0 * (lam1**3 + lam2**3)
+
+    fold = minimize_scalar(
+        lambda x: -total(x), bounds=(LAM_A, LAM_A + 0.1), method="bounded", options={"xatol": 1e-10}
+    )
+    v_hi = 1.1 * max(-fold.fun, total(LAM_A))
     t1 = (v_hi - 2 * V0) / rate
     t2 = t1 + hold
     return [(0.0, t1, rate), (t1, t2, 0.0), (t2, t2 + (v_hi - 2 * V0 * 1.25**3) / rate, -rate)]

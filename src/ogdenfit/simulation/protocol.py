@@ -328,10 +328,10 @@ class Protocol:
     ) -> Protocol:
         """The paper's protocol family: slow inflation, a hold, slow deflation.
 
-        Inflate at ``rate`` until the total volume is ``overshoot`` times the volume at
-        which the last chamber snaps (N - 1 chambers on the big branch at ``p_A`` plus one
-        at ``lam_A``), hold for ``hold`` s, deflate at ``-rate`` until every chamber could
-        sit at ``floor_stretch`` (total ``sum V0_i floor_stretch**3``).
+        Inflate at ``rate`` until the total volume is ``overshoot`` times the volume beyond
+        which no equilibrium at one pressure has a chamber off its big branch
+        (:func:`last_snap_volume`), hold for ``hold`` s, deflate at ``-rate`` until every
+        chamber could sit at ``floor_stretch`` (total ``sum V0_i floor_stretch**3``).
 
         Parameters
         ----------
@@ -348,35 +348,8 @@ class Protocol:
         floor_stretch : float, default 1.25
             Stretch that sets the deflation target.
         """
-        from scipy.optimize import brentq
-
         r = positive_scalar(rate, "rate", "m^3/s")
-        big = []
-        small = []
-        for i, (ch, lp) in enumerate(zip(chain.chambers, chain.limit_points, strict=True)):
-            if lp is None or lp.lam_b is None:
-                raise ValueError(
-                    f"chamber {i + 1} is not bistable (its p(lam) has no maximum and minimum)"
-                )
-            # the stretch past lam_B where p(lam) is back at p_A: bracketed by growing a
-            # stretch, halfway towards the law's lock-up when it has one (Gent: the pressure
-            # diverges there, and the law is undefined beyond)
-            lock = float(ch.law.max_stretch())
-            hi = (
-                lp.lam_b * 2.0
-                if not math.isfinite(lock)
-                else min(2.0 * lp.lam_b, 0.5 * (lp.lam_b + lock))
-            )
-            while float(ch.pressure(hi)) < lp.p_a:
-                hi = hi * 1.5 if not math.isfinite(lock) else 0.5 * (hi + lock)
-                if hi > 1e3 or (math.isfinite(lock) and lock - hi <= 1e-12 * lock):
-                    raise ValueError(f"chamber {i + 1}: p(lam) never returns to p_A")
-            lam_big = float(
-                brentq(lambda x, ch=ch, pa=lp.p_a: float(ch.pressure(x)) - pa, lp.lam_b, hi)
-            )
-            big.append(ch.volume0 * lam_big**3)
-            small.append(ch.volume0 * lp.lam_a**3)
-        v_last = sum(big) - max(big) + small[int(np.argmax(big))]
+        v_last = last_snap_volume(chain)
         v_hi = positive_scalar(overshoot, "overshoot") * v_last
         v_lo = float(np.sum(chain.volume0)) * positive_scalar(floor_stretch, "floor_stretch") ** 3
         return (
@@ -452,3 +425,126 @@ def pumped_volume(pieces: tuple[Piece, ...], t: Array) -> Array:
         sel = idx == k
         out[sel] = before[k] + pieces[k].volume_in(t[sel])
     return out
+
+
+# ---------------------------------------------------------------------------- inflation target
+#: pressures sampled on each chamber's falling branch by :func:`last_snap_volume` (the
+#: maximum is then refined twice on a grid as fine around the best sample)
+_TARGET_SAMPLES = 257
+#: bisection steps of the vectorised branch inversion (interval / 2**56: to round-off)
+_INVERSION_STEPS = 56
+
+
+def last_snap_volume(chain: Chain) -> float:
+    """Total volume (m^3) beyond which every chamber of a slowly inflated chain is big.
+
+    At a slow rate the chambers share one pressure ``p``. A chamber ``m`` not on its big
+    branch sits on its small branch (``p <= p_A,m``) or in its window (the falling branch,
+    ``p_B,m <= p <= p_A,m``); every other chamber ``j`` holds at most its big-branch
+    volume at ``p`` when that branch exists (``p >= p_B,j``) and its small-branch volume
+    otherwise. So no equilibrium with chamber ``m`` off its big branch holds more than
+
+    ``V_m = max over lam in [lam_A,m, lam_B,m] of V0_m lam**3 + sum_(j != m) V_j(p_m(lam))``
+
+    (below ``lam_A,m`` the total only falls with the pressure), and past ``max_m V_m`` the
+    chain must be all big. For identical chambers the maximum is at ``lam_A`` unless the
+    fold of the total volume (where the chain loses stability, ``sum_i 1/k_i = 0``) lies
+    beyond it, and then ``(N - 1) V_big(p_A) + V0 lam_A**3`` to within that fold. With
+    unequal chambers the chamber of largest ``p_A`` sets it: the others sit on their big
+    branches at its larger ``p_A``, not at their own (taking each chamber to its own
+    ``p_A`` under-inflated a chain of c = (0, 0.3) by a third: its stiffer chamber never
+    snapped).
+
+    Parameters
+    ----------
+    chain : Chain
+        Its chambers must be bistable (p(lam) with a maximum and a minimum).
+
+    Returns
+    -------
+    float
+        The volume, m^3 (sampled on :data:`_TARGET_SAMPLES` pressures per chamber and
+        refined: relative error ~1e-6, well inside any margin put on it).
+
+    Raises
+    ------
+    ValueError
+        When a chamber is not bistable or its pressure never returns to the largest
+        ``p_A`` of the chain on its big branch.
+    """
+    lps = chain.limit_points
+    for i, lp in enumerate(lps):
+        if lp is None or lp.lam_b is None:
+            raise ValueError(
+                f"chamber {i + 1} is not bistable (its p(lam) has no maximum and minimum)"
+            )
+    p_top = max(lp.p_a for lp in lps)
+    # identical chambers (equal Chamber objects) are inverted once: (chamber, limit points,
+    # top of the big-branch bracket, how many of them)
+    kinds: list[list[Any]] = []
+    for i, (ch, lp) in enumerate(zip(chain.chambers, lps, strict=True)):
+        same = next((k for k in kinds if k[0] == ch), None)
+        if same is None:
+            kinds.append([ch, lp, _big_branch_top(ch, lp.lam_b, p_top, i), 1])
+        else:
+            same[3] += 1
+
+    def held(p: Array, kind: list[Any]) -> Array:
+        """Volume of one chamber of ``kind`` at pressures ``p``: big when it can be."""
+        ch, lp, top, _ = kind
+        big = p >= lp.p_b
+        lam = np.where(
+            big,
+            _invert(ch, np.maximum(p, lp.p_b), lp.lam_b, top),
+            _invert(ch, np.minimum(p, lp.p_a), 1.0, lp.lam_a),
+        )
+        return ch.volume0 * lam**3
+
+    best = 0.0
+    for kind_m in kinds:
+        ch, lp = kind_m[0], kind_m[1]
+        lo, hi = lp.lam_a, lp.lam_b
+        for _ in range(3):  # a grid on [lo, hi], then twice around its best point
+            lam = np.linspace(lo, hi, _TARGET_SAMPLES)
+            p = np.asarray(ch.pressure(lam), dtype=float)
+            total = ch.volume0 * lam**3
+            for kind in kinds:
+                count = kind[3] - (kind is kind_m)
+                if count:
+                    total = total + count * held(p, kind)
+            k = int(np.argmax(total))
+            step = lam[1] - lam[0]
+            lo, hi = max(lp.lam_a, lam[k] - step), min(lp.lam_b, lam[k] + step)
+            best = max(best, float(total[k]))
+    return best
+
+
+def _big_branch_top(ch: Any, lam_b: float, p: float, i: int) -> float:
+    """A stretch past ``lam_b`` where the chamber's pressure is at least ``p``.
+
+    Grown from ``2 lam_b``, or halfway towards the law's lock-up stretch when it has one
+    (Gent: the pressure diverges there, and the law is undefined beyond).
+    """
+    lock = float(ch.law.max_stretch())
+    hi = lam_b * 2.0 if not math.isfinite(lock) else min(2.0 * lam_b, 0.5 * (lam_b + lock))
+    while float(ch.pressure(hi)) < p:
+        hi = hi * 1.5 if not math.isfinite(lock) else 0.5 * (hi + lock)
+        if hi > 1e3 or (math.isfinite(lock) and lock - hi <= 1e-12 * lock):
+            raise ValueError(
+                f"chamber {i + 1}: p(lam) never returns to {p:.6g} Pa (the chain's largest "
+                f"p_A) on its big branch"
+            )
+    return hi
+
+
+def _invert(ch: Any, p: Array, lo: float, hi: float) -> Array:
+    """Stretches in ``[lo, hi]`` where the chamber's pressure is ``p`` (p(lam) monotone
+    increasing there), by vectorised bisection."""
+    a = np.full(p.shape, float(lo))
+    b = np.full(p.shape, float(hi))
+    for _ in range(_INVERSION_STEPS):
+        mid = 0.5 * (a + b)
+        below = np.asarray(ch.pressure(mid), dtype=float) < p
+        a = np.where(below, mid, a)
+        b = np.where(below, b, mid)
+    return 0.5 * (a + b)
