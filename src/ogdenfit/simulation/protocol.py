@@ -431,8 +431,12 @@ def pumped_volume(pieces: tuple[Piece, ...], t: Array) -> Array:
 #: pressures sampled on each chamber's falling branch by :func:`last_snap_volume` (the
 #: maximum is then refined twice on a grid as fine around the best sample)
 _TARGET_SAMPLES = 257
-#: bisection steps of the vectorised branch inversion (interval / 2**56: to round-off)
-_INVERSION_STEPS = 56
+#: points of the table that brackets each inversion of p(lam) on a branch, and the most
+#: steps of the safeguarded Newton iteration that refines it
+_TABLE_POINTS = 1025
+_NEWTON_STEPS = 60
+#: relative step that ends it (the pressure's round-off moves the root by ~1e-15)
+_NEWTON_RTOL = 1e-13
 
 
 def last_snap_volume(chain: Chain) -> float:
@@ -480,24 +484,23 @@ def last_snap_volume(chain: Chain) -> float:
             )
     p_top = max(lp.p_a for lp in lps)
     # identical chambers (equal Chamber objects) are inverted once: (chamber, limit points,
-    # top of the big-branch bracket, how many of them)
+    # inverse of its big and small branches, how many of them)
     kinds: list[list[Any]] = []
     for i, (ch, lp) in enumerate(zip(chain.chambers, lps, strict=True)):
         same = next((k for k in kinds if k[0] == ch), None)
         if same is None:
-            kinds.append([ch, lp, _big_branch_top(ch, lp.lam_b, p_top, i), 1])
+            top = _big_branch_top(ch, lp.lam_b, p_top, i)
+            kinds.append([ch, lp, _Branch(ch, lp.lam_b, top), _Branch(ch, 1.0, lp.lam_a), 1])
         else:
-            same[3] += 1
+            same[4] += 1
 
     def held(p: Array, kind: list[Any]) -> Array:
         """Volume of one chamber of ``kind`` at pressures ``p``: big when it can be."""
-        ch, lp, top, _ = kind
+        ch, lp, big_branch, small_branch, _ = kind
         big = p >= lp.p_b
-        lam = np.where(
-            big,
-            _invert(ch, np.maximum(p, lp.p_b), lp.lam_b, top),
-            _invert(ch, np.minimum(p, lp.p_a), 1.0, lp.lam_a),
-        )
+        lam = np.empty_like(p)
+        lam[big] = big_branch(p[big])
+        lam[~big] = small_branch(p[~big])
         return ch.volume0 * lam**3
 
     best = 0.0
@@ -509,7 +512,7 @@ def last_snap_volume(chain: Chain) -> float:
             p = np.asarray(ch.pressure(lam), dtype=float)
             total = ch.volume0 * lam**3
             for kind in kinds:
-                count = kind[3] - (kind is kind_m)
+                count = kind[4] - (kind is kind_m)
                 if count:
                     total = total + count * held(p, kind)
             k = int(np.argmax(total))
@@ -537,14 +540,38 @@ def _big_branch_top(ch: Any, lam_b: float, p: float, i: int) -> float:
     return hi
 
 
-def _invert(ch: Any, p: Array, lo: float, hi: float) -> Array:
-    """Stretches in ``[lo, hi]`` where the chamber's pressure is ``p`` (p(lam) monotone
-    increasing there), by vectorised bisection."""
-    a = np.full(p.shape, float(lo))
-    b = np.full(p.shape, float(hi))
-    for _ in range(_INVERSION_STEPS):
-        mid = 0.5 * (a + b)
-        below = np.asarray(ch.pressure(mid), dtype=float) < p
-        a = np.where(below, mid, a)
-        b = np.where(below, b, mid)
-    return 0.5 * (a + b)
+class _Branch:
+    """Inverse of a chamber's p(lam) on ``[lo, hi]``, where it rises: a table bracketing
+    each root between neighbouring points, then a safeguarded Newton iteration (a step
+    leaving the bracket is a bisection) to a relative step of :data:`_NEWTON_RTOL`."""
+
+    def __init__(self, ch: Any, lo: float, hi: float) -> None:
+        self.ch = ch
+        self.lam = np.linspace(float(lo), float(hi), _TABLE_POINTS)
+        self.p = np.maximum.accumulate(np.asarray(ch.pressure(self.lam), dtype=float))
+
+    def __call__(self, p: Array) -> Array:
+        lam, tab = self.lam, self.p
+        out = np.where(p <= tab[0], lam[0], lam[-1])  # at or beyond an end: that end
+        inner = np.flatnonzero((p > tab[0]) & (p < tab[-1]))
+        out[inner] = self._newton(p[inner])
+        return out
+
+    def _newton(self, p: Array) -> Array:
+        lam, tab = self.lam, self.p
+        i = np.clip(np.searchsorted(tab, p), 1, lam.size - 1)
+        a, b = lam[i - 1], lam[i]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = a + (b - a) * np.clip((p - tab[i - 1]) / (tab[i] - tab[i - 1]), 0.0, 1.0)
+            for _ in range(_NEWTON_STEPS):
+                f = np.asarray(self.ch.pressure(x), dtype=float) - p
+                below = f < 0
+                a = np.where(below, x, a)
+                b = np.where(below, b, x)
+                new = x - f / np.asarray(self.ch.dpressure(x), dtype=float)
+                new = np.where((new >= a) & (new <= b), new, 0.5 * (a + b))
+                done = np.abs(new - x) <= _NEWTON_RTOL * x
+                x = new
+                if np.all(done | (f == 0)):
+                    break
+        return x
