@@ -56,7 +56,8 @@ def test_unstable_intervals_begin_and_end_where_the_jacobian_changes_sign(name, 
     Tolerance: the analysis locates the times to ``xtol = 1e-10 t_end`` (brentq), so the
     eigenvalue there is at most ``|d mu/dt| xtol`` off zero; ``|d mu/dt|`` is measured by a
     central difference over +-20 xtol, and 1e-12 of the Jacobian's scale covers round-off.
-    "Just before/after" is 20 xtol away (a few 1e-7 of the shortest interval).
+    "Just before/after" is 20 xtol away (0.03-0.09 s, at most 5e-5 of the shortest
+    interval, 504 s).
     """
     if jit:
         pytest.importorskip("numba")
