@@ -837,7 +837,9 @@ def fit_trajectory(
         # truth; chain2_slow did so when staged). So: one fit of everything; if it does not
         # reach the noise, a staged one (stage 1 holds the c at their data start and fits
         # the resistance scale, offset, pump volume, law; stage 2 frees all); the best.
-        u, res = run(u0)
+        return improve(u0, *run(u0))
+
+    def improve(u0: Array, u: Array, res: Any) -> tuple[Array, Any]:
         best = (chi2_of(u), u, res)
         vary1 = np.array([p.kind != "c" for p in pmap.params])
         if best[0] / dof_ > REDCHI_FLAG and vary1.any() and not vary1.all():
@@ -854,9 +856,11 @@ def fit_trajectory(
                 best = (c3, u3, res3)
         return best[1], best[2]
 
-    theta, out = robust(theta0)
+    theta, out = run(theta0)
     restart_note = ""
-    if start is not None:
+    if start is None:
+        theta, out = improve(theta0, theta, out)
+    else:
         # a given start may lie in another basin (snaps in another order): when the fitted
         # state sequence is not the recording's, start once more from the data
         with warnings.catch_warnings():
@@ -881,6 +885,8 @@ def fit_trajectory(
                     f"values (chi^2 {chi_b:.4g}), which are the start shown"
                 )
                 theta, out, x0, notes = theta_b, out_b, st.values, dict(st.notes)
+        else:
+            theta, out = improve(theta0, theta, out)
     success = bool(out.success)
     message = str(out.message)
 
