@@ -267,3 +267,16 @@ def test_below_rest_volume_is_an_error():
         of.equilibria(chain, 0.5 * float(np.sum(chain.volume0)))
     with pytest.raises(ValueError):
         of.equilibria(chain, -1.0)
+
+
+def test_vectorised_labels_are_the_simulators():
+    from ogdenfit.simulation.equilibrium_search import initial_labels, thresholds_of
+
+    chain = chain_of([chamber(), chamber(MR, c=0.2), chamber(GENT), chamber(of.NeoHookean(4e5))])
+    thr = thresholds_of(chain)
+    rng = np.random.default_rng(11)
+    lam = np.exp(rng.uniform(0.0, np.log(6.0), size=(3000, chain.n)))
+    bits, inside = initial_labels(thr, lam)
+    for x, bb, ins in zip(lam, bits, inside, strict=True):
+        assert bb.tolist() == thr.initial_labels(x)
+        assert ins.tolist() == [thr.in_window(float(v), i) for i, v in enumerate(x)]

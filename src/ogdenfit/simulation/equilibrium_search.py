@@ -350,6 +350,30 @@ def _sub_evaluate(
     return f, g
 
 
+def _fold_function(
+    br: ChainBranches, combos: IntArray, p: Array, guess: Array | None = None
+) -> tuple[Array, Array]:
+    """``e_(N-1)(k) / s**(N-1) = prod(k/s) * s * dS/dp`` at pressures ``p`` on ``combos``.
+
+    Zero exactly where ``dS/dp = sum 1/k_i`` is (inside a combination the sign of
+    ``prod k`` is fixed), but finite where a chamber sits at its extremum (``k_i = 0``,
+    ``dS/dp`` infinite), so a secant method converges there too. ``s`` is one positive
+    scale for all chambers (their mean small-strain ``dF/dV``), against overflow. Also
+    returns the stretches (a start for the next call, ``guess``).
+    """
+    lam = br.stretch(combos, p, guess)
+    _, dp = br.pressures_slopes(np.where(np.isfinite(lam), lam, 1.0))
+    k = dp / (3.0 * br.volume0 * lam**2) / br.k_scale
+    n = k.shape[1]
+    if n == 1:
+        return np.ones(k.shape[0]), lam
+    left = np.ones_like(k)
+    right = np.ones_like(k)
+    left[:, 1:] = np.cumprod(k[:, :-1], axis=1)
+    right[:, :-1] = np.cumprod(k[:, :0:-1], axis=1)[:, ::-1]
+    return np.sum(left * right, axis=1), lam
+
+
 def _illinois(
     fun: Any,
     lo: Array,
@@ -407,9 +431,6 @@ def _roots(br: ChainBranches, caps: Array, v_tot: float) -> tuple[IntArray, Arra
     C, P = f.shape
     # cells: (combo, j) with both ends inside the combination's interval
     fa, fb, ga, gb = f[:, :-1], f[:, 1:], g[:, :-1], g[:, 1:]
-    pa = np.broadcast_to(grid.p[:-1], fa.shape)
-    pb = np.broadcast_to(grid.p[1:], fa.shape)
-    combo_of = np.broadcast_to(np.arange(C)[:, None], fa.shape)
     valid = np.isfinite(fa) & np.isfinite(fb)
     on_point = np.isfinite(f) & (np.abs(f) <= ftol)
     found_c: list[IntArray] = []
@@ -417,8 +438,10 @@ def _roots(br: ChainBranches, caps: Array, v_tot: float) -> tuple[IntArray, Arra
     r, j = np.nonzero(on_point)
     found_c.append(grid.combos[r])
     found_p.append(grid.p[j])
-    sel = valid & _interesting(fa, fb, ga, gb)
-    cells = tuple(a[sel] for a in (combo_of, pa, pb, fa, fb, ga, gb))
+    vc, vj = np.nonzero(valid)
+    cells = (vc, grid.p[vj], grid.p[vj + 1], fa[vc, vj], fb[vc, vj], ga[vc, vj], gb[vc, vj])
+    sel = _interesting(*cells[3:])
+    cells = tuple(a[sel] for a in cells)
     brackets: list[tuple[IntArray, Array, Array, Array, Array]] = []
     for depth in range(_MAX_CUTS + 1):
         ci, cpa, cpb, cfa, cfb, cga, cgb = cells
@@ -434,15 +457,21 @@ def _roots(br: ChainBranches, caps: Array, v_tot: float) -> tuple[IntArray, Arra
         if fold.size:
             combos_f = grid.combos[ci[fold]]
 
-            def gfun(x: Array, idx: IntArray, combos_f: IntArray = combos_f) -> Array:
-                return _sub_evaluate(br, combos_f[idx], x, v_tot)[1]
+            last = np.full(combos_f.shape, np.nan)
+
+            def hfun(
+                x: Array, idx: IntArray, combos_f: IntArray = combos_f, last: Array = last
+            ) -> Array:
+                h, lam = _fold_function(br, combos_f[idx], x, last[idx])
+                last[idx] = lam
+                return h
 
             pf = _illinois(
-                gfun,
+                hfun,
                 cpa[fold],
                 cpb[fold],
-                cga[fold],
-                cgb[fold],
+                _fold_function(br, combos_f, cpa[fold])[0],
+                _fold_function(br, combos_f, cpb[fold])[0],
                 np.zeros(fold.size),
                 rtol=_FOLD_RTOL,
             )
@@ -475,8 +504,12 @@ def _roots(br: ChainBranches, caps: Array, v_tot: float) -> tuple[IntArray, Arra
         blo, bhi, bflo, bfhi = (np.concatenate([b[k] for b in brackets]) for k in range(1, 5))
         combos_b = grid.combos[bc]
 
+        last_b = np.full(combos_b.shape, np.nan)
+
         def ffun(x: Array, idx: IntArray) -> Array:
-            return _sub_evaluate(br, combos_b[idx], x, v_tot)[0]
+            lam = br.stretch(combos_b[idx], x, last_b[idx])
+            last_b[idx] = lam
+            return np.sum(br.volume0 * lam**3, axis=1) - v_tot
 
         pr = _illinois(ffun, blo, bhi, bflo, bfhi, np.full(bc.size, ftol))
         found_c.append(combos_b)
@@ -562,11 +595,12 @@ def _build(chain: Chain, br: ChainBranches, combos: IntArray, p: Array) -> tuple
     thr = thresholds_of(chain)
     k, cond, ev = stability_arrays(chain, lam)
     verdict = stable_from_stiffness(k)
+    bits, inside = initial_labels(thr, lam)
+    names = [branch_name(b) for b in range(int(br.n_branches.max()))]
+    vols = chain.volume(lam)
     out: list[Equilibrium] = []
     for j in range(p.size):
         x = _frozen(lam[j])
-        labels = thr.initial_labels(x)
-        window = tuple(i + 1 for i in range(chain.n) if thr.in_window(float(x[i]), i))
         st = Stability(
             stable=bool(verdict[j]),
             stiffness=_frozen(k[j]),
@@ -576,16 +610,47 @@ def _build(chain: Chain, br: ChainBranches, combos: IntArray, p: Array) -> tuple
         out.append(
             Equilibrium(
                 stretches=x,
-                volumes=_frozen(chain.volume(x)),
+                volumes=_frozen(vols[j]),
                 pressure=float(p[j]),
-                branches=tuple(branch_name(int(b)) for b in combos[j]),
-                state=state_string(labels),
-                in_window=window,
+                branches=tuple(names[b] for b in combos[j].tolist()),
+                state=state_string(bits[j].tolist()),
+                in_window=tuple((np.flatnonzero(inside[j]) + 1).tolist()),
                 stability=st,
             )
         )
     out.sort(key=lambda e: (e.pressure, tuple(e.stretches)))
     return tuple(out)
+
+
+def initial_labels(thr: Thresholds, lam: Array) -> tuple[NDArray[np.int_], NDArray[np.bool_]]:
+    """:meth:`Thresholds.initial_labels` and ``in_window`` for many states at once.
+
+    Parameters
+    ----------
+    thr : Thresholds
+        ``lam_A`` and ``lam_B`` of each chamber (NaN where absent).
+    lam : ndarray, shape (M, N)
+        Stretches.
+
+    Returns
+    -------
+    bits : ndarray of int, shape (M, N)
+        0 below ``lam_A`` (or without one), 1 above ``lam_B``; inside the window 1 when
+        nearer ``lam_A`` than ``lam_B`` in log-stretch (1 throughout without ``lam_B``).
+        Tested equal to the simulator's own :meth:`Thresholds.initial_labels`.
+    inside : ndarray of bool, shape (M, N)
+        ``lam_A < lam < lam_B`` (:meth:`Thresholds.in_window`).
+    """
+    a = np.broadcast_to(thr.lam_a, lam.shape)
+    b = np.broadcast_to(thr.lam_b, lam.shape)
+    has_a = np.isfinite(a)
+    has_b = np.isfinite(b)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        above_a = has_a & (lam > a)
+        nearer_a = np.log(lam / a) < np.log(b / lam)
+        bits = np.where(~above_a, 0, np.where(~has_b | (lam >= b), 1, np.where(nearer_a, 1, 0)))
+        inside = above_a & (~has_b | (lam < b))
+    return bits.astype(int), inside
 
 
 def _frozen(a: NDArray[Any]) -> NDArray[Any]:

@@ -141,6 +141,10 @@ class ChainBranches:
                 self.rising[i, b.index] = b.rising
         self.kernel = TensionKernel(chain.chambers)
         self.volume0 = chain.volume0
+        #: one positive stiffness scale (Pa/m^3): the chambers' mean dF/dV at lam = 1
+        self.k_scale = float(
+            np.mean([abs(float(ch.dpressure_dvolume(1.0))) for ch in chain.chambers]) or 1.0
+        )
         self._tables = self._build_tables(chain)
 
     # ------------------------------------------------------------------ tables
@@ -174,11 +178,13 @@ class ChainBranches:
         hi = self.p_max[rows, combos]
         return np.all((p[:, None] >= lo) & (p[:, None] <= hi), axis=1)
 
-    def stretch(self, combos: NDArray[np.intp], p: Array) -> Array:
+    def stretch(self, combos: NDArray[np.intp], p: Array, guess: Array | None = None) -> Array:
         """Stretches (Q, N) at pressures ``p`` (Pa, shape (Q,)) on branches ``combos``.
 
         NaN where ``p`` is outside a chamber's chosen branch. Exact to about machine
         precision in lam (safeguarded Newton inside the table cell that brackets ``p``).
+        ``guess`` (Q, N), e.g. the stretches at a nearby pressure, starts the Newton
+        iteration where it lies inside that cell (a root finder's previous iterate).
         """
         combos = np.asarray(combos, dtype=np.intp)
         p = np.asarray(p, dtype=float)
@@ -207,6 +213,15 @@ class ChainBranches:
                 exact[sel, i] = (pv == pa) | (pv == pb)
                 x[sel[pv == pa], i] = la[pv == pa]
                 x[sel[pv == pb], i] = lb[pv == pb]
+        if guess is not None:
+            with np.errstate(invalid="ignore"):
+                use = (
+                    np.isfinite(guess)
+                    & ~exact
+                    & (guess >= np.minimum(xl, xh))
+                    & (guess <= np.maximum(xl, xh))
+                )
+            x = np.where(use, guess, x)
         target = np.broadcast_to(p[:, None], (q, self.n))
         rising = self.rising[np.arange(self.n)[None, :], combos]
         return self._newton(x, xl, xh, target, exact, rising)
