@@ -231,3 +231,39 @@ def test_other_bad_arguments(small):
         of.fit_trajectory(chain, rec, start={"visc": 1.0})
     with pytest.raises(ValueError, match=r"viscosity and every tube's resistance"):
         of.fit_trajectory(chain, rec, free=["viscosity", "resistance"])
+
+
+def test_per_tube_resistances_from_the_rough_chain():
+    """The rough chain's viscosity is doubled and held: each tube's resistance factor must
+    come out 1/2 (the truth's resistances), inside its 95 % interval."""
+    truth = truth_of("chain3_asym")
+    rec = of.datasets.load("chain3_asym")
+    fit = of.fit_trajectory(rough(chain_of(truth)), rec, free=["c", "resistance"])
+    assert fit.names[:4] == ("c2", "c3", "resistance_1", "resistance_2")
+    for k, v in (("c2", 0.3), ("c3", 0.0), ("resistance_1", 0.5), ("resistance_2", 0.5)):
+        lo, hi = fit.intervals[k]
+        assert lo <= v <= hi, (k, fit.intervals[k])
+    np.testing.assert_allclose(
+        fit.chain.resistances, chain_of(truth).resistances, rtol=5 * fit.stderr["resistance_1"]
+    )
+
+
+def test_a_prior_fixes_the_scale_without_reference_or_pressure():
+    """reference=None, no pressures: a Gaussian prior on the viscosity (1.2 +- 0.01 Pa s)
+    fixes the scale; then the c are identified and the truth is inside."""
+    truth = truth_of("chain2_slow")
+    rec = of.datasets.load("chain2_slow")
+    fit = of.fit_trajectory(
+        rough(chain_of(truth)),
+        rec,
+        free=["c", "viscosity"],
+        reference=None,
+        pressure=False,
+        prior={"viscosity": (1.2, 0.01)},
+    )
+    assert "the prior" in fit.tie_breaker
+    assert not any(f.startswith("scale degeneracy") for f in fit.identifiability)
+    for k, v in (("c1", 0.0), ("c2", 0.0), ("viscosity", 1.2)):
+        lo, hi = fit.intervals[k]
+        assert lo <= v <= hi, (k, fit.intervals[k])
+    assert fit.stderr["viscosity"] < 0.0105  # the prior's sd, sharpened a little at most
