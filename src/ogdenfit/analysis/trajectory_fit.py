@@ -13,9 +13,19 @@ lmfit's ``least_squares`` (trust-region reflective) in internal coordinates (log
 log viscosity, ...). The start comes from the data (:mod:`ogdenfit.analysis.trajectory_starts`),
 the noise levels from the frames unless given (:mod:`ogdenfit.analysis.trajectory_noise`).
 
+The fit runs from the data's start; when it stops above redchi :data:`REDCHI_FLAG` it is
+refitted in two stages (the ``c`` held at their start, then everything) and from its best
+point, and the best is kept (the ``c`` directions are stiff and rugged: which chamber snaps
+first turns on them). A start given by the caller that ends with another state sequence
+than the recording's is followed by one fit from the data's start. Where the pump switched
+inside a frame gap, one nuisance parameter ``pump_volume`` (m^3) carries the unrecorded
+switch times (:mod:`ogdenfit.analysis.trajectory_pump`); a clock offset shifts the pump
+with the frames.
+
 Uncertainties come from the Jacobian at the optimum (central differences through the compiled
 simulator, ``2 p`` simulations): covariance ``(J^T J)^-1`` in internal coordinates, mapped to
-natural units by the delta method; 95 % intervals are ``theta +- 1.96 sd`` in internal
+natural units by the delta method, scaled by redchi when that exceeds 1 (the noise
+levels are estimates); 95 % intervals are ``theta +- 1.96 sd`` in internal
 coordinates mapped back (so an interval of ``c`` stays above -1 and one of the viscosity
 above 0).
 

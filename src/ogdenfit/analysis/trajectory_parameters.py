@@ -12,13 +12,19 @@ name               natural value                 internal coordinate    applied 
 ``radius_<i>``     inner radius of tube i, m      ``log(a_i)``           ``Tube.radius``
 ``offset``         clock offset, s               ``offset / dt``        frame times
 law parameter      e.g. ``mu_1`` (SI)             ``value / |value0|``   every chamber's law
+``pump_volume``    pumped volume after the pump  ``volume / half``      switch times
+                   switches minus the frame
+                   interpolation's, m^3
 =================  ============================  =====================  ==================
 
-(``dt`` is the recording's median frame interval.) A resistance factor is carried by the
-tube's length (``R = 8 eta l / (pi a**4)`` is proportional to ``l``), so the fitted chain
-holds it. The log coordinates make the physical degeneracy of a volume-driven chain linear:
-multiplying every ``(1 + c_i)`` and the viscosity by ``k`` moves ``theta`` along the
-direction ``(1, ..., 1, 1)`` by ``log k`` (:meth:`ParameterMap.scale_direction`).
+(``dt`` is the recording's median frame interval; ``half`` is half the volume range that
+the switches' frame gaps allow, :func:`switch_volume_range`. ``pump_volume`` is added by
+the fit, not named in ``free``: see :mod:`ogdenfit.analysis.trajectory_pump`.) A resistance
+factor is carried by the tube's length (``R = 8 eta l / (pi a**4)`` is proportional to
+``l``), so the fitted chain holds it. The log coordinates make the physical degeneracy of a
+volume-driven chain linear: multiplying every ``(1 + c_i)`` and the viscosity by ``k``
+moves ``theta`` along the direction ``(1, ..., 1, 1)`` by ``log k``
+(:meth:`ParameterMap.scale_direction`).
 
 :func:`parse_free` turns the user's ``free`` names (``"c"``, ``"c2"``, ``"viscosity"``,
 ``"resistance"``, ``"radius_1"``, ``"offset"``, ``"law"``, ``"mu_1"``...) into a
@@ -64,8 +70,9 @@ class FreeParameter:
     index : int
         0-based chamber (``c``), tube (``resistance``, ``radius``) or law-vector index.
     transform : {"log1p", "log", "linear", "logit"}
-        Internal coordinate: ``log(1 + x)``, ``log(x)``, ``x / scale`` or (a pump switch
-        time ``x`` inside the frame gap ``[low, low + scale]``) ``logit((x - low) / scale)``.
+        Internal coordinate: ``log(1 + x)``, ``log(x)``, ``x / scale`` or
+        ``logit((x - low) / scale)`` (a value inside ``[low, low + scale]``; no parameter
+        of :func:`parse_free` uses it now, the pump volume is linear).
     scale : float
         Scale of a linear coordinate (natural units per internal unit), the gap of a switch;
         1 otherwise.
@@ -343,8 +350,9 @@ def parse_free(
     frame_interval : float
         Median frame interval of the recording, s (the offset's internal scale).
     switches : sequence of PumpSwitch
-        Pump switches inside frame gaps whose times are fitted as nuisance parameters
-        ``switch_<j>`` (s from the first frame; see :mod:`ogdenfit.analysis.trajectory_pump`).
+        Pump switches inside frame gaps (:func:`~ogdenfit.analysis.trajectory_pump.pump_switches`):
+        with any, one nuisance parameter ``pump_volume`` (m^3) places them all
+        (:meth:`ParameterMap.switch_times`).
 
     Raises
     ------

@@ -5,13 +5,20 @@ over consecutive frames, those frames are one constant segment (no restart of th
 integration per frame). Where it changes from one constant run to the next between two frames
 ``k`` and ``k + 1`` (the pump switched: inflate -> hold -> deflate), the switch happened at an
 unrecorded time inside that gap. Spreading it over the gap (the linear interpolation of
-:meth:`~ogdenfit.simulation.protocol.Protocol.from_recording`) or putting it at the gap's
-middle moves the pumped volume by up to ``|dq| gap / 2``; on chambers that share their
-volume on the flat big branch of p(lam) that shifts the fitted parameters by many standard
-errors (measured on the bundled chain3_asym: viscosity 22 sd, c_2 9 sd). So a trajectory fit
-treats each such switch time as a nuisance parameter inside its gap
-(:func:`pump_switches`, :func:`pump_protocol`); elsewhere (a varying inflow) the samples are
-joined linearly, as ``Protocol.from_recording`` does.
+:meth:`~ogdenfit.simulation.protocol.Protocol.from_recording`, which
+:func:`~ogdenfit.analysis.recording_replay.replay` uses) or putting it at the gap's middle
+moves the pumped volume by up to ``|dq| gap / 2``; on chambers that share their volume on
+the flat big branch of p(lam) that shifts the deflation's snaps by thousands of seconds and
+the fitted parameters by many standard errors (measured on the bundled chain3_asym from the
+truth's chain: viscosity 1.179 +- 0.0009 instead of 1.200, 24 sd; redchi 2.3 instead of
+1.10). The volume is what the later frames see; two switch times around a hold were
+correlated -1 in a fit. So a trajectory fit adds one nuisance parameter, the pumped volume
+after the switches minus the interpolation's
+(:meth:`~ogdenfit.analysis.trajectory_parameters.ParameterMap.switch_times` puts every
+switch at one common fraction of its gap), found here (:func:`pump_switches`) and built
+into a protocol (:func:`pump_protocol`); elsewhere (a varying inflow) the samples are joined
+linearly, as ``Protocol.from_recording`` does. A clock offset shifts the pump with the
+frames (:func:`pump_protocol`).
 """
 
 from __future__ import annotations
