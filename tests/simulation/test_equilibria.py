@@ -280,3 +280,18 @@ def test_vectorised_labels_are_the_simulators():
     for x, bb, ins in zip(lam, bits, inside, strict=True):
         assert bb.tolist() == thr.initial_labels(x)
         assert ins.tolist() == [thr.in_window(float(v), i) for i, v in enumerate(x)]
+
+
+@pytest.mark.parametrize("ratio", [6.0, 40.0, 120.0])
+def test_identical_chambers_solved_once_give_every_permutation(ratio):
+    # identical chambers: one ordering is solved and the roots copied; the same chain with
+    # chambers made distinct (c differing at 1e-13, so no group is formed) searches every
+    # combination itself and must find the same set
+    n = 4
+    same = chain_of([chamber()] * n)
+    distinct = chain_of([chamber(c=1e-13 * i) for i in range(n)])
+    assert len(same.identical_groups) == 1 and len(distinct.identical_groups) == n
+    v_tot = ratio * float(np.sum(same.volume0))
+    a = np.array([e.stretches for e in of.equilibria(same, v_tot)])
+    b = np.array([e.stretches for e in of.equilibria(distinct, v_tot)])
+    assert len(a) > n and same_sets(a, b)

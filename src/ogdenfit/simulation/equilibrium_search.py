@@ -128,6 +128,11 @@ class Equilibrium:
         return self.stability.stable
 
     @property
+    def stable_by_eigenvalues(self) -> bool:
+        """Every volume-exchange mode decays (:attr:`Stability.stable_by_eigenvalues`)."""
+        return self.stability.stable_by_eigenvalues
+
+    @property
     def eigenvalues(self) -> Array:
         """The volume Jacobian's eigenvalues without the zero mode, ascending, 1/s."""
         return self.stability.eigenvalues
