@@ -226,3 +226,105 @@ def test_narrow_windows_in_a_batch_of_rows():
     assert np.isfinite(window[:3]).all()
     assert np.isnan(window[3:]).all()
     assert np.all(window[:3, 0] < window[:3, 2])
+
+
+class _Dip:
+    """A law-like with T' = (lam - c)**2 - eps**2: a maximum at c - eps, a minimum at c + eps
+    (a window of width 2 eps), and a lock-up stretch ``lock`` (inf: none)."""
+
+    def __init__(self, c, eps, lock=math.inf):
+        self.c, self.eps, self.lock = c, eps, lock
+
+    def tension(self, lam, order=0):
+        lam = np.asarray(lam, dtype=float)
+        c, e = self.c, self.eps
+        if order == 0:
+            return (lam - c) ** 3 / 3 - e**2 * lam
+        if order == 1:
+            return (lam - c) ** 2 - e**2
+        return 2 * (lam - c)
+
+    def max_stretch(self, mode="equibiaxial"):
+        return self.lock
+
+
+def _grid(top=DEFAULT_SEARCH_STRETCH):
+    from ogdenfit.laws.extrema import GRID_POINTS
+
+    return np.geomspace(1.0, top, GRID_POINTS)
+
+
+def _roots(dip, **kw):
+    found = tension_extrema(dip, **kw)
+    return found.lam.tolist(), found.is_max.tolist()
+
+
+@pytest.mark.parametrize("eps", [1e-4, 1e-6])
+def test_a_window_between_two_grid_points_is_found(eps):
+    grid = _grid()
+    k = int(np.searchsorted(grid, 2.5))
+    c = grid[k] + 0.3 * (grid[k + 1] - grid[k])  # the whole window inside one grid interval
+    lam, is_max = _roots(_Dip(c, eps))
+    assert lam == pytest.approx([c - eps, c + eps], rel=1e-13, abs=0)
+    assert is_max == [True, False]
+
+
+def test_a_window_in_the_first_or_last_grid_interval_is_found():
+    """|T'| smallest at the range's end point: the extremum inside the interval before it
+    (or after the start) is searched too."""
+    grid = _grid()
+    c, eps = 1.0 + 0.4 * (grid[1] - 1.0), 1e-5
+    assert 1.0 < c - eps and c + eps < grid[1]
+    assert _roots(_Dip(c, eps))[0] == pytest.approx([c - eps, c + eps], rel=1e-13, abs=0)
+    lock = 3.0  # one row: the grid ends at its own end point, just below lock-up
+    upper = 1.0 + (lock - 1.0) * (1.0 - 1e-9)
+    grid = _grid(upper)
+    c = grid[-2] + 0.6 * (upper - grid[-2])
+    assert grid[-2] < c - eps and c + eps < upper
+    dip = _Dip(c, eps, lock)
+    assert tension_extrema(dip).upper[0] == pytest.approx(upper, rel=1e-15)
+    assert _roots(dip)[0] == pytest.approx([c - eps, c + eps], rel=1e-13, abs=0)
+
+
+class _TwoRows:
+    """The search's evaluator for two law-likes as one batch (rows that lock up at different
+    stretches: the first row stops short of the grid's end)."""
+
+    def __init__(self, dips):
+        self.dips = dips
+        self.m = len(dips)
+
+    def lock_stretches(self):
+        return np.array([d.lock for d in self.dips])
+
+    def grid_slope(self, grid, rows):
+        return np.vstack([d.tension(grid, 1) for d in self.dips[rows]])
+
+    @staticmethod
+    def grid_scale(lam):
+        return np.ones_like(lam)
+
+    def paired(self, lam, rows, orders):
+        return [
+            np.array([self.dips[r].tension(x, k) for x, r in zip(lam, rows, strict=True)])
+            for k in orders
+        ]
+
+    def point_slope(self, lam, rows):
+        return tuple(self.paired(lam, rows, (1, 2)))
+
+
+def test_a_window_after_the_last_grid_point_of_a_row_that_stops_short_is_found():
+    from ogdenfit.laws import extrema
+
+    lock = 3.0
+    upper = np.array([1.0 + (lock - 1.0) * (1.0 - 1e-9), 10.0])
+    grid = _grid(10.0)
+    last = grid[np.searchsorted(grid, upper[0], side="right") - 1]
+    c, eps = last + 0.4 * (upper[0] - last), 1e-6  # |T'| dips at the last grid point
+    assert last < c - eps and c + eps < upper[0]
+    ev = _TwoRows([_Dip(c, eps, lock), _Dip(5.0, 0.1)])
+    rows, lo, hi, f_lo, f_hi = extrema._brackets(ev, upper, extrema.GRID_POINTS)
+    lam = extrema._refine(ev, rows, lo, hi, f_lo, f_hi)
+    assert rows.tolist() == [0, 0, 1, 1]
+    assert lam.tolist() == pytest.approx([c - eps, c + eps, 4.9, 5.1], rel=1e-13, abs=0)

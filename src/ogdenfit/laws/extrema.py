@@ -21,9 +21,8 @@ parameter rows (a batch of posterior draws) in one pass:
    the analytic ``T''``), and the slope's sign there decides: opposite to the grid's means
    two roots, bracketed on either side of it. So a window is found however narrow, as long as
    the inflection itself (a feature of ``T''``, broad where the window is narrow) is no
-   narrower than the grid; a touching zero (no change of sign) gives none. The last
-   interval of a row that locks up (its last grid point to its own end point) is not
-   searched this way.
+   narrower than the grid; a touching zero (no change of sign) gives none. A row that
+   locks up has its own end point as the right neighbour of its last grid point.
 3. Every root of every row is then refined at once by a safeguarded Newton iteration on
    the law's ``dT/dlam`` (:meth:`~ogdenfit.laws.base.HyperelasticLaw.batch_tension`, each
    row at its own stretch, ``T''`` analytic): a step that would leave the bracket or does not
@@ -182,6 +181,11 @@ class _Batch:
         with np.errstate(all="ignore"):
             return self.law.batch_path_combinations(terms, self.theta[rows], [SLOPE_WEIGHTS])[0]
 
+    @staticmethod
+    def grid_scale(lam: Array) -> Array:
+        """Factor from ``dT/dlam`` to the grid's slope (``lam**4``)."""
+        return lam**4
+
     def point_slope(self, lam: Array, rows: NDArray[np.intp]) -> tuple[Array, Array]:
         """``dT/dlam`` and a value with the sign of the lam-derivative of the grid's
         ``lam**4 dT/dlam`` (``4 T' + lam T''``), each row at its own stretch."""
@@ -209,6 +213,11 @@ class _LawLike:
 
     def grid_slope(self, grid: Array, rows: slice) -> Array:
         return np.asarray(self.law.tension(grid, 1), dtype=float)[None, :]
+
+    @staticmethod
+    def grid_scale(lam: Array) -> Array:
+        """Factor from ``dT/dlam`` to the grid's slope (1: it is ``dT/dlam``)."""
+        return np.ones_like(lam)
 
     def point_slope(self, lam: Array, rows: NDArray[np.intp]) -> tuple[Array, Array]:
         """``dT/dlam`` and ``d2T/dlam2`` (the grid's slope is ``dT/dlam`` itself)."""
@@ -262,12 +271,15 @@ def _brackets(
         rows = np.arange(start, stop)
         slope = ev.grid_slope(grid, slice(start, stop))
         inside = cols[None, :] <= last[rows, None]
-        candidates.append(_pair_candidates(rows, slope, inside))
+        candidates.append(_pair_candidates(grid, rows, slope, inside))
         bad = (~np.isfinite(slope) | (slope == 0.0)) & inside
         end = np.full(rows.size, np.nan)
         cut = np.flatnonzero(short[rows])
         if cut.size:
             end[cut] = ev.paired(upper[rows[cut]], rows[cut], (1,))[0]
+        scaled = end * ev.grid_scale(upper[rows])
+        candidates.append(_tail_candidates(grid, rows, slope, last, upper, scaled))
+        candidates.append(_end_candidates(grid, rows, slope, last, upper, scaled))
         irregular = np.any(bad, axis=1) | (short[rows] & ~(np.isfinite(end) & (end != 0.0)))
         regular = np.flatnonzero(~irregular)
         if regular.size:  # every value finite and non-zero: neighbours bracket
@@ -295,29 +307,96 @@ def _brackets(
 
 
 def _pair_candidates(
-    rows: NDArray[np.intp], slope: Array, inside: NDArray[np.bool_]
+    grid: Array, rows: NDArray[np.intp], slope: Array, inside: NDArray[np.bool_]
 ) -> tuple[Array, ...]:
     """Grid points where ``|slope|`` has a local minimum between neighbours of its sign.
 
     The points ``k`` (interior, inside the row's range) with finite, non-zero slopes of one
     sign at ``k - 1``, ``k`` and ``k + 1`` and ``|s[k-1]| > |s[k]| <= |s[k+1]|``: an
     extremum of the slope towards zero lies between ``k - 1`` and ``k + 1``, and a pair of
-    roots may hide there. Returns the (global) rows, the indices ``k`` and the slopes at
-    ``k - 1``, ``k`` and ``k + 1``.
+    roots may hide there. Returns the (global) rows, the stretches of the three points and
+    the slopes there.
     """
     a = np.abs(slope)
     with np.errstate(invalid="ignore"):  # NaN compares False
         r, c = np.nonzero((a[:, 1:-1] < a[:, :-2]) & (a[:, 1:-1] <= a[:, 2:]) & inside[:, 2:])
     s_l, s_m, s_r = slope[r, c], slope[r, c + 1], slope[r, c + 2]
+    keep = _one_sign(s_l, s_m, s_r)
+    r, c = r[keep], c[keep]
+    return rows[r], grid[c], grid[c + 1], grid[c + 2], s_l[keep], s_m[keep], s_r[keep]
+
+
+def _tail_candidates(
+    grid: Array,
+    rows: NDArray[np.intp],
+    slope: Array,
+    last: NDArray[np.intp],
+    upper: Array,
+    end: Array,
+) -> tuple[Array, ...]:
+    """As :func:`_pair_candidates` at a row's last grid point, its right neighbour the row's
+    own end point ``upper`` (rows that stop short of the grid's end: lock-up). ``end`` is
+    the slope there on the grid's scale (NaN for rows that do not stop short)."""
+    r = np.flatnonzero(np.isfinite(end) & (last[rows] >= 1))
+    k = last[rows[r]]
+    s_l, s_m, s_r = slope[r, k - 1], slope[r, k], end[r]
+    with np.errstate(invalid="ignore"):
+        dip = (np.abs(s_m) < np.abs(s_l)) & (np.abs(s_m) <= np.abs(s_r))
+    keep = _one_sign(s_l, s_m, s_r) & dip
+    r, k = r[keep], k[keep]
+    g = rows[r]
+    return g, grid[k - 1], grid[k], upper[g], s_l[keep], s_m[keep], s_r[keep]
+
+
+def _end_candidates(
+    grid: Array,
+    rows: NDArray[np.intp],
+    slope: Array,
+    last: NDArray[np.intp],
+    upper: Array,
+    end: Array,
+) -> tuple[Array, ...]:
+    """``|slope|`` smallest at a row's first or last point (lower than at its neighbour, of
+    the same sign): the slope's extremum may lie inside that first or last interval.
+
+    Returned as :func:`_pair_candidates` with the end point repeated (``(x0, x0, x1)`` at
+    the start, ``(x_(n-1), x_n, x_n)`` at the end), so that only the interval inside the
+    range is searched. ``end`` as in :func:`_tail_candidates`.
+    """
+    s0, s1 = slope[:, 0], slope[:, 1]
+    with np.errstate(invalid="ignore"):
+        first = np.flatnonzero(_one_sign(s1, s0, s1) & (np.abs(s0) < np.abs(s1)))
+    # the end: the row's own end point where it stops short, else its last grid point
+    k = last[rows]
+    short = np.isfinite(end)
+    x_e = np.where(short, upper[rows], grid[k])
+    x_p = np.where(short, grid[k], grid[np.maximum(k - 1, 0)])
+    s_e = np.where(short, end, slope[np.arange(rows.size), k])
+    s_p = np.where(short, slope[np.arange(rows.size), k], slope[np.arange(rows.size), k - 1])
+    with np.errstate(invalid="ignore"):
+        tail = np.flatnonzero(_one_sign(s_p, s_e, s_p) & (np.abs(s_e) < np.abs(s_p)) & (k >= 1))
+    return (
+        np.concatenate([rows[first], rows[tail]]),
+        np.concatenate([np.full(first.size, grid[0]), x_p[tail]]),
+        np.concatenate([np.full(first.size, grid[0]), x_e[tail]]),
+        np.concatenate([np.full(first.size, grid[1]), x_e[tail]]),
+        np.concatenate([s0[first], s_p[tail]]),
+        np.concatenate([s0[first], s_e[tail]]),
+        np.concatenate([s1[first], s_e[tail]]),
+    )
+
+
+def _one_sign(s_l: Array, s_m: Array, s_r: Array) -> NDArray[np.bool_]:
+    """Finite values, the middle one non-zero, all of its sign."""
     neg = np.signbit(s_m)
-    keep = (
+    return (
         np.isfinite(s_l)
+        & np.isfinite(s_m)
         & np.isfinite(s_r)
         & (s_m != 0.0)
         & (np.signbit(s_l) == neg)
         & (np.signbit(s_r) == neg)
     )
-    return rows[r[keep]], c[keep] + 1, s_l[keep], s_m[keep], s_r[keep]
 
 
 def _hidden_pairs(
@@ -337,29 +416,35 @@ def _hidden_pairs(
     """
     empty = np.zeros(0)
     none = (np.zeros(0, dtype=np.intp), empty, empty, empty, empty)
-    row, k, f_l, f_m, f_r = (np.concatenate([p[j] for p in candidates]) for j in range(5))
+    row, x_l, x_m, x_r, f_l, f_m, f_r = (
+        np.concatenate([p[j] for p in candidates]) for j in range(7)
+    )
     if row.size == 0:
         return none
     row = row.astype(np.intp)
     neg = np.signbit(f_m)  # the slope's sign on the grid there
     # |s| falls where the derivative's sign differs from the slope's
-    _, d_l = ev.point_slope(grid[k - 1], row)
-    _, d_m = ev.point_slope(grid[k], row)
-    _, d_r = ev.point_slope(grid[k + 1], row)
+    _, d_l = ev.point_slope(x_l, row)
+    _, d_m = ev.point_slope(x_m, row)
+    _, d_r = ev.point_slope(x_r, row)
     falls_l = np.signbit(d_l) != neg
     rises_m = (np.signbit(d_m) == neg) & (d_m != 0.0)
     rises_r = np.signbit(d_r) == neg
-    # the extremum lies in [k-1, k] when |s| rises at k already, else in [k, k+1]
+    # the extremum lies in [x_l, x_m] when |s| rises at x_m already, else in [x_m, x_r]
     first = falls_l & rises_m
     second = ~rises_m & (d_m != 0.0) & rises_r
     finite = np.isfinite(d_l) & np.isfinite(d_m) & np.isfinite(d_r)
     keep = np.flatnonzero((first | second) & finite)
     if keep.size == 0:
         return none
-    row, k, neg, first = row[keep], k[keep], neg[keep], first[keep]
+    row, neg, first = row[keep], neg[keep], first[keep]
+    x_l, x_m, x_r = x_l[keep], x_m[keep], x_r[keep]
     f_l, f_m, f_r = f_l[keep], f_m[keep], f_r[keep]
-    lo = np.where(first, grid[k - 1], grid[k])
-    hi = np.where(first, grid[k], grid[k + 1])
+    left_end = np.where(first, x_l, x_m)
+    right_end = np.where(first, x_m, x_r)
+    f_left = np.where(first, f_l, f_m)
+    f_right = np.where(first, f_m, f_r)
+    lo, hi = left_end.copy(), right_end.copy()
     for _ in range(_MAX_ITER):  # lo: |s| falling, hi: |s| rising
         mid = 0.5 * (lo + hi)
         _, d_mid = ev.point_slope(mid, row)
@@ -373,17 +458,13 @@ def _hidden_pairs(
     pair = np.flatnonzero((np.signbit(s_x) != neg) & (s_x != 0.0))
     if pair.size == 0:
         return none
-    rp, kp, xp, sp, fp = row[pair], k[pair], x[pair], s_x[pair], first[pair]
-    left_end = np.where(fp, grid[kp - 1], grid[kp])
-    right_end = np.where(fp, grid[kp], grid[kp + 1])
-    f_left = np.where(fp, f_l[pair], f_m[pair])
-    f_right = np.where(fp, f_m[pair], f_r[pair])
+    rp, xp, sp = row[pair], x[pair], s_x[pair]
     return (
         np.concatenate([rp, rp]),
-        np.concatenate([left_end, xp]),
-        np.concatenate([xp, right_end]),
-        np.concatenate([f_left, sp]),
-        np.concatenate([sp, f_right]),
+        np.concatenate([left_end[pair], xp]),
+        np.concatenate([xp, right_end[pair]]),
+        np.concatenate([f_left[pair], sp]),
+        np.concatenate([sp, f_right[pair]]),
     )
 
 
