@@ -451,9 +451,10 @@ def last_snap_volume(chain: Chain) -> float:
     ``V_m = max over lam in [lam_A,m, lam_B,m] of V0_m lam**3 + sum_(j != m) V_j(p_m(lam))``
 
     (below ``lam_A,m`` the total only falls with the pressure), and past ``max_m V_m`` the
-    chain must be all big. For identical chambers the maximum is at ``lam_A`` unless the
-    fold of the total volume (where the chain loses stability, ``sum_i 1/k_i = 0``) lies
-    beyond it, and then ``(N - 1) V_big(p_A) + V0 lam_A**3`` to within that fold. With
+    chain must be all big. For identical chambers this is ``(N - 1) V_big(p_A) + V0
+    lam_A**3`` and the little more that the fold of the total volume just past ``lam_A``
+    adds (where the chain loses stability, ``sum_i 1/k_i = 0``; 8.6e-7 of it for two of
+    the paper's chambers). With
     unequal chambers the chamber of largest ``p_A`` sets it: the others sit on their big
     branches at its larger ``p_A``, not at their own (taking each chamber to its own
     ``p_A`` under-inflated a chain of c = (0, 0.3) by a third: its stiffer chamber never
@@ -467,8 +468,9 @@ def last_snap_volume(chain: Chain) -> float:
     Returns
     -------
     float
-        The volume, m^3 (sampled on :data:`_TARGET_SAMPLES` pressures per chamber and
-        refined: relative error ~1e-6, well inside any margin put on it).
+        The volume, m^3 (the maximum sampled on :data:`_TARGET_SAMPLES` stretches of each
+        window, then twice on as many around the best one: for two paper chambers it
+        agrees with a bounded Brent maximisation to 4e-14).
 
     Raises
     ------
