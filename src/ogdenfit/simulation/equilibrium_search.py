@@ -27,7 +27,10 @@ The search, vectorised over all combinations:
    inverted once on the grid; the combinations are sums).
 3. A cell is *monotone* when ``dS/dp`` has one sign at both ends and the secant agrees: it
    holds a root iff ``S - V_tot`` changes sign. A cell where ``dS/dp`` changes sign holds a
-   fold: it is located (Illinois' method on ``dS/dp``), and each side is a monotone piece. A
+   fold: it is located to ``1e-11`` (relative) by Illinois' method on
+   ``e_(N-1)(k) = prod(k) dS/dp``, which has the fold's zero but stays finite where a
+   chamber sits at its extremum (``dS/dp`` is infinite there), and each side is a monotone
+   piece. A
    cell where the secant disagrees with the end slopes (two folds in one cell, or a fold by a
    branch end) is cut in eight and looked at again, up to four times. A root exactly on a
    fold (a double root) is kept when ``|S - V_tot|`` there is at round-off.
@@ -39,9 +42,11 @@ Permutations among identical chambers (:attr:`~ogdenfit.simulation.chain.Chain.i
 share ``S(p)``: only one ordering is searched and the roots are copied to the others, which
 takes ``3**8 = 6561`` combinations of eight identical chambers down to 45.
 
-Completeness holds up to one assumption, that a combination's ``dS/dp`` changes sign at most
-once between two grid points of a cut cell; the tests compare the search with brute-force
-grids over the stretches for N = 2 and 3.
+Completeness holds up to one assumption: a cell whose end slopes and secant all agree holds
+no pair of folds (``S`` does not wiggle inside it), and a fold cell holds one fold. The grid
+has :data:`CELLS_PER_INTERVAL` cosine-spaced cells between breakpoints; the tests compare
+the search with brute-force grids over the stretches for N = 2 and 3 (Ogden, Mooney-Rivlin
+and Gent chambers, equal and asymmetric) and find the same equilibria, no more, no fewer.
 """
 
 from __future__ import annotations
@@ -206,13 +211,17 @@ def equilibria(chain: Chain, total_volume: float) -> tuple[Equilibrium, ...]:
 
 # ============================================================================ the search
 def branches_of(chain: Chain) -> ChainBranches:
-    """The chain's :class:`ChainBranches`, built once per chain (a small cache)."""
-    key: Any
+    """The chain's :class:`ChainBranches`, built once per chain (a small cache of 16).
+
+    Keyed by the chain itself (equal chains share it); a chain that cannot be hashed (a
+    chamber with an unhashable fitted law) is not cached: an identity key could be reused by
+    another chain once the first is gone.
+    """
     try:
-        key = hash(chain)
-        key = chain
+        hash(chain)
     except TypeError:
-        key = ("id", id(chain))
+        return ChainBranches(chain)
+    key: Any = chain
     hit = _CACHE.get(key)
     if hit is not None:
         return hit

@@ -3,7 +3,7 @@
 A chamber's pressure rises to its maximum ``(lam_A, p_A)``, falls to its minimum
 ``(lam_B, p_B)`` and rises again: three branches, *small* (``1 <= lam <= lam_A``), *middle*
 (``lam_A <= lam <= lam_B``, falling) and *big* (``lam >= lam_B``), each invertible. A
-chamber whose p(lam) is monotone has one branch; one with a maximum and no minimum
+chamber whose p(lam) is monotone has one branch (named small); one with a maximum and no minimum
 (neo-Hookean) two; a law with more extrema has more (named ``branch4``, ``branch5``, ...).
 The branches end at the chamber's search limit (:data:`~ogdenfit.chamber.DEFAULT_SEARCH_STRETCH`,
 or just below a Gent lock-up), as :meth:`~ogdenfit.chamber.Chamber.limit_points` does.
