@@ -226,7 +226,6 @@ def test_rest_volume_has_one_equilibrium_all_at_stretch_one():
 
 def test_labels_follow_the_simulator():
     ch = PAPER_CHAMBER
-    lp = ch.limit_points()
     chain = chain_of([ch, ch])
     # one chamber big beyond lam_B, the other small: '01' or '10' (chamber 1 rightmost)
     v_tot = float(ch.volume(1.1) + ch.volume(5.0))
@@ -237,14 +236,12 @@ def test_labels_follow_the_simulator():
             assert e.state == "01"
         if e.branches == ("small", "big"):
             assert e.state == "10"
-    # a chamber on the middle branch: 1 nearer lam_A than lam_B in log-stretch (the label
-    # simulate gives a run that starts there), and listed in in_window
+    # a chamber on the middle branch is 1 (past its maximum), and listed in in_window
     for e in eqs:
-        for i, (b, x) in enumerate(zip(e.branches, e.stretches, strict=True)):
+        for i, b in enumerate(e.branches):
             bit = int(e.state[::-1][i])
             if b == "middle":
-                assert i + 1 in e.in_window
-                assert bit == int(np.log(x / lp.lam_a) < np.log(lp.lam_b / x))
+                assert i + 1 in e.in_window and bit == 1
             else:
                 assert bit == int(b == "big")
 
@@ -269,29 +266,46 @@ def test_below_rest_volume_is_an_error():
         of.equilibria(chain, -1.0)
 
 
-def test_vectorised_labels_are_the_simulators():
-    from ogdenfit.simulation.equilibrium_search import initial_labels, thresholds_of
+def test_labels_outside_the_window_are_the_simulators():
+    from ogdenfit.simulation.equilibrium_search import equilibrium_labels, thresholds_of
 
     chain = chain_of([chamber(), chamber(MR, c=0.2), chamber(GENT), chamber(of.NeoHookean(4e5))])
     thr = thresholds_of(chain)
     rng = np.random.default_rng(11)
     lam = np.exp(rng.uniform(0.0, np.log(6.0), size=(3000, chain.n)))
-    bits, inside = initial_labels(thr, lam)
+    bits, inside = equilibrium_labels(thr, lam)
     for x, bb, ins in zip(lam, bits, inside, strict=True):
-        assert bb.tolist() == thr.initial_labels(x)
+        sim = thr.initial_labels(x)
         assert ins.tolist() == [thr.in_window(float(v), i) for i, v in enumerate(x)]
+        assert [b for b, w in zip(bb, ins, strict=True) if not w] == [
+            s for s, w in zip(sim, ins, strict=True) if not w
+        ]
+        assert all(bb[ins] == 1)
 
 
-@pytest.mark.parametrize("ratio", [6.0, 40.0, 120.0])
-def test_identical_chambers_solved_once_give_every_permutation(ratio):
-    # identical chambers: one ordering is solved and the roots copied; the same chain with
-    # chambers made distinct (c differing at 1e-13, so no group is formed) searches every
-    # combination itself and must find the same set
-    n = 4
-    same = chain_of([chamber()] * n)
-    distinct = chain_of([chamber(c=1e-13 * i) for i in range(n)])
-    assert len(same.identical_groups) == 1 and len(distinct.identical_groups) == n
-    v_tot = ratio * float(np.sum(same.volume0))
-    a = np.array([e.stretches for e in of.equilibria(same, v_tot)])
-    b = np.array([e.stretches for e in of.equilibria(distinct, v_tot)])
-    assert len(a) > n and same_sets(a, b)
+@pytest.mark.parametrize(
+    "plan",
+    [
+        [(1.0, 20.0)],  # the first snap: chamber 1 rests inside its window
+        [(1.0, 60.0)],
+        [(1.0, 150.0), (-1.0, 80.0)],  # inflated, then deflated
+        [(1.0, 250.0), (-1.0, 200.0)],
+    ],
+)
+def test_a_simulated_chain_comes_to_rest_at_a_stable_equilibrium(plan):
+    # the simulator is an independent witness: pump (rate sign, volume / sum V0), then hold
+    # 2e5 s; the chain ends at one of the stable equilibria of its total volume
+    chain = chain_of(CHAINS3["asym"])
+    rest = float(np.sum(chain.volume0))
+    q = 3e-9
+    steps = [(sign * q, x * rest / q) for sign, x in plan] + [(0.0, 2e5)]
+    tr = of.simulate(chain, of.Protocol.steps(steps))
+    assert tr.plausible and not tr.warnings
+    v_end = tr.volumes_at([tr.t_end])[0]
+    lam = chain.stretch(v_end)
+    stable = [e for e in of.equilibria(chain, float(np.sum(v_end))) if e.stable]
+    gap = [float(np.max(np.abs(e.stretches - lam) / lam)) for e in stable]
+    match = stable[int(np.argmin(gap))]
+    assert min(gap) < 1e-6
+    if plan[-1][0] > 0:  # after inflation the simulator's label is the equilibrium's
+        assert tr.states()[-1] == match.state

@@ -107,11 +107,13 @@ class Equilibrium:
     state : str
         Binary label, chamber 1 rightmost (``Trajectory.states()``'s convention): 0 on the
         small branch, 1 on the big one. A chamber on the middle branch (``lam_A < lam <
-        lam_B``) has no history to tell which way it came; it gets the label that
-        :func:`ogdenfit.simulate` gives a run *starting* there: 1 when it is nearer
-        ``lam_A`` than ``lam_B`` in log-stretch (most likely just risen from the small
-        branch), else 0. Such chambers are listed in :attr:`in_window`; a chamber with a
-        monotone p(lam) is always 0.
+        lam_B``) is 1: past its maximum. In a stable equilibrium at most one chamber is
+        there, and slow inflation carries it on to its big branch without a snap, so the
+        label is the state's; it is also what :func:`ogdenfit.simulate` calls a chamber
+        that was inflated there (one deflated into the window from its big branch it calls
+        0: the bit depends on a history that an equilibrium does not have). Such chambers
+        are listed in :attr:`in_window`; a chamber with a monotone p(lam) is always 0.
+        See :func:`equilibrium_labels`.
     in_window : tuple of int
         Chambers (1-based) on the middle branch, whose bit is that convention.
     stability : Stability
@@ -187,7 +189,7 @@ def equilibria(chain: Chain, total_volume: float) -> tuple[Equilibrium, ...]:
     >>> chain = of.Chain([ch, ch], tubes=of.Tube(0.4, 1.5e-3), fluid=of.Fluid(1.2, 1260))
     >>> eqs = of.equilibria(chain, ch.volume(1.1) + ch.volume(5.0))
     >>> [(e.state, e.stable) for e in eqs]
-    [('00', False), ('10', True), ('01', True)]
+    [('11', False), ('10', True), ('01', True)]
     >>> eqs[1].branches
     ('small', 'big')
     """
@@ -609,7 +611,7 @@ def _build(chain: Chain, br: ChainBranches, combos: IntArray, p: Array) -> tuple
     thr = thresholds_of(chain)
     k, cond, ev = stability_arrays(chain, lam)
     verdict = stable_from_stiffness(k)
-    bits, inside = initial_labels(thr, lam)
+    bits, inside = equilibrium_labels(thr, lam)
     names = [branch_name(b) for b in range(int(br.n_branches.max()))]
     vols = chain.volume(lam)
     out: list[Equilibrium] = []
@@ -636,8 +638,8 @@ def _build(chain: Chain, br: ChainBranches, combos: IntArray, p: Array) -> tuple
     return tuple(out)
 
 
-def initial_labels(thr: Thresholds, lam: Array) -> tuple[NDArray[np.int_], NDArray[np.bool_]]:
-    """:meth:`Thresholds.initial_labels` and ``in_window`` for many states at once.
+def equilibrium_labels(thr: Thresholds, lam: Array) -> tuple[NDArray[np.int_], NDArray[np.bool_]]:
+    """Each chamber's bit at rest states, and whether it is inside its window.
 
     Parameters
     ----------
@@ -649,22 +651,24 @@ def initial_labels(thr: Thresholds, lam: Array) -> tuple[NDArray[np.int_], NDArr
     Returns
     -------
     bits : ndarray of int, shape (M, N)
-        0 below ``lam_A`` (or without one), 1 above ``lam_B``; inside the window 1 when
-        nearer ``lam_A`` than ``lam_B`` in log-stretch (1 throughout without ``lam_B``).
-        Tested equal to the simulator's own :meth:`Thresholds.initial_labels`.
+        1 past the chamber's maximum (``lam > lam_A``), else 0 (always 0 for a monotone
+        chamber). Outside the window this is the simulator's label
+        (:meth:`Thresholds.initial_labels`); inside it, a chamber of a *stable* equilibrium
+        is on the family that slow inflation carries on to that chamber's big branch
+        without a snap (``sum 1/k < 0`` holds ever more as ``lam -> lam_B``), and it is
+        what :func:`ogdenfit.simulate` calls a chamber that got there by inflation (it
+        rose past ``lam_A``). A simulation that deflated a big chamber into the window
+        labels it 0 (it fell below ``lam_B``): the bit there depends on the history,
+        which an equilibrium does not have.
     inside : ndarray of bool, shape (M, N)
         ``lam_A < lam < lam_B`` (:meth:`Thresholds.in_window`).
     """
     a = np.broadcast_to(thr.lam_a, lam.shape)
     b = np.broadcast_to(thr.lam_b, lam.shape)
-    has_a = np.isfinite(a)
-    has_b = np.isfinite(b)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        above_a = has_a & (lam > a)
-        nearer_a = np.log(lam / a) < np.log(b / lam)
-        bits = np.where(~above_a, 0, np.where(~has_b | (lam >= b), 1, np.where(nearer_a, 1, 0)))
-        inside = above_a & (~has_b | (lam < b))
-    return bits.astype(int), inside
+    with np.errstate(invalid="ignore"):
+        above_a = np.isfinite(a) & (lam > a)
+        inside = above_a & (~np.isfinite(b) | (lam < b))
+    return above_a.astype(int), inside
 
 
 def _frozen(a: NDArray[Any]) -> NDArray[Any]:
