@@ -107,11 +107,12 @@ class Equilibrium:
     state : str
         Binary label, chamber 1 rightmost (``Trajectory.states()``'s convention): 0 on the
         small branch, 1 on the big one. A chamber on the middle branch (``lam_A < lam <
-        lam_B``) is 1: past its maximum. In a stable equilibrium at most one chamber is
-        there, and slow inflation carries it on to its big branch without a snap, so the
-        label is the state's; it is also what :func:`ogdenfit.simulate` calls a chamber
-        that was inflated there (one deflated into the window from its big branch it calls
-        0: the bit depends on a history that an equilibrium does not have). Such chambers
+        lam_B``) is 1: past its maximum. That is what :func:`ogdenfit.simulate` calls a
+        chamber that was inflated there (it rose past ``lam_A``); one deflated into the
+        window from its big branch it calls 0, the bit depending on a history that an
+        equilibrium does not have. A stable equilibrium has at most one such chamber; when
+        the others are all small, slow inflation carries it on to its big branch without
+        a snap (``sum 1/k < 0`` holds ever more as it nears ``lam_B``). Such chambers
         are listed in :attr:`in_window`; a chamber with a monotone p(lam) is always 0.
         See :func:`equilibrium_labels`.
     in_window : tuple of int
@@ -653,13 +654,11 @@ def equilibrium_labels(thr: Thresholds, lam: Array) -> tuple[NDArray[np.int_], N
     bits : ndarray of int, shape (M, N)
         1 past the chamber's maximum (``lam > lam_A``), else 0 (always 0 for a monotone
         chamber). Outside the window this is the simulator's label
-        (:meth:`Thresholds.initial_labels`); inside it, a chamber of a *stable* equilibrium
-        is on the family that slow inflation carries on to that chamber's big branch
-        without a snap (``sum 1/k < 0`` holds ever more as ``lam -> lam_B``), and it is
-        what :func:`ogdenfit.simulate` calls a chamber that got there by inflation (it
-        rose past ``lam_A``). A simulation that deflated a big chamber into the window
-        labels it 0 (it fell below ``lam_B``): the bit there depends on the history,
-        which an equilibrium does not have.
+        (:meth:`Thresholds.initial_labels`); inside it, it is what
+        :func:`ogdenfit.simulate` calls a chamber that got there by inflation (it rose
+        past ``lam_A``). A simulation that deflated a big chamber into the window labels
+        it 0 (it fell below ``lam_B``): the bit there depends on the history, which an
+        equilibrium does not have.
     inside : ndarray of bool, shape (M, N)
         ``lam_A < lam < lam_B`` (:meth:`Thresholds.in_window`).
     """
