@@ -255,6 +255,14 @@ def test_two_processes_give_the_same_chain_as_one(case, method):
     assert two.settings["processes"] == 2
 
 
+def test_simulate_kwargs_override_leaves_the_fit_alone(case):
+    fit, _ = case
+    before = dict(fit.model.simulate_kwargs)
+    post = sample_trajectory(fit, 8, 2, simulate_kwargs={"rtol": 1e-6}, n_derived=0)
+    assert fit.model.simulate_kwargs == before
+    assert post.settings["simulate_kwargs"] == {"rtol": "1e-06"}
+
+
 def test_a_model_that_does_not_pickle_is_refused_for_a_pool(case):
     fit, _ = case
     model = copy.copy(fit.model)

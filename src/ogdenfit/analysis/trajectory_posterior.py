@@ -60,6 +60,7 @@ usual ``if __name__ == "__main__":`` guard.
 
 from __future__ import annotations
 
+import copy
 import logging
 import math
 import multiprocessing as mp
@@ -67,6 +68,7 @@ import os
 import pickle
 import time
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -596,6 +598,7 @@ def sample_trajectory(
     moves: Any = "de",
     n_derived: int = N_DERIVED,
     start_method: str | None = None,
+    simulate_kwargs: Mapping[str, Any] | None = None,
 ) -> TrajectoryPosterior:
     """Sample the posterior of a trajectory fit with emcee (simulator in the loop).
 
@@ -636,6 +639,10 @@ def sample_trajectory(
         Draws re-simulated for the transition times (0: none).
     start_method : {"fork", "spawn", "forkserver"}, optional
         Start method of the pool (default: the platform's).
+    simulate_kwargs : mapping, optional
+        Overrides of the fit's simulation options for the sampling (e.g. ``{"rtol": 1e-7}``:
+        about 1.5x faster; on the test case the log-likelihood moved by < 1e-3 against
+        ``1e-8``, the fit's default). Default: the fit's own.
 
     Returns
     -------
@@ -683,6 +690,9 @@ def sample_trajectory(
         )
     nproc = _processes(processes)
     rng, seed_label = _rng(seed)
+    if simulate_kwargs:
+        model = copy.copy(model)  # the fit keeps its own options
+        model.simulate_kwargs = {**dict(model.simulate_kwargs), **dict(simulate_kwargs)}
     target = LogPosterior(model, prior)
     budget = n_steps if fixed else max_steps
 
@@ -853,6 +863,7 @@ def sample_trajectory(
         "start_method": start_method or mp.get_start_method(allow_none=True) or "default",
         "prior": prior,
         "noise": getattr(fit, "noise", ""),
+        "simulate_kwargs": {k: repr(v) for k, v in dict(simulate_kwargs or {}).items()},
     }
     return TrajectoryPosterior(
         names=names,
