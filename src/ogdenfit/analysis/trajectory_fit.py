@@ -773,6 +773,21 @@ def fit_trajectory(
             for k in start:
                 notes[k] = "given"
     theta0 = pmap.internal(x0)
+    pump_alternative: dict[str, float] = {}
+    if pmap.has("switch") and not isinstance(start, str):
+        # the scan's best pump volume is a second start only (see improve): on the bundled
+        # recordings 0 (the frame interpolation) is the better one; on a 600-frame
+        # recording with the hold inside one gap only the scan's reached the noise
+        j = pmap.names.index("pump_volume")
+        if not (isinstance(start, Mapping) and "pump_volume" in start):
+            pump_alternative["u"] = float(theta0[j])
+            theta0[j] = 0.0
+            x0[j] = 0.0
+            notes["pump_volume"] = (
+                "0 (the frame interpolation's volume); "
+                + notes.get("pump_volume", "")
+                + " is a second start when the fit does not reach the noise"
+            )
     pump_note = "the recorded inflow, linear between frames (no pump switch inside a gap)"
     if pmap.has("switch"):
         j = pmap.names.index("pump_volume")
@@ -864,6 +879,21 @@ def fit_trajectory(
             c3 = chi2_of(u3)
             if c3 < best[0]:
                 best = (c3, u3, res3)
+        js = [j for j, p in enumerate(pmap.params) if p.kind == "switch"]
+        alt = pump_alternative.get("u")
+        if best[0] / dof_ > REDCHI_FLAG and js and alt is not None and alt != u0[js[0]]:
+            # a frame inside a fast snap makes chi^2 steep and bumpy along the pump volume:
+            # also try the best volume of the start's scan
+            u4 = u0.copy()
+            u4[js[0]] = alt
+            u5, res5 = run(u4)
+            c5 = chi2_of(u5)
+            if c5 / dof_ > REDCHI_FLAG and vary1.any() and not vary1.all():
+                u5, res5 = run(run(u4, vary1)[0])
+                c5 = min(c5, chi2_of(u5))
+            logger.info("pump volume from the scan's best: chi2 %.6g -> %.6g", best[0], c5)
+            if c5 < best[0]:
+                best = (c5, u5, res5)
         return best[1], best[2]
 
     theta, out = run(theta0)

@@ -64,7 +64,14 @@ class PumpSwitch:
 
 
 def pump_switches(recording: Any) -> tuple[PumpSwitch, ...]:
-    """The isolated steps of the recorded inflow (a constant run on each side)."""
+    """The steps of the recorded inflow between constant runs.
+
+    A change of the inflow between frames ``k`` and ``k + 1`` is a step when the inflow is
+    constant on at least one side of it (``q[k-1] == q[k]`` or ``q[k+1] == q[k+2]``): a hold
+    shorter than two frame gaps leaves a single frame between two steps (or none: then one
+    step from the inflate to the deflate rate). A varying inflow (no two equal neighbours)
+    has none.
+    """
     t = np.asarray(recording.time, dtype=float)
     t = t - t[0]
     q = np.asarray(recording.inflow, dtype=float)
@@ -73,7 +80,7 @@ def pump_switches(recording: Any) -> tuple[PumpSwitch, ...]:
     for k in np.flatnonzero(q[1:] != q[:-1]).tolist():
         left = k == 0 or q[k - 1] == q[k]
         right = k + 1 == m - 1 or q[k + 2] == q[k + 1]
-        if left and right:
+        if left or right:
             a = k
             while a > 0 and q[a - 1] == q[k]:
                 a -= 1

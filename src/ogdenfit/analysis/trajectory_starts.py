@@ -50,6 +50,8 @@ HALF_WINDOW = 4
 SNAP_SD = 8.0
 #: jumps of one chamber and sign at most this many frames apart belong to one snap
 SNAP_GAP = 5
+#: pump_volume starts (in units of half its range) tried after the resistance scale
+SWITCH_SCAN = (-1.0, -0.75, -0.5, -0.25, 0.25, 0.5, 0.75, 1.0)
 #: an offset start from the snaps beyond this fraction of the recording's length is not used
 OFFSET_START_MAX = 0.01
 #: factors of the resistance scale (viscosity, tube factors, radii**-4) tried around the
@@ -164,7 +166,8 @@ def data_starts(
     objective : callable, optional
         ``objective(values) -> chi2`` at natural values; with it the resistance scale
         (viscosity, tube factors, radii) is scanned over :data:`SCAN_FACTORS` around the
-        quasi-static estimate and the best factor kept (13 simulations).
+        quasi-static estimate and the best factor kept (13 simulations), then the pump
+        volume over its range (8 more).
     law_values : ndarray, optional
         Start of the law's parameters (full law vector; default the chain's law).
     """
@@ -277,6 +280,20 @@ def data_starts(
                         f"; scaled by {SCAN_FACTORS[best]:.3g}, the best of a scan of the "
                         "resistance scale over x0.03..x30 (chi^2 of one simulation each)"
                     )
+    if objective is not None and pmap.has("switch"):
+        k = next(j for j, prm in enumerate(pmap.params) if prm.kind == "switch")
+        half = pmap.params[k].scale
+        best_v, best_c = vals[k], objective(vals)
+        for u in SWITCH_SCAN:
+            v = vals.copy()
+            v[k] = u * half
+            c = objective(v)
+            if c < best_c:
+                best_v, best_c = v[k], c
+        vals[k] = best_v
+        notes[pmap.params[k].name] = (
+            f"the best of a scan over the volumes the frame gaps allow (+-{half:.3g} m^3)"
+        )
     if pmap.has("offset"):
         k = pmap.names.index("offset")
         vals[k] = 0.0
