@@ -915,7 +915,12 @@ def fit_trajectory(
                 objective=lambda v: float(np.sum(model.residual(pmap.internal(v)) ** 2)),
                 law_values=law_start,
             )
-            theta_b, out_b = robust(pmap.internal(st.values))
+            u_b, x_b = pmap.internal(st.values), st.values.copy()
+            if pmap.has("switch"):  # as for the data start above: 0 first, the scan second
+                j = pmap.names.index("pump_volume")
+                pump_alternative["u"] = float(u_b[j])
+                u_b[j] = x_b[j] = 0.0
+            theta_b, out_b = robust(u_b)
             chi_a = float(np.sum(model.residual(theta) ** 2))
             chi_b = float(np.sum(model.residual(theta_b) ** 2))
             if chi_b < chi_a:
@@ -924,7 +929,7 @@ def fit_trajectory(
                     f"recording's (chi^2 {chi_a:.4g}); restarted from the data's starting "
                     f"values (chi^2 {chi_b:.4g}), which are the start shown"
                 )
-                theta, out, x0, notes = theta_b, out_b, st.values, dict(st.notes)
+                theta, out, x0, notes = theta_b, out_b, x_b, dict(st.notes)
         else:
             theta, out = improve(theta0, theta, out)
     success = bool(out.success)
