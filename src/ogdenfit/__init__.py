@@ -47,6 +47,7 @@ _LAZY: dict[str, str] = {
     "Comparison": "ogdenfit.analysis.comparison",
     "fit_trajectory": "ogdenfit.analysis.trajectory_fit",
     "TrajectoryFit": "ogdenfit.analysis.trajectory_fit",
+    "transition_graph": "ogdenfit.analysis.state_graph",
 }
 
 #: public names that are submodules themselves (all others are attributes of their module)

@@ -7,6 +7,8 @@
   transition times, clock offset).
 - :func:`~ogdenfit.analysis.trajectory_fit.fit_trajectory`: least squares with the simulator
   in the loop for what only a trajectory can tell (asymmetry factors, viscosity, tubes, clock).
+- :func:`~ogdenfit.analysis.state_graph.transition_graph`: where slow inflation and slow
+  deflation lead from every binary state of a chain, by simulation from rest.
 
 The modules are imported on first use of their names.
 """
@@ -22,6 +24,7 @@ _LAZY: dict[str, str] = {
     "Comparison": "ogdenfit.analysis.comparison",
     "fit_trajectory": "ogdenfit.analysis.trajectory_fit",
     "TrajectoryFit": "ogdenfit.analysis.trajectory_fit",
+    "transition_graph": "ogdenfit.analysis.state_graph",
 }
 
 __all__ = list(_LAZY)
