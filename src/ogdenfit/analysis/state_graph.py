@@ -100,7 +100,7 @@ DEFLATE_LIMIT = 0.5
 #: sources above this chain length need an explicit ``states=`` (2^N simulations each way)
 MAX_FULL_N = 10
 #: chains of at least this many chambers use a process pool by default
-PARALLEL_FROM_N = 5
+PARALLEL_FROM_N = 6
 
 
 # ---------------------------------------------------------------------------- states
@@ -683,7 +683,7 @@ def transition_graph(
     rtol : float, optional
         Relative tolerance of the simulations.
     workers : int, optional
-        Processes over the source states. Default: one for N < 5, else every available core
+        Processes over the source states. Default: one for N < 6, else every available core
         (a :class:`~concurrent.futures.ProcessPoolExecutor`).
     executor : concurrent.futures.Executor, optional
         Run the sources on this executor instead (``workers`` is then ignored).
