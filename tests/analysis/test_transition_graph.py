@@ -106,6 +106,9 @@ def _quasi_static_kind(chain, state, direction, chamber):
         inv = 1.0 / float(chain.chambers[chamber].dpressure_dvolume(lam))
         for i, ch in enumerate(chain.chambers):
             if i != chamber:
+                lpi = chain.limit_points[i]
+                if not (p > lpi.p_b if bits[i] else p < lpi.p_a):
+                    return "snap"  # that chamber's branch ends first: it cannot be followed
                 inv += 1.0 / float(ch.dpressure_dvolume(branch(ch, p, bits[i])))
         if inv > 0:
             return "snap"
@@ -269,6 +272,38 @@ def test_the_c03_deflation_rate_threshold():
     assert mid.path == ("11", "10", "00", "01")
     assert th.rate == pytest.approx(1.975e-8, rel=0.02)  # the values found here (record)
     assert th2.rate == pytest.approx(2.22e-8, rel=0.02)
+
+
+def test_the_c03_graph_changes_with_the_rate():
+    """The paper's point: with c = 0.3, the deflation rate decides between 01 and 10 -- so 10
+    is reachable from rest only at a fast pump; every other edge stays."""
+    asym = of.Chamber(PAPER_LAW, 0.01, 3e-4, c=0.3)
+    chain = of.Chain([PAPER_CHAMBER, asym], TUBE, GLYCEROL)
+    slow, fast = transition_graph(chain, 1e-9), transition_graph(chain, 3e-8)
+    assert slow.nodes["11"]["deflate"] == "01" and fast.nodes["11"]["deflate"] == "10"
+    assert reachable(slow) == {"00", "01", "11"}
+    assert reachable(fast) == {"00", "01", "10", "11"}
+    for s in ("00", "01", "10"):
+        for d in ("inflate", "deflate"):
+            assert slow.nodes[s][d] == fast.nodes[s][d], (s, d)
+    _reproduce(chain, slow)
+    _reproduce(chain, fast)
+
+
+# (0, 0.3, 0): the identical chambers 1 and 3 share their window for ~2000 s in one edge
+# (the simulator's plausibility note); the edge is reproduced all the same
+@pytest.mark.filterwarnings("ignore:identical chambers")
+@pytest.mark.parametrize("cs", [(0.0, 0.3, 0.0), (0.2, 0.0, 0.1)])
+def test_unequal_chambers_snap_as_their_equilibria_say(cs):
+    """No two neighbours meet at one limit point, so the simulator's kind at 1e-9 m^3/s is
+    the zero-rate verdict of the closed form at every edge; every edge is reproduced."""
+    chain = of.Chain([of.Chamber(PAPER_LAW, 0.01, 3e-4, c=c) for c in cs], TUBE, GLYCEROL)
+    G = transition_graph(chain, RATE)
+    assert G.number_of_edges() == 14
+    for s, t, e in G.edges(data=True):
+        qs = _quasi_static_kind(chain, s, e["direction"], e["chamber"] - 1)
+        assert e["kind"] == e["quasi_static"] == qs, (s, t)
+    _reproduce(chain, G)
 
 
 def test_no_threshold_when_the_target_never_changes():
