@@ -267,3 +267,34 @@ def test_a_prior_fixes_the_scale_without_reference_or_pressure():
         lo, hi = fit.intervals[k]
         assert lo <= v <= hi, (k, fit.intervals[k])
     assert fit.stderr["viscosity"] < 0.0105  # the prior's sd, sharpened a little at most
+
+
+def test_a_calibration_covariance_enters_as_a_prior_on_the_law():
+    """A balloon calibration of the truth's law with 2 % sd on every parameter (its
+    FittedModel's names, values, covariance and law): mu_1 freed with it stays inside its
+    interval around the truth and is no less certain than the calibration alone."""
+    import types
+
+    truth = truth_of("chain3_asym")
+    rec = of.datasets.load("chain3_asym")
+    law = of.laws.from_dict(truth["law"])
+    values = np.asarray(law.to_vector(), dtype=float)
+    calibration = types.SimpleNamespace(
+        names=tuple(law.param_names),
+        values=values,
+        covariance=np.diag((0.02 * np.abs(values)) ** 2),
+        law=law,
+    )
+    fit = of.fit_trajectory(
+        rough(chain_of(truth)), rec, free=["c", "viscosity", "mu_1"], prior=calibration
+    )
+    assert "balloon calibration" in fit.prior and "mu_1" in fit.prior
+    assert fit.n_residuals == fit.model.n_stretch + fit.model.n_pressure + 1
+    lo, hi = fit.intervals["mu_1"]
+    assert lo <= truth["law"]["params"]["mu_1"] <= hi
+    assert fit.stderr["mu_1"] <= 0.02 * values[0]
+    for k, v in (("c2", 0.3), ("viscosity", 1.2)):
+        lo, hi = fit.intervals[k]
+        assert lo <= v <= hi, (k, fit.intervals[k])
+    with pytest.raises(ValueError, match=r"none is free; add 'law'"):
+        of.fit_trajectory(rough(chain_of(truth)), rec, free=["c"], prior=calibration)
