@@ -48,6 +48,8 @@ _LAZY: dict[str, str] = {
     "fit_trajectory": "ogdenfit.analysis.trajectory_fit",
     "TrajectoryFit": "ogdenfit.analysis.trajectory_fit",
     "transition_graph": "ogdenfit.analysis.state_graph",
+    "plan": "ogdenfit.analysis.input_planner",
+    "Plan": "ogdenfit.analysis.input_planner",
 }
 
 #: public names that are submodules themselves (all others are attributes of their module)

@@ -25,6 +25,8 @@ _LAZY: dict[str, str] = {
     "fit_trajectory": "ogdenfit.analysis.trajectory_fit",
     "TrajectoryFit": "ogdenfit.analysis.trajectory_fit",
     "transition_graph": "ogdenfit.analysis.state_graph",
+    "plan": "ogdenfit.analysis.input_planner",
+    "Plan": "ogdenfit.analysis.input_planner",
 }
 
 __all__ = list(_LAZY)
