@@ -58,3 +58,20 @@ def test_a_noise_free_recording_asks_for_noise():
     rec = Rec(t, np.column_stack([1.0 + 0.01 * t]))
     with pytest.raises(ValueError, match=r"looks noise-free; pass noise="):
         estimate_noise(rec)
+
+
+def test_noise_from_fit_residuals_recovers_the_level_model():
+    """Residuals (recorded minus a perfect fit) of sd sqrt(0.002^2 + (0.005 x)^2): the
+    floor-plus-relative model is recovered, whatever the frame spacing."""
+    from ogdenfit.analysis.trajectory_noise import residual_noise
+
+    rng = np.random.default_rng(7)
+    t = np.sort(rng.uniform(0.0, 1e6, 300))
+    x = 1.0 + 11.0 * rng.uniform(size=300)
+    sd = np.sqrt(0.002**2 + (0.005 * x) ** 2)
+    e = sd * rng.standard_normal(300)
+    lv = residual_noise(Rec(t, (x + e)[:, None]), e[:, None])
+    assert lv.source == "fit residuals" and "residuals of a first fit" in lv.describe()
+    a, b = lv.model["stretch"][0]
+    assert b == pytest.approx(0.005, rel=0.15)
+    assert np.median(lv.stretch[:, 0] / sd) == pytest.approx(1.0, abs=0.15)

@@ -52,7 +52,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
-from ogdenfit.analysis.trajectory_noise import NoiseLevels, noise_levels
+from ogdenfit.analysis.trajectory_noise import NoiseLevels, noise_levels, residual_noise
 from ogdenfit.analysis.trajectory_parameters import ParameterMap, parse_free
 from ogdenfit.analysis.trajectory_pump import pump_protocol
 from ogdenfit.analysis.trajectory_pump import pump_switches as find_pump_switches
@@ -932,6 +932,43 @@ def fit_trajectory(
                 theta, out, x0, notes = theta_b, out_b, x_b, dict(st.notes)
         else:
             theta, out = improve(theta0, theta, out)
+    noise_note = ""
+    redchi_first = chi2_of(theta) / dof_
+    if noise is None and redchi_first > REDCHI_FLAG:
+        # the neighbour differences miss the noise when the frames are sparse against the
+        # signal's curvature (300 frames over a run with snaps: sd 20 % low, redchi 2-3 at
+        # the truth's own protocol); re-estimate it from this fit's residuals and refit
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            traj_n, off_n = model.simulate(theta)
+        lam_n, p_n = model.predict(traj_n, off_n)
+        p_res = None if model.p_rec is None else model.p_rec - p_n
+        try:
+            levels_n = residual_noise(recording, model.lam_rec - lam_n, p_res)
+        except ValueError as exc:
+            logger.info("noise from the residuals failed: %s", exc)
+        else:
+            n_pre = model.n_sims
+            levels = levels_n
+            model = TrajectoryModel(
+                pmap,
+                recording,
+                levels,
+                model.initial,
+                bool(pressure),
+                sim_kw,
+                prior,
+                0,
+                prior_fn,
+            )
+            model.n_sims = n_pre
+            theta, out = improve(theta, *run(theta))
+            noise_note = (
+                f"the first fit's redchi was {redchi_first:.3g} with the noise from the "
+                "neighbour differences; the noise was re-estimated from that fit's residuals "
+                "and the fit repeated. Those residuals hold any misfit of the model too: "
+                "check fit.comparison, or give noise="
+            )
     success = bool(out.success)
     message = str(out.message)
 
@@ -1005,6 +1042,8 @@ def fit_trajectory(
     seq = _sequence_check(traj, recording, offset_fit)
     if seq:
         flags.append(seq)
+    if noise_note:
+        flags.append(noise_note)
     fit_notes = [f"pump: {pump_note}"]
     if restart_note:
         fit_notes.append(restart_note)

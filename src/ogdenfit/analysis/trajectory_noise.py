@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
 
-__all__ = ["NoiseLevels", "estimate_noise", "noise_levels"]
+__all__ = ["NoiseLevels", "estimate_noise", "noise_levels", "residual_noise"]
 
 #: normal consistency factor of the median absolute deviation
 MAD_SCALE = 1.482602218505602
@@ -65,6 +65,11 @@ class NoiseLevels:
         """One line: where the noise levels came from."""
         if self.source == "given":
             return "noise levels given by the caller"
+        head = (
+            "noise estimated from the residuals of a first fit"
+            if self.source == "fit residuals"
+            else "noise estimated from the frames (neighbour differences)"
+        )
         parts = []
         for key in ("stretch", "pressure"):
             for i, (a, b) in enumerate(self.model.get(key, ())):
@@ -72,7 +77,7 @@ class NoiseLevels:
                     continue
                 unit = " Pa" if key == "pressure" else ""
                 parts.append(f"{key}_{i + 1}: sd^2 = ({a:.3g}{unit})^2 + ({b:.3g} x)^2")
-        return "noise estimated from the frames (neighbour differences): " + "; ".join(parts)
+        return head + ": " + "; ".join(parts)
 
 
 def _level_fit(t: Array, x: Array) -> tuple[float, float]:
@@ -92,7 +97,12 @@ def _level_fit(t: Array, x: Array) -> tuple[float, float]:
                 lw[j] *= (tk - nb[m]) / (nb[j] - nb[m])
     e = x[2:-2] - np.sum(lw * xs, axis=0)
     z = e / np.sqrt(1.0 + np.sum(lw**2, axis=0))
-    level = np.abs(x[2:-2])
+    return _binned_fit(np.abs(x[2:-2]), z)
+
+
+def _binned_fit(level: Array, z: Array) -> tuple[float, float]:
+    """``(a, b)`` of ``sd**2 = a**2 + (b level)**2`` from zero-mean deviates ``z``: binned
+    by level, each bin's scaled MAD, relative non-negative least squares."""
     n_bins = int(np.clip(z.size // FRAMES_PER_BIN, 1, MAX_BINS))
     order = np.argsort(level)
     rows, rhs = [], []
@@ -156,6 +166,50 @@ def estimate_noise(recording: Any) -> NoiseLevels:
     if sd_p is not None:
         _floor(sd_p, "pressure", p)
     return NoiseLevels(sd_l, sd_p, "estimated", model)
+
+
+def residual_noise(
+    recording: Any, stretch_residual: Array, pressure_residual: Array | None = None
+) -> NoiseLevels:
+    """Noise levels from the residuals of a fit (recorded minus simulated).
+
+    The same floor-plus-relative model per chamber as :func:`estimate_noise`, fitted to the
+    residuals binned by the recorded level. Used by a trajectory fit when the neighbour
+    differences cannot see the noise (frames sparse against the signal's curvature: the
+    cubic through the neighbours no longer cancels it).
+
+    Parameters
+    ----------
+    recording : Recording
+    stretch_residual : ndarray, shape (M, N)
+        Recorded minus simulated stretch.
+    pressure_residual : ndarray, shape (M, N), optional
+        Recorded minus simulated pressure, Pa (NaN where not recorded).
+    """
+    lam = np.asarray(recording.stretch, dtype=float)
+    model: dict[str, Any] = {"stretch": [], "pressure": []}
+    sd_l = np.empty_like(lam)
+    for i in range(lam.shape[1]):
+        ok = np.isfinite(stretch_residual[:, i]) & np.isfinite(lam[:, i])
+        a, b = _binned_fit(np.abs(lam[ok, i]), stretch_residual[ok, i])
+        model["stretch"].append((a, b))
+        sd_l[:, i] = np.sqrt(a**2 + (b * lam[:, i]) ** 2)
+    sd_p = None
+    if pressure_residual is not None and recording.pressure is not None:
+        p = np.asarray(recording.pressure, dtype=float)
+        sd_p = np.full_like(p, np.nan)
+        for i in range(p.shape[1]):
+            ok = np.isfinite(pressure_residual[:, i]) & np.isfinite(p[:, i])
+            if ok.sum() < 12:
+                model["pressure"].append((None, None))
+                continue
+            a, b = _binned_fit(np.abs(p[ok, i]), pressure_residual[ok, i])
+            model["pressure"].append((a, b))
+            sd_p[:, i] = np.sqrt(a**2 + (b * p[:, i]) ** 2)
+    _floor(sd_l, "stretch", lam)
+    if sd_p is not None:
+        _floor(sd_p, "pressure", np.asarray(recording.pressure, dtype=float))
+    return NoiseLevels(sd_l, sd_p, "fit residuals", model)
 
 
 def _floor(sd: Array, what: str, values: Array) -> None:
