@@ -15,7 +15,7 @@ import logging
 import sys
 
 #: subcommand modules, in help order
-COMMANDS = ("run", "fit", "sample", "simulate", "report")
+COMMANDS = ("run", "fit", "sample", "simulate", "graph", "report")
 
 
 def build_parser() -> argparse.ArgumentParser:
