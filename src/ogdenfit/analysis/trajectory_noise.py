@@ -33,6 +33,8 @@ MAD_SCALE = 1.482602218505602
 #: frames per bin of the sd-versus-level fit (fewer frames: fewer bins)
 FRAMES_PER_BIN = 150
 MAX_BINS = 12
+#: frames per bin when fitting residuals (independent deviates: smaller bins suffice)
+RESIDUAL_FRAMES_PER_BIN = 50
 #: an estimated sd below this fraction of the signal's largest value is round-off: the
 #: recording is noise-free and needs noise= given
 NOISE_FREE = 1e-9
@@ -100,10 +102,12 @@ def _level_fit(t: Array, x: Array) -> tuple[float, float]:
     return _binned_fit(np.abs(x[2:-2]), z)
 
 
-def _binned_fit(level: Array, z: Array) -> tuple[float, float]:
+def _binned_fit(
+    level: Array, z: Array, frames_per_bin: int = FRAMES_PER_BIN
+) -> tuple[float, float]:
     """``(a, b)`` of ``sd**2 = a**2 + (b level)**2`` from zero-mean deviates ``z``: binned
     by level, each bin's scaled MAD, relative non-negative least squares."""
-    n_bins = int(np.clip(z.size // FRAMES_PER_BIN, 1, MAX_BINS))
+    n_bins = int(np.clip(z.size // frames_per_bin, 1, MAX_BINS))
     order = np.argsort(level)
     rows, rhs = [], []
     for chunk in np.array_split(order, n_bins):
@@ -191,7 +195,7 @@ def residual_noise(
     sd_l = np.empty_like(lam)
     for i in range(lam.shape[1]):
         ok = np.isfinite(stretch_residual[:, i]) & np.isfinite(lam[:, i])
-        a, b = _binned_fit(np.abs(lam[ok, i]), stretch_residual[ok, i])
+        a, b = _binned_fit(np.abs(lam[ok, i]), stretch_residual[ok, i], RESIDUAL_FRAMES_PER_BIN)
         model["stretch"].append((a, b))
         sd_l[:, i] = np.sqrt(a**2 + (b * lam[:, i]) ** 2)
     sd_p = None
@@ -203,7 +207,7 @@ def residual_noise(
             if ok.sum() < 12:
                 model["pressure"].append((None, None))
                 continue
-            a, b = _binned_fit(np.abs(p[ok, i]), pressure_residual[ok, i])
+            a, b = _binned_fit(np.abs(p[ok, i]), pressure_residual[ok, i], RESIDUAL_FRAMES_PER_BIN)
             model["pressure"].append((a, b))
             sd_p[:, i] = np.sqrt(a**2 + (b * p[:, i]) ** 2)
     _floor(sd_l, "stretch", lam)
