@@ -686,7 +686,11 @@ def fit_trajectory(
     noise : None, float, array_like or mapping, optional
         Noise sd: None estimates it from the frames
         (:func:`~ogdenfit.analysis.trajectory_noise.estimate_noise`); a number or array is the
-        stretch sd; ``{"stretch": ..., "pressure": ... (Pa)}`` gives either or both.
+        stretch sd; ``{"stretch": ..., "pressure": ... (Pa)}`` gives either or both. With
+        None, a first fit that stays above redchi :data:`REDCHI_FLAG` is repeated with the
+        noise re-estimated from its residuals
+        (:func:`~ogdenfit.analysis.trajectory_noise.residual_noise`; sparse frames defeat
+        the neighbour differences), and the result flags it.
     initial : "auto", "rest", "first-frame" or array_like
         Initial state of the simulation (stretch per chamber).
     start : mapping, "chain" or None
