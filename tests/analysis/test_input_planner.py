@@ -9,6 +9,8 @@ the planner's own verification. Chains: the paper's chambers (Ogden mu = [0.63, 
 
 from __future__ import annotations
 
+import warnings
+
 import networkx as nx
 import numpy as np
 import pytest
@@ -37,8 +39,12 @@ def graphs() -> dict[int, tuple[of.Chain, nx.DiGraph]]:
 
 
 def rest_states(chain: of.Chain, p: of.Plan) -> list[str]:
-    """The state at the end of every hold when the plan's protocol is simulated afresh."""
-    tr = of.simulate(chain, p.protocol, initial_stretch=p.initial_stretch)
+    """The state at the end of every hold when the plan's protocol is simulated afresh (its
+    plausibility warnings are the plan's own)."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        tr = of.simulate(chain, p.protocol, initial_stretch=p.initial_stretch)
+    assert [str(w.message) for w in caught] == list(p.warnings)
     ends = np.cumsum([d for _, d in p.pump_steps])[1::2]
     assert tr.stopped is None
     return ["".join(str(int(b)) for b in row[::-1]) for row in tr.labels_at(ends)]
@@ -158,3 +164,23 @@ def test_tour_bad_min_states(graphs):
     chain, G = graphs[3]
     with pytest.raises(ValueError, match="min_states"):
         plan_tour(chain, 0, graph=G)
+
+
+@pytest.mark.parametrize("cs", [[0.0, 0.3, 0.0], [0.2, 0.0, 0.1]])
+def test_unequal_chambers_every_pair_of_rest_states(cs):
+    chain = paper_chain(3, cs)
+    G = of.transition_graph(chain, rate=RATE)
+    starts = [s for s in G.nodes if G.nodes[s]["rest_stretch"] is not None]
+    assert len(reachable(G)) < 8  # unequal chambers: not every state from rest
+    for a in starts:
+        for b in sorted(reachable(G, a) - {a}):
+            p = of.plan(chain, b, rate=RATE, start=a, graph=G)
+            assert p.verified, p.summary()
+            assert rest_states(chain, p) == list(p.path[1:])
+        for b in sorted(set(G.nodes) - reachable(G, a)):
+            p = of.plan(chain, b, rate=RATE, start=a, graph=G)
+            assert not p.reachable and f"{b} is not reachable from {a}" in p.reason
+    without = [s for s in G.nodes if G.nodes[s]["rest_stretch"] is None]
+    for s in without:
+        with pytest.raises(ValueError, match="start .* has no rest state"):
+            of.plan(chain, "000", rate=RATE, start=s, graph=G)

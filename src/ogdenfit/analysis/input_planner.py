@@ -136,6 +136,8 @@ class Plan:
         States reachable from the start in the graph (sorted).
     trajectory : Trajectory or None
         The verifying simulation.
+    warnings : tuple of str
+        Plausibility warnings of the verifying simulation (logged at INFO, not raised).
     """
 
     start: str
@@ -151,6 +153,7 @@ class Plan:
     replanned: bool = False
     reachable_states: tuple[str, ...] = ()
     trajectory: Trajectory | None = field(default=None, repr=False)
+    warnings: tuple[str, ...] = ()
 
     @property
     def path(self) -> tuple[str, ...]:
@@ -225,6 +228,7 @@ class Plan:
             )
         verdict = "verified" if self.verified else f"NOT verified: {self.reason}"
         lines.append(f"simulated: {' -> '.join(self.simulated_path)} ({verdict})")
+        lines += [f"simulation warning: {w}" for w in self.warnings]
         return "\n".join(lines)
 
 
@@ -305,26 +309,31 @@ def _steps_from_graph(
     return out
 
 
-def _quiet(chain: Chain, protocol: Protocol, lam0: Array, **kw: Any) -> Trajectory:
+def _quiet(
+    chain: Chain, protocol: Protocol, lam0: Array, notes: list[str] | None = None, **kw: Any
+) -> Trajectory:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         tr = simulate(chain, protocol, initial_stretch=lam0, **kw)
     for w in caught:
         logger.info("plan simulation: %s", w.message)
+        if notes is not None:
+            notes.append(str(w.message))
     return tr
 
 
 def _simulate_steps(
     chain: Chain, steps: list[PlanStep], lam0: Array, **kw: Any
-) -> tuple[Trajectory, list[str]]:
-    """Simulate the steps from ``lam0``; the state at the end of every hold."""
+) -> tuple[Trajectory, list[str], list[str]]:
+    """Simulate the steps from ``lam0``; the state at the end of every hold, the warnings."""
     pairs: list[tuple[float, float]] = []
     for s in steps:
         pairs += [(s.rate, s.duration), (0.0, s.hold)]
-    tr = _quiet(chain, Protocol.steps(pairs), lam0, **kw)
+    notes: list[str] = []
+    tr = _quiet(chain, Protocol.steps(pairs), lam0, notes, **kw)
     ends = np.cumsum([d for _, d in pairs])[1::2]
     ends = np.minimum(ends, tr.t_end)
-    return tr, [_label(r) for r in tr.labels_at(ends)]
+    return tr, [_label(r) for r in tr.labels_at(ends)], notes
 
 
 def _replan(
@@ -396,15 +405,16 @@ def _build(
     steps = _steps_from_graph(G, chain, path, lam0, rate)
     tr = None
     rest: list[str] = []
+    notes: list[str] = []
     if steps is not None:
-        tr, rest = _simulate_steps(chain, steps, lam0, **sim_kw)
+        tr, rest, notes = _simulate_steps(chain, steps, lam0, **sim_kw)
     if steps is None or rest != path[1:]:
         logger.info("graph steps %s; re-planning edge by edge", "missed" if steps else "invalid")
         again = _replan(G, chain, path, lam0, rate, rtol=sim_kw.get("rtol"))
         if again is not None:
-            tr2, rest2 = _simulate_steps(chain, again, lam0, **sim_kw)
+            tr2, rest2, notes2 = _simulate_steps(chain, again, lam0, **sim_kw)
             if steps is None or (_in_order(rest2, targets) and not _in_order(rest, targets)):
-                steps, tr, rest, replanned = again, tr2, rest2, True
+                steps, tr, rest, notes, replanned = again, tr2, rest2, notes2, True
     if steps is None or tr is None:
         return Plan(
             start,
@@ -436,6 +446,7 @@ def _build(
         visited=tuple(tr.states()),
         replanned=replanned,
         trajectory=tr,
+        warnings=tuple(notes),
         **common,
     )
 
