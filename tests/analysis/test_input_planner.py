@@ -184,3 +184,16 @@ def test_unequal_chambers_every_pair_of_rest_states(cs):
     for s in without:
         with pytest.raises(ValueError, match="start .* has no rest state"):
             of.plan(chain, "000", rate=RATE, start=s, graph=G)
+
+
+def test_target_at_the_start_and_repeated_targets(graphs):
+    chain, G = graphs[3]
+    here = of.plan(chain, "000", rate=RATE, graph=G)
+    assert here.verified and here.steps == () and here.protocol is None
+    assert list(here.table().columns)[:4] == ["step", "action", "rate [m^3/s]", "duration [s]"]
+    twice = of.plan(chain, ["011", "011", "001"], rate=RATE, graph=G)
+    once = of.plan(chain, ["011", "001"], rate=RATE, graph=G)
+    assert twice.verified and twice.pump_steps == once.pump_steps
+    assert rest_states(chain, twice)[-1] == "001"
+    back = of.plan(chain, ["000", "011", "000"], rate=RATE, start="000", graph=G)
+    assert back.verified and rest_states(chain, back)[-1] == "000"

@@ -209,7 +209,8 @@ class Plan:
                     }
                 )
                 t += dur
-        return pd.DataFrame(rows)
+        columns = ["step", "action", "rate [m^3/s]", "duration [s]", "start [s]", "source"]
+        return pd.DataFrame(rows, columns=[*columns, "expected", "simulated"])
 
     def summary(self) -> str:
         """A few lines for people: the steps, the expected and simulated states."""
@@ -363,11 +364,14 @@ def _replan(
 
 
 def _in_order(rest: Sequence[str], targets: Sequence[str]) -> bool:
+    """Whether the rest states (the start first) visit the targets in order and end in the
+    last (a target repeated back to back is one visit)."""
+    want = [t for k, t in enumerate(targets) if k == 0 or t != targets[k - 1]]
     k = 0
     for s in rest:
-        if k < len(targets) and s == targets[k]:
+        if k < len(want) and s == want[k]:
             k += 1
-    return k == len(targets) and bool(rest) and rest[-1] == targets[-1]
+    return k == len(want) and bool(rest) and rest[-1] == want[-1]
 
 
 def _unreachable_reason(G: nx.DiGraph, src: str, tgt: str, reach: set[str], rate: float) -> str:
@@ -413,7 +417,9 @@ def _build(
         again = _replan(G, chain, path, lam0, rate, rtol=sim_kw.get("rtol"))
         if again is not None:
             tr2, rest2, notes2 = _simulate_steps(chain, again, lam0, **sim_kw)
-            if steps is None or (_in_order(rest2, targets) and not _in_order(rest, targets)):
+            if steps is None or (
+                _in_order([start, *rest2], targets) and not _in_order([start, *rest], targets)
+            ):
                 steps, tr, rest, notes, replanned = again, tr2, rest2, notes2, True
     if steps is None or tr is None:
         return Plan(
@@ -425,7 +431,7 @@ def _build(
             **common,
         )
     steps = [PlanStep(**{**vars(s), "simulated": r}) for s, r in zip(steps, rest, strict=False)]
-    ok = _in_order(rest, targets) and tr.stopped is None
+    ok = _in_order([start, *rest], targets) and tr.stopped is None
     reason = ""
     if not ok:
         reason = (
