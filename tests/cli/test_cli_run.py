@@ -229,11 +229,13 @@ EXPECTED_SECTIONS = {
     "chain2": ["data", "calibrate", "chamber", "simulate", "provenance"],
     "chain3": ["data", "calibrate", "chamber", "simulate", "provenance"],
     "chain5": ["data", "calibrate", "chamber", "simulate", "provenance"],
+    "recording3": ["chamber", "simulate", "compare", "provenance"],
 }
 
 #: the paper's two-chamber sequence (chamber 1 rightmost), and the N = 3 and 5 sequences of
 #: the same protocol family (documented by the simulator's tests)
 SEQUENCES = {
+    "recording3": ["000", "001", "101", "111", "101", "100", "000"],  # its truth's (c2 = 0.3)
     "chain2": ["00", "01", "11", "10", "00"],
     "chain3": ["000", "001", "011", "111", "110", "100", "000"],
     "chain5": [
@@ -286,7 +288,7 @@ def test_bundled_scene_runs_with_exactly_its_sections(name, tmp_path, monkeypatc
     # provenance: versions, seeds, data hashes and run times
     for stage in scene.stage_names[:-1]:
         assert f'<th scope="row">{stage}</th>' in html
-    assert "scene SHA-256" in html and re.search(r"sha256 ogdenfit:\w+\.csv", html)
+    assert "scene SHA-256" in html and re.search(r"sha256 ogdenfit:[\w/]+\.csv", html)
 
 
 def expected_parts(scene) -> set[str]:
@@ -309,6 +311,10 @@ def expected_parts(scene) -> set[str]:
         parts |= {"simulate-trajectories", "simulate-transitions", "simulate-protocol"}
         if scene.configs["simulate"].n > 1:
             parts |= {"simulate-flows", "simulate-tubes"}
+    if "compare" in scene.configs:
+        parts |= {"compare-overlay", "compare-chambers", "compare-transitions"}
+        if scene.configs["compare"].fit is not None:
+            parts.add("compare-trajectory_fit")
     return {f"section-{p}" for p in parts}
 
 
