@@ -87,6 +87,8 @@ nav:
       - Sampling: guide/sampling.md
       - Fitted models: guide/models.md
       - Simulation: guide/simulation.md
+      - Recordings: guide/recordings.md
+      - Equilibria and graphs: guide/equilibria.md
       - Scenes and reports: guide/scenes.md
       - Command line: guide/cli.md
   - Numerics and benchmarks:

@@ -112,6 +112,18 @@ PAGES: tuple[Page, ...] = (
         ),
     ),
     Page(
+        "analysis",
+        "ogdenfit.analysis",
+        "Simulations against recorded trajectories: replay, comparison, trajectory fits.",
+        ("analysis",),
+        (
+            "analysis",
+            "analysis.recording_replay",
+            "analysis.comparison",
+            "analysis.trajectory_fit",
+        ),
+    ),
+    Page(
         "pipeline",
         "ogdenfit.pipeline",
         "Scene files (TOML) to validated scenes to the stages they run.",
