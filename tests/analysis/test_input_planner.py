@@ -197,3 +197,22 @@ def test_target_at_the_start_and_repeated_targets(graphs):
     assert rest_states(chain, twice)[-1] == "001"
     back = of.plan(chain, ["000", "011", "000"], rate=RATE, start="000", graph=G)
     assert back.verified and rest_states(chain, back)[-1] == "000"
+
+
+def test_fast_pump_floor_hit_is_replanned_closed_loop(monkeypatch):
+    # at 3e-8 m^3/s the graph's 0111 -> 1111 edge stops at 2.6e-2 m^3 (10 % of the way to the
+    # all-big limit); deflating 1111 from there to the graph's stop volume of 1111 -> 1110
+    # (taken from 1111's own rest state at 1.1e-2 m^3) drains chamber 1 to its floor
+    chain = paper_chain(4)
+    fast = 3e-8
+    G = of.transition_graph(chain, rate=fast)
+    p = of.plan(chain, "1110", rate=fast, start="0111", graph=G)
+    assert p.verified and p.replanned, p.summary()
+    assert rest_states(chain, p)[-1] == "1110"
+    import ogdenfit.analysis.input_planner as ip
+
+    monkeypatch.setattr(ip, "_replan", lambda *a, **k: None)
+    q = of.plan(chain, "1110", rate=fast, start="0111", graph=G)
+    assert not q.verified and q.trajectory.stopped is not None
+    assert "deflation floor" in q.reason and "step 2 (1111 deflate)" in q.reason
+    assert q.simulated_path == ("0111", "1111")  # the second hold was never reached

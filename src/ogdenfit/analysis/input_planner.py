@@ -18,9 +18,12 @@ each of its edges is a replayable pump step (pump at ``+-rate`` to the edge's to
 A target that no path of edges reaches is answered with the reason (the states that are
 reachable from the start, the states that lead to the target). When the graph's steps do not
 reproduce in simulation (the chain enters an edge at another volume than the graph's rest
-state), the planner re-plans edge by edge from the simulated end state of the previous edge
-(:func:`~ogdenfit.analysis.state_graph.find_edge` with that state's stretches) and verifies
-again; a plan that still fails is returned with ``verified = False``, never claimed.
+state, which matters at fast pumps: five paper chambers at 1e-8 m^3/s, 252 of 480 plans
+between rest states; at 1e-9 none), the planner re-plans in closed loop: edge by edge from
+the simulated end state of the previous edge
+(:func:`~ogdenfit.analysis.state_graph.find_edge` with that state's stretches), routing anew
+from wherever an edge led, and verifies again; a plan that still fails is returned with
+``verified = False`` and the reason, never claimed.
 
 :func:`plan_tour` plans a walk visiting many distinct states (the paper's Fig. 4a: an N = 5
 chain through 16 states): greedily the nearest state not yet visited, until ``min_states``
@@ -89,7 +92,8 @@ class PlanStep:
     kind : str
         "snap" or "continuous" (the graph's verdict for the edge).
     simulated : str
-        State at rest at the end of the hold in the verifying simulation ("" before it).
+        State at rest at the end of the hold in the verifying simulation ("" before it, or
+        when the simulation stopped at the deflation floor before the hold ended).
     """
 
     source: str
@@ -333,33 +337,53 @@ def _simulate_steps(
     notes: list[str] = []
     tr = _quiet(chain, Protocol.steps(pairs), lam0, notes, **kw)
     ends = np.cumsum([d for _, d in pairs])[1::2]
-    ends = np.minimum(ends, tr.t_end)
-    return tr, [_label(r) for r in tr.labels_at(ends)], notes
+    ends = ends[ends <= tr.t_end * (1 + 1e-12)]  # a run stopped at the floor: holds not reached
+    return tr, [_label(r) for r in tr.labels_at(ends)] if ends.size else [], notes
 
 
 def _replan(
-    G: nx.DiGraph, chain: Chain, path: list[str], lam0: Array, rate: float, **kw: Any
+    G: nx.DiGraph,
+    chain: Chain,
+    start: str,
+    waypoints: Sequence[str],
+    lam0: Array,
+    rate: float,
+    **kw: Any,
 ) -> list[PlanStep] | None:
-    """Edge by edge from the simulated end state of the previous edge: each edge found again
-    by :func:`find_edge` from the stretches there (None when one is missing)."""
-    from ogdenfit.analysis.state_graph import find_edge
+    """Closed loop, edge by edge: from the simulated end state of the previous edge, the next
+    edge of a shortest path to the next waypoint is found again by :func:`find_edge` from the
+    stretches there; where it leads elsewhere, the route is planned anew from there. None
+    when the first edge is missing; the steps so far when a later one is, when a waypoint
+    becomes unreachable, or when the walk grows past ``4 x waypoints x states + 10`` edges
+    (the verification reports the miss)."""
+    from ogdenfit.analysis.state_graph import find_edge, reachable
 
+    want = [t for k, t in enumerate(waypoints) if k == 0 or t != waypoints[k - 1]]
     lam = np.asarray(lam0, dtype=float)
-    out = []
-    for a, b in zip(path[:-1], path[1:], strict=True):
-        direction = G.edges[a, b]["direction"]
-        e = find_edge(chain, a, direction, rate, initial_stretch=lam, **kw)
+    cur, k = start, 0
+    budget = 4 * len(want) * G.number_of_nodes() + 10
+    out: list[PlanStep] = []
+    while k < len(want):
+        if cur == want[k]:
+            k += 1
+            continue
+        if want[k] not in reachable(G, cur) or len(out) >= budget:
+            logger.info("re-plan: %s is out of reach from %s", want[k], cur)
+            return out
+        b = _shortest(G, cur, want[k], rate)[1]
+        direction = G.edges[cur, b]["direction"]
+        e = find_edge(chain, cur, direction, rate, initial_stretch=lam, **kw)
         if e.target is None:
-            logger.info("re-plan: no %s edge from %s: %s", direction, a, e.reason)
-            return None
+            logger.info("re-plan: no %s edge from %s: %s", direction, cur, e.reason)
+            return out or None
+        if e.target != b:
+            logger.info("re-plan: %s %s leads to %s, not %s", cur, direction, e.target, b)
         q = rate if direction == "inflate" else -rate
         dur = (e.stop_volume - e.source_volume) / q
-        out.append(PlanStep(a, e.target, direction, q, dur, e.hold, e.stop_volume, e.kind))
+        out.append(PlanStep(cur, e.target, direction, q, dur, e.hold, e.stop_volume, e.kind))
         tr = _quiet(chain, e.protocol(), lam, **kw)
         lam = chain.stretch(tr.volumes_at([tr.t_end])[0])
-        if e.target != b:
-            logger.info("re-plan: %s %s leads to %s, not %s", a, direction, e.target, b)
-            return out  # the verification reports the miss
+        cur = e.target
     return out
 
 
@@ -412,14 +436,16 @@ def _build(
     notes: list[str] = []
     if steps is not None:
         tr, rest, notes = _simulate_steps(chain, steps, lam0, **sim_kw)
-    if steps is None or rest != path[1:]:
+
+    def passed(tr: Trajectory | None, rest: list[str]) -> bool:
+        return tr is not None and tr.stopped is None and _in_order([start, *rest], targets)
+
+    if steps is None or rest != path[1:] or not passed(tr, rest):
         logger.info("graph steps %s; re-planning edge by edge", "missed" if steps else "invalid")
-        again = _replan(G, chain, path, lam0, rate, rtol=sim_kw.get("rtol"))
-        if again is not None:
+        again = _replan(G, chain, start, waypoints, lam0, rate, rtol=sim_kw.get("rtol"))
+        if again:
             tr2, rest2, notes2 = _simulate_steps(chain, again, lam0, **sim_kw)
-            if steps is None or (
-                _in_order([start, *rest2], targets) and not _in_order([start, *rest], targets)
-            ):
+            if steps is None or (passed(tr2, rest2) and not passed(tr, rest)):
                 steps, tr, rest, notes, replanned = again, tr2, rest2, notes2, True
     if steps is None or tr is None:
         return Plan(
@@ -430,16 +456,22 @@ def _build(
             "the graph's steps could not be turned into a protocol from the start volume",
             **common,
         )
-    steps = [PlanStep(**{**vars(s), "simulated": r}) for s, r in zip(steps, rest, strict=False)]
-    ok = _in_order([start, *rest], targets) and tr.stopped is None
+    reached = rest + [""] * (len(steps) - len(rest))  # "": a hold the run never reached
+    steps = [PlanStep(**{**vars(s), "simulated": r}) for s, r in zip(steps, reached, strict=True)]
+    ok = passed(tr, rest)
     reason = ""
-    if not ok:
+    if tr.stopped is not None:
+        k = len(rest)
+        reason = (
+            f"the simulation stopped at t = {tr.t_end:.6g} s, in step {k + 1} "
+            f"({steps[k].source} {steps[k].direction}): chamber {tr.stopped.chamber} reached "
+            "the deflation floor; simulated rest states " + " -> ".join([start, *rest])
+        )
+    elif not ok:
         reason = (
             f"the simulated rest states {' -> '.join([start, *rest])} do not visit "
             f"{' -> '.join(targets)} in order"
         )
-        if tr.stopped is not None:
-            reason += f" (the simulation stopped: chamber {tr.stopped.chamber} at the floor)"
     return Plan(
         start,
         targets,
