@@ -162,6 +162,8 @@ def test_bad_inputs_name_the_argument(graphs, kwargs, match):
 
 def test_tour_bad_min_states(graphs):
     chain, G = graphs[3]
+    with pytest.raises(ValueError, match="chain must be a Chain"):
+        of.plan("chain", "011")
     with pytest.raises(ValueError, match="min_states"):
         plan_tour(chain, 0, graph=G)
 

@@ -576,10 +576,13 @@ def plan(
     (True, ('0000', '0001', '0011', '0111', '0110'))
     >>> simulate(chain, p.protocol, initial_stretch=p.initial_stretch)  # doctest: +SKIP
     """
+    from ogdenfit.analysis.state_graph import reachable
+
+    if not isinstance(chain, Chain):
+        raise ValueError(f"chain must be a Chain; got {chain!r}")
     targets = _targets(chain, target)
     rate, src, lam0, G, reach = _prepare(chain, rate, start, graph, graph_kw)
     cur, cur_reach = src, reach
-    from ogdenfit.analysis.state_graph import reachable
 
     for t in targets:
         if t not in cur_reach:
