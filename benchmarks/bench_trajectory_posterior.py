@@ -151,24 +151,33 @@ def throughput(fit, n_batch: int, rounds: int, n_steps: int) -> list[str]:
 
 
 def converged_run(
-    fit, truth: dict, max_steps: int, check_every: int, n_derived: int = 200
+    fit,
+    truth: dict,
+    max_steps: int,
+    check_every: int,
+    n_derived: int = 200,
+    walkers: int = 16,
+    rtol: float | None = None,
 ) -> tuple[list[str], bool]:
     t0 = time.perf_counter()
     post = fit.sample(
-        16,
+        walkers,
         None,
         seed=1,
         processes=2,
         max_steps=max_steps,
         check_every=check_every,
         n_derived=n_derived,
+        simulate_kwargs=None if rtol is None else {"rtol": rtol},
     )
     wall = time.perf_counter() - t0
     conv = post.convergence
     rows = [
         f"posterior: {conv.n_walkers} walkers x {conv.n_steps} steps, "
         f"{conv.n_evaluations} simulations + {post.n_derived} re-simulated draws, "
-        f"wall {wall:.1f} s on 2 processes; converged = {post.converged} "
+        f"wall {wall:.1f} s on 2 processes (simulation rtol "
+        f"{fit.model.simulate_kwargs.get('rtol') if rtol is None else rtol:g}); "
+        f"converged = {post.converged} "
         f"(50 max(tau) = {50 * conv.max_tau:.0f} steps); mean acceptance "
         f"{conv.mean_acceptance:.3f}; burn {conv.burn}, thin {conv.thin}",
         "",
@@ -200,6 +209,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--tiny", action="store_true", help="seconds: synthetic N = 2, short runs")
     ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--part", choices=("all", "throughput", "posterior"), default="all")
+    ap.add_argument("--walkers", type=int, default=16, help="walkers of the converged run")
+    ap.add_argument("--rtol", type=float, default=None, help="simulation rtol while sampling")
     args = ap.parse_args(argv)
     print(
         f"# trajectory posterior benchmark ({platform.processor() or platform.machine()}, "
@@ -220,10 +232,13 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     fit = of.fit_trajectory(chain_of(truth_json), rec, free=["c", "viscosity"])
     print(f"fit_trajectory (data start): {time.perf_counter() - t0:.1f} s, {fit!r}\n")
-    print("\n".join(throughput(fit, n_batch=64, rounds=args.rounds, n_steps=10)) + "\n")
-    truth = {"c2": 0.3, "c3": 0.0, "viscosity": 1.2}
-    rows, ok = converged_run(fit, truth, max_steps=3000, check_every=100)
-    print("\n".join(rows))
+    ok = True
+    if args.part in ("all", "throughput"):
+        print("\n".join(throughput(fit, n_batch=64, rounds=args.rounds, n_steps=10)) + "\n")
+    if args.part in ("all", "posterior"):
+        truth = {"c2": 0.3, "c3": 0.0, "viscosity": 1.2}
+        rows, ok = converged_run(fit, truth, 3000, 100, walkers=args.walkers, rtol=args.rtol)
+        print("\n".join(rows))
     print(f"\nload average at the end {os.getloadavg()[0]:.2f}")
     return 0 if ok else 1
 

@@ -132,7 +132,10 @@ class LogPosterior:
         r = self.model.residual(theta)
         if np.all(r == self.failed):  # the simulation failed: outside the support
             return -math.inf
-        return self.log_prior(theta) - 0.5 * float(r @ r)
+        # a plain sum, not ``r @ r``: after each simulation the BLAS dot made a call ~2x slower
+        # on the loaded 2-core machine (48 calls on chain3_asym: 2.05 s against 0.97 s for the
+        # residuals alone; presumably OpenBLAS's threads waking); this sum costs ~7 us
+        return self.log_prior(theta) - 0.5 * float(np.sum(np.square(r)))
 
     def transitions(self, theta: Array) -> tuple[tuple[tuple[int, str, str], ...], Array]:
         """Transition keys ``(chamber, from, to)`` and times on the recording's clock, s."""
