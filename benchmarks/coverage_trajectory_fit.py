@@ -98,8 +98,8 @@ def recording(seed: int, n_frames: int, layout: str) -> of.Recording:
     return of.Recording(pd.DataFrame(cols), name=f"coverage_{layout}_{seed}")
 
 
-def replicate(job: tuple[int, int, str]) -> dict:
-    seed, n_frames, layout = job
+def replicate(job: tuple) -> dict:
+    seed, n_frames, layout, post_steps = job
     t0 = time.perf_counter()
     rec = recording(seed, n_frames, layout)
     out: dict = {"seed": seed, "layout": layout}
@@ -121,6 +121,18 @@ def replicate(job: tuple[int, int, str]) -> dict:
         flags=list(fit.identifiability),
         elapsed_s=time.perf_counter() - t0,
     )
+    if post_steps:  # the emcee posterior on the same residual (adaptive, at most post_steps)
+        post = fit.sample(
+            16, None, seed=seed, processes=1, max_steps=post_steps, check_every=100, n_derived=0
+        )
+        out["posterior"] = {
+            "intervals": {k: [float(a), float(b)] for k, (a, b) in post.intervals.items()},
+            "medians": {k: float(v) for k, v in post.medians.items()},
+            "sd": {k: float(v) for k, v in post.sd.items()},
+            "converged": bool(post.converged),
+            "n_steps": int(post.convergence.n_steps),
+            "max_tau": float(post.convergence.max_tau),
+        }
     return out
 
 
@@ -141,6 +153,21 @@ def table(results: list[dict], layout: str) -> list[str]:
         "| parameter | truth | 95 % coverage +- binomial se | z mean | z sd | median stderr |",
         "|---|---|---|---|---|---|",
     ]
+    post = [r for r in results if "posterior" in r]
+    for k, truth in TRUTH.items():
+        if not post:
+            break
+        hits = sum(
+            r["posterior"]["intervals"][k][0] <= truth <= r["posterior"]["intervals"][k][1]
+            for r in post
+        )
+        p = hits / len(post)
+        conv = sum(r["posterior"]["converged"] for r in post)
+        lines.append(
+            f"| {k} (posterior, {len(post)} recordings, {conv} converged) | {truth:g} | "
+            f"{p:.3f} +- {math.sqrt(p * (1 - p) / len(post)):.3f} ({hits}/{len(post)}) | | | "
+            f"{statistics.median(r['posterior']['sd'][k] for r in post):.3g} (sd) |"
+        )
     for k, truth in TRUTH.items():
         hits, zs, ses = 0, [], []
         for r in results:
@@ -169,6 +196,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--processes", type=int, default=2)
     ap.add_argument("--layouts", default="pinned,gaps")
     ap.add_argument("--json", default=None, help="write every replicate to this JSON file")
+    ap.add_argument(
+        "--posterior",
+        type=int,
+        default=0,
+        help="also sample the posterior of the first K recordings of each layout",
+    )
+    ap.add_argument("--post-steps", type=int, default=600, help="step budget of a posterior")
     args = ap.parse_args(argv)
     n = 2 if args.tiny else args.n
     frames = 200 if args.tiny else args.frames
@@ -182,8 +216,12 @@ def main(argv: list[str] | None = None) -> int:
         "stretch noise sd sqrt(0.002^2 + (0.005 lam)^2); fit: free c2, viscosity, data "
         "start, noise estimated\n"
     )
+    n_post = 1 if args.tiny else args.posterior
+    post_steps = 20 if args.tiny else args.post_steps
     jobs = [
-        (SEED0 + 1000 * li + i, frames, lay) for li, lay in enumerate(layouts) for i in range(n)
+        (SEED0 + 1000 * li + i, frames, lay, post_steps if i < n_post else 0)
+        for li, lay in enumerate(layouts)
+        for i in range(n)
     ]
     t0 = time.perf_counter()
     if args.processes > 1:
