@@ -23,9 +23,10 @@ Priors (``prior=``):
   radii and resistance factors).
 
 Both are improper; the recording makes the posterior proper whenever the fit's Jacobian has
-full rank (a flagged degeneracy makes it improper: fix it before sampling). When the
-posterior is narrow (as for the bundled recordings, relative widths ~1e-4) the two priors
-differ by far less than the sampling error.
+full rank (a flagged degeneracy makes it improper: fix it before sampling). The two differ
+by a log-prior gradient of 1 along each log coordinate, which moves a near-Gaussian
+posterior's mean by ``cov @ grad``, about ``sd**2``: for the bundled recordings (sd ~1e-4
+in log units) ~1e-8, far below the sampling error ``sd / sqrt(ESS)``.
 
 The run: walkers start in a small ball (``ball`` standard deviations of the fit's covariance,
 default 0.1) around the fit's ``theta``, drawn from a seeded :class:`numpy.random.Generator`
