@@ -230,6 +230,7 @@ EXPECTED_SECTIONS = {
     "chain3": ["data", "calibrate", "chamber", "simulate", "provenance"],
     "chain5": ["data", "calibrate", "chamber", "simulate", "provenance"],
     "recording3": ["chamber", "simulate", "compare", "provenance"],
+    "tour5": ["chamber", "simulate", "graph", "plan", "provenance"],
 }
 
 #: the paper's two-chamber sequence (chamber 1 rightmost), and the N = 3 and 5 sequences of
@@ -239,6 +240,21 @@ SEQUENCES = {
     "chain2": ["00", "01", "11", "10", "00"],
     "chain3": ["000", "001", "011", "111", "110", "100", "000"],
     "chain5": [
+        "00000",
+        "00001",
+        "00011",
+        "00111",
+        "01111",
+        "11111",
+        "11110",
+        "11100",
+        "11000",
+        "10000",
+        "00000",
+    ],
+    # inflate-hold-deflate of the paper's fitted chambers: the same sequence as chain5 (the
+    # planned tour's states are spans of another class, not part of this sequence)
+    "tour5": [
         "00000",
         "00001",
         "00011",
@@ -315,6 +331,10 @@ def expected_parts(scene) -> set[str]:
         parts |= {"compare-overlay", "compare-chambers", "compare-transitions"}
         if scene.configs["compare"].fit is not None:
             parts.add("compare-trajectory_fit")
+    if "graph" in scene.configs:
+        parts |= {"graph-graph", "graph-equilibria", "graph-states", "graph-stable-equilibria"}
+    if "plan" in scene.configs:  # the bundled plans are reachable: the protocol and its run
+        parts |= {"plan-protocol", "plan-run"}
     return {f"section-{p}" for p in parts}
 
 

@@ -34,6 +34,8 @@ STAGE_NAMES: tuple[str, ...] = (
     "chamber",
     "simulate",
     "compare",
+    "graph",
+    "plan",
     "workprecision",
     "provenance",
 )
