@@ -135,3 +135,24 @@ def test_the_bundled_tour_visits_16_states_verified_by_simulation():
     rest = rest_states(chain, p)  # independently of the planner's verification
     assert [p.start, *rest] == list(p.simulated_path)
     assert len(set(rest) | {"00000"}) >= 16
+
+
+def test_a_failed_verification_is_reported_and_strict_fails(tmp_path, monkeypatch):
+    import dataclasses
+
+    from ogdenfit.analysis import input_planner
+
+    real = input_planner.plan
+
+    def unverified(*args, **kwargs):  # the planner's answer when the simulation disagrees
+        p = real(*args, **kwargs)
+        return dataclasses.replace(p, verified=False, reason="the simulated run ended in 011")
+
+    monkeypatch.setattr(input_planner, "plan", unverified)
+    sec = run_scene(load_scene(scene_path(tmp_path, 'target = "010"'))).section("plan")
+    assert sec.extra["verdict"] == "NOT VERIFIED"
+    assert "NOT verified: the simulated run ended in 011" in sec.summary
+    assert ("verdict", "NOT VERIFIED: the simulated run ended in 011") in sec.facts
+    strict = scene_path(tmp_path, 'target = "010"\nstrict = true')
+    with pytest.raises(StageError, match="not verified by simulation: the simulated run ended"):
+        run_scene(load_scene(strict))
