@@ -32,6 +32,8 @@ def slow_run(chain, path, rate):
         ((0, 0), ["00", "01", "11", "10", "00"]),
         ((0, 0.3), ["00", "01", "11", "01", "00"]),
         ((0, 0, 0), ["000", "001", "011", "111", "110", "100", "000"]),
+        ((0, 0.3, 0), ["000", "001", "101", "111", "101", "100", "000"]),
+        ((0.2, 0, 0.1), ["000", "010", "110", "111", "110", "010", "000"]),
     ],
 )
 def test_states_equal_a_slow_simulation(cs, states):
@@ -91,3 +93,13 @@ def test_pieces_are_stable_by_eigenvalues_and_tube_independent():
     p2 = quasi_static_path(other)
     assert p2.states == path.states
     assert np.allclose([e.switch_volume for e in p2.events], [e.switch_volume for e in path.events])
+
+
+@pytest.mark.parametrize("cs", [(0, 0), (0, 0.3), (0, 0, 0), (0, 0.3, 0), (0.2, 0, 0.1)])
+def test_kinds_agree_with_the_graphs_zero_rate_verdict(cs):
+    """quasi_static_kind samples the chain's Jacobian along the crossing: independent."""
+    from ogdenfit.analysis.state_graph import quasi_static_kind
+
+    chain = chain_of(cs)
+    for e in quasi_static_path(chain).events:
+        assert e.kind == quasi_static_kind(chain, e.before, e.direction, e.chamber)
