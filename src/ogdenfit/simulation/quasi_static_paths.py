@@ -32,8 +32,8 @@ from numpy.typing import NDArray
 from scipy.optimize import brentq
 
 from ogdenfit.simulation.chain import Chain
-from ogdenfit.simulation.equilibrium_search import branches_of, equilibria
-from ogdenfit.simulation.pressure_branches import BRANCH_NAMES
+from ogdenfit.simulation.equilibrium_search import Equilibrium, branches_of, equilibria
+from ogdenfit.simulation.pressure_branches import BRANCH_NAMES, ChainBranches
 
 Array = NDArray[np.float64]
 Direction = Literal["inflate", "deflate"]
@@ -299,10 +299,12 @@ def quasi_static_path(chain: Chain, *, points: int = PATH_POINTS) -> QuasiStatic
     return QuasiStaticPath(tuple(events), tuple(pieces))
 
 
-def _rest_piece(br: object, combo: list[int], p_cur: float, points: int, v0: Array) -> PathPiece:
+def _rest_piece(
+    br: ChainBranches, combo: list[int], p_cur: float, points: int, v0: Array
+) -> PathPiece:
     c = np.array(combo, dtype=np.intp)
     p = np.linspace(p_cur, 0.0, points)
-    lam = br.stretch(np.broadcast_to(c, (points, c.size)), p)  # type: ignore[attr-defined]
+    lam = br.stretch(np.broadcast_to(c, (points, c.size)), p)
     return _piece("deflate", c, p, lam, v0)
 
 
@@ -323,7 +325,9 @@ def _piece(direction: str, c: NDArray[np.intp], p: Array, lam: Array, v0: Array)
     )
 
 
-def _land(chain: Chain, v_fold: float, d: int, target: list[int], lam_f: Array, m: int):  # noqa: ANN202
+def _land(
+    chain: Chain, v_fold: float, d: int, target: list[int], lam_f: Array, m: int
+) -> Equilibrium:
     """The stable equilibrium a snap at ``v_fold`` lands in (see the module docstring).
 
     Only equilibria where the snapping chamber ``m`` has moved on (grown on inflation,
@@ -337,10 +341,10 @@ def _land(chain: Chain, v_fold: float, d: int, target: list[int], lam_f: Array, 
     if not eqs:
         raise RuntimeError(f"no stable equilibrium at the fold volume {v_fold:.6g} m^3")
 
-    def score(e: object) -> tuple[int, float]:
-        b = [BRANCH_NAMES.index(x) for x in e.branches]  # type: ignore[attr-defined]
+    def score(e: Equilibrium) -> tuple[int, float]:
+        b = [BRANCH_NAMES.index(x) for x in e.branches]
         diff = sum(int(bi != ti) for bi, ti in zip(b, target, strict=True))
-        dist = float(np.linalg.norm(np.log(e.stretches / lam_f)))  # type: ignore[attr-defined]
+        dist = float(np.linalg.norm(np.log(e.stretches / lam_f)))
         return diff, dist
 
     return min(eqs, key=score)
