@@ -64,7 +64,8 @@ def test_two_paper_chambers_give_the_papers_graph(tmp_path):
     assert value.reachable == {"00", "01", "10", "11"}
     assert all(r[1] == "yes" for r in rows.values())
     assert ("reachable from rest", "4 of 4 states: 00 01 10 11") in sec.facts
-    assert [f.key for f in sec.figures] == ["graph", "equilibria"]
+    # two chambers: the (lambda1, lambda2) plane of the paper's Fig. 2a/2b too
+    assert [f.key for f in sec.figures] == ["graph", "equilibria", "plane"]
 
 
 def test_the_equilibria_table_at_a_volume_with_mixed_states(tmp_path):

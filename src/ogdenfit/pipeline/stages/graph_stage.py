@@ -168,10 +168,12 @@ class GraphStage(Stage):
             G = transition_graph(chain, rate=rate, workers=cfg.workers)
         reach = frozenset(reachable(G))
         value = GraphValue(G, chain, rate, reach)
-        return self._section(ctx, value, list(caught))
+        return self._section(ctx, value, list(caught), sim.trajectory)
 
     # ------------------------------------------------------------------ report
-    def _section(self, ctx: StageContext, value: GraphValue, notes: list[str]) -> Section:
+    def _section(
+        self, ctx: StageContext, value: GraphValue, notes: list[str], trajectory: Any = None
+    ) -> Section:
         from ogdenfit.analysis.state_graph import all_states, draw_transition_graph
         from ogdenfit.report.figures import new_figure
 
@@ -226,6 +228,8 @@ class GraphStage(Stage):
         ]
         eq_fig, eq_table, eq_facts = self._equilibria(ctx, G, chain, cfg)
         figures.append(eq_fig)
+        if n == 2:
+            figures.append(self._plane(ctx, chain, trajectory))
         tables.append(eq_table)
         order = sorted(value.reachable, key=lambda s: (s.count("1"), s))
         n_edges = G.number_of_edges()
@@ -249,6 +253,29 @@ class GraphStage(Stage):
             provenance={"rate [m^3/s]": f"{value.rate:.6g}"},
             value=value,
             extra={"reachable": order},
+        )
+
+    def _plane(self, ctx: StageContext, chain: Any, trajectory: Any) -> Any:
+        """The paper's Fig. 2a/2b: equilibria in the (λ1, λ2) plane, the run laid over it."""
+        from ogdenfit.analysis.equilibrium_plane import equilibrium_plane
+        from ogdenfit.report.figures import new_figure
+
+        fig, ax = new_figure(5.2, 4.6)
+        top = 7.0
+        if trajectory is not None:  # the whole run in view
+            lam = np.asarray(trajectory.frame[["stretch_1", "stretch_2"]], dtype=float)
+            top = max(top, 1.05 * float(np.nanmax(lam)))
+        with scene_errors("[graph]"):
+            equilibrium_plane(chain, ax, trajectory=trajectory, lam_max=top)
+        return ctx.embed(
+            fig,
+            "plane",
+            "The equilibria of the two chambers in the (λ₁, λ₂) plane (the paper's Fig. 2a): "
+            "equal pressures, solid where stable and dashed where unstable; thin lines: "
+            "constant total volume; squares: a chamber at λ_A or λ_B, circles: folds of the "
+            "total volume. Laid over it (Fig. 2b): the [simulate] run, crosses at its "
+            "transitions.",
+            alt="equilibria of two chambers in the stretch plane with the simulated path",
         )
 
     def _equilibria(
