@@ -645,8 +645,9 @@ def sample_trajectory(
         Start method of the pool (default: the platform's).
     simulate_kwargs : mapping, optional
         Overrides of the fit's simulation options for the sampling (e.g. ``{"rtol": 1e-7}``:
-        about 1.5x faster; on the test case the log-likelihood moved by < 1e-3 against
-        ``1e-8``, the fit's default). Default: the fit's own.
+        1.3-1.8x faster in single noisy timings on the shared machine; on the test case the
+        log-likelihood moved by < 1e-3 against ``1e-8``, the fit's default). Default: the
+        fit's own.
 
     Returns
     -------
