@@ -864,15 +864,17 @@ def rate_threshold(
         the threshold: two paper chambers with c = (0, 0.3), deflating 11 at 2.0-2.2e-8
         m^3/s pass 10 and 00 and settle in 01 during the hold.
 
-    Accuracy: the threshold lies in ``[below, above]``, a bracket narrower than a factor
-    ``1 + rtol`` (``rate`` its geometric mean: within ``rtol / 2`` of it), given that the
-    simulated state changes once in the bracket; each rate costs one :func:`find_edge`.
-
     Returns
     -------
     RateThreshold or None
         None when the target is the same at every scanned rate (a change between two scanned
         rates and back is not seen: narrow ``lo, hi`` or raise ``n_scan``).
+
+    Notes
+    -----
+    Accuracy: the threshold lies in ``[below, above]``, a bracket narrower than a factor
+    ``1 + rtol`` (``rate`` its geometric mean: within ``rtol / 2`` of it), given that the
+    simulated state changes once in the bracket; each rate costs one :func:`find_edge`.
     """
     _bistable(chain)
     source = _check_state(source, chain.n, "source")
