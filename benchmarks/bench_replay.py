@@ -13,7 +13,7 @@ rounds (the order alternates), on
    inflow is the commanded one, irregular frames (Gamma gaps), stretches from a simulation
    of the commanded protocol with noise sd 0.5 %;
 2. the same frames with a smoothly varying inflow ``q = 5e-9 (cos(pi t / T) + 0.1)``, at
-   several tolerances (the default 1e-9 keeps nearly every frame: a curve is never one line
+   several tolerances (1e-9, exact, keeps nearly every frame: a curve is never one line
    to round-off), with the largest transition-time difference against the frame-by-frame
    replay.
 

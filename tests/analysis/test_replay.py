@@ -268,3 +268,32 @@ def test_a_file_with_a_bad_row_is_named_by_the_loader(tmp_path, paper_chamber):
     )
     with pytest.raises(ValueError, match=r"late.csv: empty or NaN cell in column .inflow.*line 3"):
         of.replay(of.Chain([paper_chamber]), path)
+
+
+def test_a_smoothly_varying_inflow_is_followed_without_a_restart_per_frame():
+    # q = 5e-9 (cos(pi t / T) + 0.1) on 1500 irregular frames: replay's default tolerance
+    # (1e-4 of max|q|) keeps a small fraction of the frames as breakpoints; the pumped volume
+    # at every frame stays within its bound of the exact (trapezoid) volume, and the run
+    # goes through the frame-by-frame replay's states at nearly the same times
+    from ogdenfit.analysis.recording_replay import REPLAY_MERGE_TOLERANCE
+
+    rng = np.random.default_rng(7)
+    chamber = of.Chamber(of.laws.get("ogden3"), r0=0.01, d0=3e-4)
+    chain = of.Chain([chamber] * 3, tubes=of.Tube(0.4, 1.5e-3), fluid=of.Fluid(1.2, 1260.0))
+    span = 1.2e7
+    t = np.concatenate(([0.0], np.cumsum(rng.gamma(4.0, 1.0, 1499))))
+    t *= span / t[-1]
+    q = 5e-9 * (np.cos(np.pi * t / span) + 0.1)
+    frame = pd.DataFrame({"time [s]": t, "inflow [m^3/s]": q})
+    for i in (1, 2, 3):
+        frame[f"stretch_{i}"] = 1.0
+    rec = of.load_recording(frame, name="cos")
+    merged = of.replay(chain, rec)
+    exact = of.replay(chain, rec, merge=False)
+    assert len(merged.protocol) < 0.1 * (len(t) - 1) < len(exact.protocol)
+    trapezoid = np.concatenate(([0.0], np.cumsum(0.5 * (q[1:] + q[:-1]) * np.diff(t))))
+    bound = REPLAY_MERGE_TOLERANCE * np.max(np.abs(q)) * span / 2
+    assert np.max(np.abs(merged.pumped_volume(t) - trapezoid)) <= bound
+    assert merged.states() == exact.states()
+    a, b = merged.transitions().time.to_numpy(), exact.transitions().time.to_numpy()
+    assert np.max(np.abs(a - b)) < 0.01 * np.median(np.diff(t))  # well inside a frame gap
