@@ -15,7 +15,7 @@ import ogdenfit as of
 from ogdenfit.cli import main
 from ogdenfit.fitting.model_problem import model_problem
 from ogdenfit.fitting.observations import as_observations
-from ogdenfit.sampling.convergence import integrated_time
+from ogdenfit.sampling.convergence import burn_and_thin, integrated_time
 from ogdenfit.sampling.sampler import ConvergenceWarning, sample, start_ball
 from ogdenfit.sampling.target import Target, noise_model
 
@@ -414,3 +414,12 @@ def test_moves_and_small_ensembles():
     if _emcee_snooker_broken():
         with pytest.warns(UserWarning, match="DESnookerMove does not sample"):
             _short(res, n_walkers=8, moves=emcee.moves.DESnookerMove(), max_steps=20, min_steps=20)
+
+
+def test_burn_and_thin_from_tau():
+    # 2 max(tau) burned, min(tau) / 2 thinning; the burn-in capped at half a short chain
+    assert burn_and_thin([10.2, 4.9], 1000) == (21, 2, 10.2, [])
+    burn, thin, tmax, msgs = burn_and_thin([300.0, 1.5], 400)
+    assert (burn, thin, tmax) == (200, 1, 300.0) and "capped at half the chain" in msgs[0]
+    # no finite tau (a chain too short to estimate): the whole length counts as tau
+    assert burn_and_thin([np.nan, np.inf], 50)[:3] == (25, 1, 50.0)

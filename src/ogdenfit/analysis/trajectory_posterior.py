@@ -76,8 +76,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ogdenfit.sampling.convergence import burn_and_thin, effective_sample_size, integrated_time
 from ogdenfit.sampling.convergence import check as convergence_check
-from ogdenfit.sampling.convergence import effective_sample_size, integrated_time
 from ogdenfit.sampling.posterior import Convergence
 
 logger = logging.getLogger(__name__)
@@ -739,22 +739,16 @@ def sample_trajectory(
         total = full.shape[0]
         tau = integrated_time(full)
         finite = np.isfinite(tau)
-        tmax = float(np.max(tau[finite])) if finite.any() else float(total)
-        tmin = float(np.min(tau[finite])) if finite.any() else 1.0
+        auto_burn, auto_thin, tmax, auto_messages = burn_and_thin(tau, total)
         messages: list[str] = []
         if burn is None:
-            burn_ = int(math.ceil(2.0 * tmax))
-            if burn_ > total // 2:
-                burn_ = total // 2
-                messages.append(
-                    f"burn-in capped at half the chain ({burn_} steps) although 2 max(tau) = "
-                    f"{2 * tmax:.0f} steps: the chain is too short"
-                )
+            burn_ = auto_burn
+            messages += auto_messages
         else:
             burn_ = _positive_int("burn", burn, minimum=0)
             if burn_ >= total:
                 raise ValueError(f"burn must be below the {total} steps run; got {burn}")
-        thin_ = max(1, int(tmin / 2)) if thin is None else _positive_int("thin", thin)
+        thin_ = auto_thin if thin is None else _positive_int("thin", thin)
         long_enough = bool(finite.any() and total > tau_factor * tmax)
         # adaptive: the stopping rule held at a check; fixed length: long enough
         converged = long_enough if fixed else stopped

@@ -90,6 +90,37 @@ def effective_sample_size(n_steps: int, n_walkers: int, tau: ArrayLike) -> Array
         return n_walkers * n_steps / np.maximum(t, 1.0)
 
 
+def burn_and_thin(tau: ArrayLike, n_steps: int) -> tuple[int, int, float, list[str]]:
+    """Default burn-in and thinning of an ensemble chain from its autocorrelation times.
+
+    Burn-in ``ceil(2 max(tau))`` steps, capped at half the chain (with a message saying the
+    chain is too short); thinning ``max(1, int(min(tau) / 2))``. Non-finite tau (too short a
+    chain to estimate) count as ``n_steps`` for the burn-in and 1 for the thinning.
+
+    Returns
+    -------
+    burn, thin : int
+        Steps to drop, and the stride of the draws kept.
+    tau_max : float
+        ``max(tau)`` over the finite entries (``n_steps`` when none is finite), steps.
+    messages : list of str
+        The cap's message, when it applied.
+    """
+    t = np.asarray(tau, dtype=float)
+    finite = np.isfinite(t)
+    tmax = float(np.max(t[finite])) if finite.any() else float(n_steps)
+    tmin = float(np.min(t[finite])) if finite.any() else 1.0
+    messages: list[str] = []
+    burn = int(np.ceil(2.0 * tmax))
+    if burn > n_steps // 2:
+        burn = n_steps // 2
+        messages.append(
+            f"burn-in capped at half the chain ({burn} steps) although 2 max(tau) = "
+            f"{2 * tmax:.0f} steps: the chain is too short"
+        )
+    return burn, max(1, int(tmin / 2)), tmax, messages
+
+
 @dataclass(frozen=True)
 class Check:
     """Outcome of one convergence check."""

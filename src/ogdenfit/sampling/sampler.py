@@ -43,8 +43,8 @@ from numpy.typing import NDArray
 from ogdenfit._version import __version__
 from ogdenfit.core.formatting import utc_timestamp
 from ogdenfit.fitting.problem import Problem
+from ogdenfit.sampling.convergence import burn_and_thin, effective_sample_size, integrated_time
 from ogdenfit.sampling.convergence import check as convergence_check
-from ogdenfit.sampling.convergence import effective_sample_size, integrated_time
 from ogdenfit.sampling.target import NoiseModel, Target, noise_model
 
 logger = logging.getLogger(__name__)
@@ -588,23 +588,16 @@ def sample_problem(
     phys = buffer.view()
     n_steps = phys.shape[0]
     tau = final_tau if final_tau is not None else integrated_time(phys)
-    finite = np.isfinite(tau)
-    tmax = float(np.max(tau[finite])) if finite.any() else float(n_steps)
-    tmin = float(np.min(tau[finite])) if finite.any() else 1.0
+    auto_burn, auto_thin, tmax, auto_messages = burn_and_thin(tau, n_steps)
     messages: list[str] = []
     if burn is None:
-        burn_ = int(math.ceil(2.0 * tmax))
-        if burn_ > n_steps // 2:
-            burn_ = n_steps // 2
-            messages.append(
-                f"burn-in capped at half the chain ({burn_} steps) although 2 max(tau) = "
-                f"{2 * tmax:.0f} steps: the chain is too short"
-            )
+        burn_ = auto_burn
+        messages += auto_messages
     else:
         burn_ = int(burn)
         if not 0 <= burn_ < n_steps:
             raise ValueError(f"burn must be in [0, {n_steps}); got {burn!r}")
-    thin_ = max(1, int(tmin / 2)) if thin is None else int(thin)
+    thin_ = auto_thin if thin is None else int(thin)
     if thin_ < 1:
         raise ValueError(f"thin must be >= 1; got {thin!r}")
     kept = phys[burn_::thin_]
