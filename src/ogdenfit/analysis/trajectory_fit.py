@@ -45,7 +45,7 @@ import math
 import time
 import warnings
 from collections.abc import Callable, Iterable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Any, ClassVar
 
@@ -808,22 +808,10 @@ def fit_trajectory(
                 r = model.residual(th)
                 dchi.append(abs(float(r @ r - r_mid @ r_mid)))
             if max(dchi) < SWITCH_CHI2:
-                n_pre = model.n_sims
                 keep = [k for k, p in enumerate(pmap.params) if p.kind != "switch"]
                 pmap = ParameterMap(pmap.chain, tuple(pmap.params[k] for k in keep), reference)
                 x0, theta0 = x0[keep], theta0[keep]
-                model = TrajectoryModel(
-                    pmap,
-                    recording,
-                    levels,
-                    model.initial,
-                    bool(pressure),
-                    sim_kw,
-                    prior,
-                    0,
-                    prior_fn,
-                )
-                model.n_sims = n_pre
+                model = replace(model, pmap=pmap)  # the simulations so far stay counted
                 pump_note = (
                     f"the recorded inflow, linear between frames: moving the "
                     f"{len(switches)} pump switch(es) over their frame gaps changes chi^2 by "
@@ -952,20 +940,8 @@ def fit_trajectory(
         except ValueError as exc:
             logger.info("noise from the residuals failed: %s", exc)
         else:
-            n_pre = model.n_sims
             levels = levels_n
-            model = TrajectoryModel(
-                pmap,
-                recording,
-                levels,
-                model.initial,
-                bool(pressure),
-                sim_kw,
-                prior,
-                0,
-                prior_fn,
-            )
-            model.n_sims = n_pre
+            model = replace(model, noise=levels)  # the simulations so far stay counted
             theta, out = improve(theta, *run(theta))
             noise_note = (
                 f"the first fit's redchi was {redchi_first:.3g} with the noise from the "
