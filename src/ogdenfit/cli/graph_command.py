@@ -27,7 +27,8 @@ import argparse
 import time
 from typing import Any
 
-from ogdenfit.cli.options import positive_quantity, refuse_input
+from ogdenfit.cli.chain_options import add_chain_options, chambers_from_args, tube_and_fluid
+from ogdenfit.cli.options import refuse_input
 
 PROG = "ogdenfit graph"
 
@@ -43,21 +44,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
             "(and verify by simulation) a protocol to a target state or through a sequence."
         ),
     )
-    law = p.add_mutually_exclusive_group()
-    law.add_argument("--model", help="fitted-model JSON (from 'ogdenfit fit --out')")
-    law.add_argument("--law", default="ogden3", help="registry law, default parameters (ogden3)")
-    p.add_argument(
-        "--chambers",
-        help="with --model: its fitted chambers by id, comma separated, in chain order",
+    add_chain_options(
+        p,
+        n_help="number of chambers (default 2)",
+        chambers_help="with --model: its fitted chambers by id, comma separated, in chain order",
     )
-    p.add_argument("--n", type=int, help="number of chambers (default 2)")
-    p.add_argument("--r0", help="stress-free radius: metres or e.g. '10 mm' (default 10 mm)")
-    p.add_argument("--d0", help="wall thickness: metres or e.g. '0.3 mm' (default 0.3 mm)")
-    p.add_argument("--c", help="asymmetry factor: one value or N comma-separated values")
-    p.add_argument("--tube-length", default="0.4", help="tube length, m or '40 cm' (0.4)")
-    p.add_argument("--tube-radius", default="1.5e-3", help="tube radius, m or '1.5 mm' (1.5e-3)")
-    p.add_argument("--viscosity", type=float, default=1.2, help="fluid viscosity, Pa s (1.2)")
-    p.add_argument("--density", type=float, default=1260.0, help="fluid density, kg/m^3 (1260)")
     p.add_argument("--rate", default="1e-9", help="pump rate, m^3/s (> 0; default 1e-9)")
     goal = p.add_mutually_exclusive_group()
     goal.add_argument(
@@ -119,11 +110,10 @@ def run(args: argparse.Namespace) -> int:
     import ogdenfit as of
     from ogdenfit.analysis.input_planner import plan_tour
     from ogdenfit.analysis.state_graph import reachable
-    from ogdenfit.cli.simulate_command import _chambers
     from ogdenfit.core.atomic import write_text_atomic
 
     rate = _rate(args.rate)
-    chambers, chamber_text = _chambers(args, default_n=2)
+    chambers, chamber_text = chambers_from_args(args, default_n=2)
     n = len(chambers)
     if n < 2:
         raise ValueError(f"--n must be >= 2 for a transition graph; got {n}")
@@ -138,11 +128,7 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError("--out needs --target or --tour (it writes the plan's steps)")
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1; got {args.workers}")
-    tube = of.Tube(
-        positive_quantity(args.tube_length, "length", "--tube-length"),
-        positive_quantity(args.tube_radius, "length", "--tube-radius"),
-    )
-    fluid = of.Fluid(viscosity=args.viscosity, density=args.density)
+    tube, fluid = tube_and_fluid(args)
     chain = of.Chain(chambers, tubes=tube, fluid=fluid)
     refuse_input(args.out, [args.model])
 

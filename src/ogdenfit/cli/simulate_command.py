@@ -37,6 +37,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from ogdenfit.cli.chain_options import (
+    add_chain_options,
+    chambers_from_args,
+    numbers,
+    tube_and_fluid,
+)
 from ogdenfit.cli.options import positive_quantity, refuse_input
 
 PROG = "ogdenfit simulate"
@@ -52,26 +58,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
             "print the state sequence and transitions, optionally write the trajectory."
         ),
     )
-    law = p.add_mutually_exclusive_group()
-    law.add_argument("--model", help="fitted-model JSON (from 'ogdenfit fit --out')")
-    law.add_argument("--law", default="ogden3", help="registry law, default parameters (ogden3)")
-    p.add_argument(
-        "--chambers",
-        help="with --model: its fitted chambers by id, comma separated, in chain order "
+    add_chain_options(
+        p,
+        n_help="number of chambers (default 2; with --recording, the recording's count)",
+        chambers_help="with --model: its fitted chambers by id, comma separated, in chain order "
         "(sets N; each keeps its r0, d0 and asymmetry)",
     )
-    p.add_argument(
-        "--n",
-        type=int,
-        help="number of chambers (default 2; with --recording, the recording's count)",
-    )
-    p.add_argument("--r0", help="stress-free radius: metres or e.g. '10 mm' (default 10 mm)")
-    p.add_argument("--d0", help="wall thickness: metres or e.g. '0.3 mm' (default 0.3 mm)")
-    p.add_argument("--c", help="asymmetry factor: one value or N comma-separated values")
-    p.add_argument("--tube-length", default="0.4", help="tube length, m or '40 cm' (0.4)")
-    p.add_argument("--tube-radius", default="1.5e-3", help="tube radius, m or '1.5 mm' (1.5e-3)")
-    p.add_argument("--viscosity", type=float, default=1.2, help="fluid viscosity, Pa s (1.2)")
-    p.add_argument("--density", type=float, default=1260.0, help="fluid density, kg/m^3 (1260)")
     proto = p.add_mutually_exclusive_group()
     proto.add_argument(
         "--rate",
@@ -126,21 +118,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 # ---------------------------------------------------------------------------- parsing
-def _numbers(text: str | None, n: int, option: str) -> list[float] | None:
-    """One number or ``n`` comma-separated numbers."""
-    if text is None:
-        return None
-    try:
-        values = [float(x) for x in text.split(",")]
-    except ValueError:
-        raise ValueError(f"{option} must be numbers separated by commas; got {text!r}") from None
-    if len(values) == 1:
-        return values * n
-    if len(values) != n:
-        raise ValueError(f"{option} needs 1 or N = {n} values; got {len(values)} in {text!r}")
-    return values
-
-
 def _steps(text: str) -> list[tuple[float, float]]:
     out = []
     for i, item in enumerate(text.split(",")):
@@ -152,51 +129,6 @@ def _steps(text: str) -> list[tuple[float, float]]:
         except ValueError:
             raise ValueError(f"--steps item {i + 1} ({item!r}) is not two numbers") from None
     return out
-
-
-def _chambers(args: argparse.Namespace, default_n: int = 2) -> tuple[list[Any], str]:
-    """The chain's chambers (``default_n`` of them unless ``--n`` or ``--chambers`` says)
-    and a one-line description of them."""
-    import dataclasses
-
-    import ogdenfit as of
-    from ogdenfit.data.units import as_length
-
-    r0 = as_length(args.r0, "--r0")
-    d0 = as_length(args.d0, "--d0")
-    if args.model:
-        from ogdenfit.model import load_model
-
-        law: Any = load_model(args.model)
-        name = f"fitted {law.name} from {args.model}"
-    else:
-        law = of.laws.get(args.law)
-        name = f"{law.name} (registry defaults)"
-    if args.chambers:
-        if not args.model:
-            raise ValueError("--chambers needs --model (the fitted chambers of a model)")
-        if r0 is not None or d0 is not None:
-            raise ValueError("--chambers takes r0 and d0 from the model; drop --r0/--d0")
-        chambers = [law.chamber(cid.strip()) for cid in args.chambers.split(",")]
-    else:
-        n = default_n if args.n is None else args.n
-        if n < 1:
-            raise ValueError(f"--n must be >= 1; got {n}")
-        if args.model and r0 is None and d0 is None and law.geometry:
-            base = law.chamber()  # the model's reference chamber
-        elif args.model:
-            base = law.chamber(r0=0.01 if r0 is None else r0, d0=3e-4 if d0 is None else d0)
-        else:
-            base = of.Chamber(law, r0=0.01 if r0 is None else r0, d0=3e-4 if d0 is None else d0)
-        chambers = [base] * n
-    cs = _numbers(args.c, len(chambers), "--c")
-    if cs is not None:
-        chambers = [dataclasses.replace(ch, c=c) for ch, c in zip(chambers, cs, strict=True)]
-    geo = "; ".join(
-        sorted({f"r0 {ch.r0 * 1e3:.4g} mm, d0 {ch.d0 * 1e3:.4g} mm" for ch in chambers})
-    )
-    asym = " ".join(f"{ch.c:+.3g}" for ch in chambers)
-    return chambers, f"{len(chambers)} chambers of {name}; {geo}; c = {asym}"
 
 
 def _load_recording(args: argparse.Namespace) -> Any:
@@ -238,7 +170,7 @@ def _replay_start(args: argparse.Namespace, n: int) -> Any:
             f"--initial {args.initial} and --initial-stretch {args.initial_stretch}"
         )
     if args.initial_stretch:
-        return _numbers(args.initial_stretch, n, "--initial-stretch")
+        return numbers(args.initial_stretch, n, "--initial-stretch")
     return args.initial or "auto"
 
 
@@ -298,7 +230,9 @@ def run(args: argparse.Namespace) -> int:
             f"--initial {args.initial} needs --recording (without one, --initial-stretch "
             "sets the stretches at t = 0)"
         )
-    chambers, chamber_text = _chambers(args, default_n=2 if rec is None else rec.n_chambers)
+    chambers, chamber_text = chambers_from_args(
+        args, default_n=2 if rec is None else rec.n_chambers
+    )
     if rec is not None and len(chambers) != rec.n_chambers:
         given = f"--chambers {args.chambers}" if args.chambers else f"--n {args.n}"
         raise ValueError(
@@ -306,15 +240,11 @@ def run(args: argparse.Namespace) -> int:
             f"{len(chambers)} ({given}); a replay needs one chamber per recorded chamber: "
             f"give {rec.n_chambers} chambers, or leave --n out to take the recording's count"
         )
-    tube = of.Tube(
-        positive_quantity(args.tube_length, "length", "--tube-length"),
-        positive_quantity(args.tube_radius, "length", "--tube-radius"),
-    )
-    fluid = of.Fluid(viscosity=args.viscosity, density=args.density)
+    tube, fluid = tube_and_fluid(args)
     chain = of.Chain(chambers, tubes=tube if len(chambers) > 1 else None, fluid=fluid)
     if rec is None:
         proto, proto_text, rec_path = _protocol(args, chain)
-        lam0 = _numbers(args.initial_stretch, chain.n, "--initial-stretch")
+        lam0 = numbers(args.initial_stretch, chain.n, "--initial-stretch")
     else:
         initial = _replay_start(args, chain.n)
         start = initial if isinstance(initial, str) else "the given stretches"
@@ -325,7 +255,7 @@ def run(args: argparse.Namespace) -> int:
         rec_path = Path(args.recording)
     if (args.strict or args.noise) and not args.compare:
         raise ValueError(f"{'--strict' if args.strict else '--noise'} needs --compare")
-    noise = None if args.noise is None else _numbers(args.noise, chain.n, "--noise")
+    noise = None if args.noise is None else numbers(args.noise, chain.n, "--noise")
     if noise is not None and not all(x > 0 for x in noise):
         raise ValueError(f"--noise must be > 0 (stretch sd); got {args.noise!r}")
     refuse_input(args.out, [args.model, rec_path])  # before any work
