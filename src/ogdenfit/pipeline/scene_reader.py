@@ -193,6 +193,11 @@ class TableReader:
         """Whether ``key`` is present (declaring it known)."""
         return key in self
 
+    def keys(self) -> list[str]:
+        """The keys the scene wrote in this table, in order (for tables whose keys are names
+        the user chooses, such as parameters; each still needs an accessor to be known)."""
+        return list(self._table)
+
     # -- scalars
     def string(
         self, key: str, default: Any = _REQUIRED, choices: Sequence[str] | None = None

@@ -70,7 +70,7 @@ def _fit_spec(table: TableReader) -> FitSpec:
     start: list[tuple[str, float]] = []
     if table.has("start"):
         sub = table.table("start")
-        for key in list(sub._table):  # noqa: SLF001 - the keys a user wrote
+        for key in sub.keys():
             family = START_UNITS.get(key.split("[")[0])
             start.append((key, sub.number(key, unit=family) if family else sub.number(key)))
         sub.finish()

@@ -105,7 +105,7 @@ class SampleStage(Stage):
             priors = {}
             from ogdenfit.sampling.priors import parse_prior  # light: numpy only
 
-            for key in table._table:  # every key is a parameter name (checked when run)
+            for key in table.keys():  # every key is a parameter name (checked when run)
                 text = table.string(key)
                 try:
                     parse_prior(text)
