@@ -3,7 +3,6 @@
 import json
 import math
 from functools import cache
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -11,25 +10,9 @@ import pytest
 
 import ogdenfit as of
 from ogdenfit.analysis.edit_distance import levenshtein
+from testkit.recordings import RECORDINGS, truth_chain, truth_of, truth_protocol
 
-RECORDINGS = Path(__file__).resolve().parents[2] / "data" / "recordings"
 NAMES = ["chain2_slow", "chain3_asym", "chain5_slow"]
-
-
-def chain_and_protocol(truth):
-    law = of.laws.from_dict(truth["law"])
-    chambers = [of.Chamber(law, r0=c["r0_m"], d0=c["d0_m"], c=c["c"]) for c in truth["chambers"]]
-    tubes = [of.Tube(t["length_m"], t["radius_m"]) for t in truth["tubes"]]
-    fluid = of.Fluid(truth["fluid"]["viscosity_Pa_s"], truth["fluid"]["density_kg_m3"])
-    proto = of.Protocol.steps(
-        [(p["inflow_m3_s"], p["t1_s"] - p["t0_s"]) for p in truth["protocol"]]
-    )
-    return of.Chain(chambers, tubes=tubes, fluid=fluid), proto
-
-
-@cache
-def truth_of(name):
-    return json.loads((RECORDINGS / f"{name}_truth.json").read_text(encoding="utf-8"))
 
 
 @cache
@@ -39,7 +22,8 @@ def recording(name):
 
 @cache
 def truth_trajectory(name):
-    return of.simulate(*chain_and_protocol(truth_of(name)))
+    truth = truth_of(name)
+    return of.simulate(truth_chain(truth), truth_protocol(truth))
 
 
 def nominal_noise(name):
@@ -101,10 +85,10 @@ def test_the_noise_estimate_on_a_synthetic_signal_with_jumps():
 
 def test_a_wrong_model_is_flagged():
     # the middle chamber's asymmetry c = 0.3 set to 0: the chambers snap in another order
-    truth = json.loads(json.dumps(truth_of("chain3_asym")))
+    truth = truth_of("chain3_asym")  # a fresh copy: changed below
     assert truth["chambers"][1]["c"] == 0.3
     truth["chambers"][1]["c"] = 0.0
-    tr = of.simulate(*chain_and_protocol(truth))
+    tr = of.simulate(truth_chain(truth), truth_protocol(truth))
     c = of.compare(tr, recording("chain3_asym"))
     assert not c.sequence_match and c.edit_distance > 0
     assert c.chambers.stretch_nrmse_noise.max() > 10
@@ -141,7 +125,7 @@ def test_an_offset_fitted_against_a_replay_is_said_to_be_no_camera_delay():
     # fitted there only absorbs where the pump switched inside a frame gap (-866 s here,
     # many of its own standard errors from the true 0)
     rec = recording("chain3_asym")
-    tr = of.replay(chain_and_protocol(truth_of("chain3_asym"))[0], rec)
+    tr = of.replay(truth_chain(truth_of("chain3_asym")), rec)
     c = of.compare(tr, rec, fit_offset=True)
     assert any("own inflow (a replay)" in w and "not a camera delay" in w for w in c.warnings)
     assert not any("own inflow" in w for w in of.compare(tr, rec).warnings)  # no fit: no word
@@ -260,8 +244,8 @@ CAMERA = RECORDINGS / "chain3_camera.csv"
 
 
 def test_the_camera_recording_clock_offset_is_recovered():
-    truth = json.loads((RECORDINGS / "chain3_camera_truth.json").read_text(encoding="utf-8"))
-    tr = of.simulate(*chain_and_protocol(truth))
+    truth = truth_of("chain3_camera")
+    tr = of.simulate(truth_chain(truth), truth_protocol(truth))
     rec = of.load_recording(CAMERA, r0=0.01)
     c = of.compare(tr, rec, origin=0.0, fit_offset=True)
     want = truth["clock_offset_s"]

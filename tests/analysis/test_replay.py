@@ -1,34 +1,16 @@
 """replay(): the bundled recordings (independent truth: scipy Radau at rtol 1e-10) driven by
 their own pump, from rest or from a later frame; the starting rules and their errors."""
 
-import json
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 
 import ogdenfit as of
+from testkit.recordings import RECORDINGS, truth_chain, truth_of, truth_protocol
 
-RECORDINGS = Path(__file__).resolve().parents[2] / "data" / "recordings"
 NAMES = ["chain2_slow", "chain3_asym", "chain5_slow"]
-
-
-def truth_of(name):
-    return json.loads((RECORDINGS / f"{name}_truth.json").read_text(encoding="utf-8"))
-
-
-def chain_of(truth):
-    law = of.laws.from_dict(truth["law"])
-    chambers = [of.Chamber(law, r0=c["r0_m"], d0=c["d0_m"], c=c["c"]) for c in truth["chambers"]]
-    tubes = [of.Tube(t["length_m"], t["radius_m"]) for t in truth["tubes"]]
-    fluid = of.Fluid(truth["fluid"]["viscosity_Pa_s"], truth["fluid"]["density_kg_m3"])
-    return of.Chain(chambers, tubes=tubes, fluid=fluid)
-
-
-def truth_protocol(truth):
-    return of.Protocol.steps([(p["inflow_m3_s"], p["t1_s"] - p["t0_s"]) for p in truth["protocol"]])
 
 
 def interpolation_shift(rec, truth, after=-np.inf):
@@ -58,7 +40,7 @@ def state_at(truth, t):
 def test_replay_of_a_recording_gives_the_truths_states_and_transition_times(name):
     truth = truth_of(name)
     rec = of.load_recording(RECORDINGS / f"{name}.csv")
-    tr = of.replay(chain_of(truth), rec)  # "auto": the first frame is at rest within noise
+    tr = of.replay(truth_chain(truth), rec)  # "auto": the first frame is at rest within noise
     assert len(tr.protocol) == 2 * len(truth["protocol"]) - 1  # constant rates merged
     assert tr.states() == truth["states"]
     got = tr.transitions()
@@ -76,16 +58,16 @@ def test_simulated_time_zero_is_the_first_frame():
     frame = rec.frame
     frame["time_s"] += 3600.0  # the same experiment on a clock started an hour earlier
     later = of.Recording(frame, name="clock")
-    a = of.replay(chain_of(truth), rec).transitions().time.to_numpy()
-    b = of.replay(chain_of(truth), later).transitions().time.to_numpy()
+    a = of.replay(truth_chain(truth), rec).transitions().time.to_numpy()
+    b = of.replay(truth_chain(truth), later).transitions().time.to_numpy()
     np.testing.assert_allclose(b, a, rtol=1e-9)
 
 
 def test_merged_and_frame_by_frame_replays_agree():
     truth = truth_of("chain3_asym")
     rec = of.load_recording(RECORDINGS / "chain3_asym.csv")
-    a = of.replay(chain_of(truth), rec, rtol=1e-8)
-    b = of.replay(chain_of(truth), rec, rtol=1e-8, merge=False)
+    a = of.replay(truth_chain(truth), rec, rtol=1e-8)
+    b = of.replay(truth_chain(truth), rec, rtol=1e-8, merge=False)
     assert len(a.protocol) == 5 and len(b.protocol) == len(rec) - 1
     assert a.states() == b.states()
     np.testing.assert_allclose(
@@ -99,7 +81,7 @@ def test_merged_and_frame_by_frame_replays_agree():
 @pytest.mark.parametrize("name", NAMES)
 def test_a_recording_started_mid_run_is_refused_by_auto_and_replayed_from_its_first_frame(name):
     truth = truth_of(name)
-    chain = chain_of(truth)
+    chain = truth_chain(truth)
     rec = of.load_recording(RECORDINGS / f"{name}.csv")
     cut = len(rec) // 3
     late = sliced(rec, cut)
@@ -134,7 +116,7 @@ def test_a_late_recording_from_the_true_state_keeps_the_truths_clock(name):
     # the chain's true stretches at the slice frame (independently simulated): the replay's
     # time 0 is that frame, so every later transition lands at the truth's time
     truth = truth_of(name)
-    chain = chain_of(truth)
+    chain = truth_chain(truth)
     rec = of.load_recording(RECORDINGS / f"{name}.csv")
     cut = len(rec) // 3
     t_cut = float(rec.time[cut])
@@ -152,7 +134,7 @@ def test_first_frame_below_rest_is_raised_to_min_stretch_with_a_warning():
     rec = of.load_recording(RECORDINGS / "chain3_asym.csv")
     first = rec.stretch[0]  # 0.994064, 1.005293, 0.997470
     with pytest.warns(RuntimeWarning, match=r"chamber\(s\) 1, 3 are below min_stretch = 1"):
-        tr = of.replay(chain_of(truth), rec, initial="first-frame")
+        tr = of.replay(truth_chain(truth), rec, initial="first-frame")
     start = tr.frame.filter(like="stretch_").iloc[0].to_numpy()
     np.testing.assert_allclose(start, [1.0, first[1], 1.0], rtol=1e-12)
     assert tr.states() == truth["states"]
@@ -160,7 +142,7 @@ def test_first_frame_below_rest_is_raised_to_min_stretch_with_a_warning():
 
 def test_rest_and_explicit_stretches():
     truth = truth_of("chain2_slow")
-    chain = chain_of(truth)
+    chain = truth_chain(truth)
     rec = of.load_recording(RECORDINGS / "chain2_slow.csv")
     with pytest.warns(RuntimeWarning, match="simulation stopped"):
         # three frames late, started at rest: the deflation reaches the floor early

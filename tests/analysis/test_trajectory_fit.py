@@ -4,28 +4,13 @@ intervals; the (1 + c, viscosity) scale degeneracy is flagged without a referenc
 pressures; bad arguments say which argument is wrong. chain5_slow (6 free parameters, ~20 s)
 runs in benchmarks/bench_trajectory_fit.py."""
 
-import json
 import pickle
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 import ogdenfit as of
-
-RECORDINGS = Path(__file__).resolve().parents[2] / "data" / "recordings"
-
-
-def truth_of(name):
-    return json.loads((RECORDINGS / f"{name}_truth.json").read_text(encoding="utf-8"))
-
-
-def chain_of(truth):
-    law = of.laws.from_dict(truth["law"])
-    chambers = [of.Chamber(law, r0=c["r0_m"], d0=c["d0_m"], c=c["c"]) for c in truth["chambers"]]
-    tubes = [of.Tube(t["length_m"], t["radius_m"]) for t in truth["tubes"]]
-    fluid = of.Fluid(truth["fluid"]["viscosity_Pa_s"], truth["fluid"]["density_kg_m3"])
-    return of.Chain(chambers, tubes=tubes, fluid=fluid)
+from testkit.recordings import truth_chain, truth_of
 
 
 def rough(chain):
@@ -46,7 +31,7 @@ def fitted(fits, name, free):
     if key not in fits:
         truth = truth_of(name)
         rec = of.datasets.load(name)  # the camera file's radii need the registry's r0
-        fits[key] = (truth, rec, of.fit_trajectory(rough(chain_of(truth)), rec, free=free))
+        fits[key] = (truth, rec, of.fit_trajectory(rough(truth_chain(truth)), rec, free=free))
     return fits[key]
 
 
@@ -115,7 +100,7 @@ def test_start_from_the_rough_chain_reaches_the_data_starts_minimum(fits):
     and the fit restarts from the data: benchmarks/bench_trajectory_fit.py.)"""
     truth = truth_of("chain2_slow")
     rec = of.datasets.load("chain2_slow")
-    fit = of.fit_trajectory(rough(chain_of(truth)), rec, start="chain")
+    fit = of.fit_trajectory(rough(truth_chain(truth)), rec, start="chain")
     _, _, ref = fitted(fits, "chain2_slow", CASES[0][1])
     assert fit.start["viscosity"] == pytest.approx(2.4)
     lo, hi = fit.intervals["viscosity"]
@@ -132,7 +117,7 @@ def test_the_scale_degeneracy_is_flagged_without_reference_or_pressure():
     truth = truth_of("chain2_slow")
     rec = of.datasets.load("chain2_slow")
     fit = of.fit_trajectory(
-        chain_of(truth),
+        truth_chain(truth),
         rec,
         free=["c", "viscosity"],
         reference=None,
@@ -153,7 +138,7 @@ def test_pressures_fix_the_scale_without_a_reference(fits):
     truth (c1 = c2 = 0, 1.2 Pa s) lies inside the intervals."""
     truth = truth_of("chain2_slow")
     rec = of.datasets.load("chain2_slow")
-    fit = of.fit_trajectory(chain_of(truth), rec, free=["c", "viscosity"], reference=None)
+    fit = of.fit_trajectory(truth_chain(truth), rec, free=["c", "viscosity"], reference=None)
     assert not any(f.startswith("scale degeneracy") for f in fit.identifiability)
     assert "pressures" in fit.tie_breaker
     for k, v in (("c1", 0.0), ("c2", 0.0), ("viscosity", 1.2)):
@@ -184,7 +169,7 @@ def test_the_report_names_every_parameter_and_the_tie_breaker(fits):
 @pytest.fixture(scope="module")
 def small():
     truth = truth_of("chain2_slow")
-    return chain_of(truth), of.datasets.load("chain2_slow")
+    return truth_chain(truth), of.datasets.load("chain2_slow")
 
 
 def test_unknown_free_name_says_the_closest_valid(small):
@@ -238,13 +223,13 @@ def test_per_tube_resistances_from_the_rough_chain():
     come out 1/2 (the truth's resistances), inside its 95 % interval."""
     truth = truth_of("chain3_asym")
     rec = of.datasets.load("chain3_asym")
-    fit = of.fit_trajectory(rough(chain_of(truth)), rec, free=["c", "resistance"])
+    fit = of.fit_trajectory(rough(truth_chain(truth)), rec, free=["c", "resistance"])
     assert fit.names[:4] == ("c2", "c3", "resistance_1", "resistance_2")
     for k, v in (("c2", 0.3), ("c3", 0.0), ("resistance_1", 0.5), ("resistance_2", 0.5)):
         lo, hi = fit.intervals[k]
         assert lo <= v <= hi, (k, fit.intervals[k])
     np.testing.assert_allclose(
-        fit.chain.resistances, chain_of(truth).resistances, rtol=5 * fit.stderr["resistance_1"]
+        fit.chain.resistances, truth_chain(truth).resistances, rtol=5 * fit.stderr["resistance_1"]
     )
 
 
@@ -254,7 +239,7 @@ def test_a_prior_fixes_the_scale_without_reference_or_pressure():
     truth = truth_of("chain2_slow")
     rec = of.datasets.load("chain2_slow")
     fit = of.fit_trajectory(
-        rough(chain_of(truth)),
+        rough(truth_chain(truth)),
         rec,
         free=["c", "viscosity"],
         reference=None,
@@ -286,7 +271,7 @@ def test_a_calibration_covariance_enters_as_a_prior_on_the_law():
         law=law,
     )
     fit = of.fit_trajectory(
-        rough(chain_of(truth)), rec, free=["c", "viscosity", "mu_1"], prior=calibration
+        rough(truth_chain(truth)), rec, free=["c", "viscosity", "mu_1"], prior=calibration
     )
     assert "balloon calibration" in fit.prior and "mu_1" in fit.prior
     assert fit.n_residuals == fit.model.n_stretch + fit.model.n_pressure + 1
@@ -297,4 +282,4 @@ def test_a_calibration_covariance_enters_as_a_prior_on_the_law():
         lo, hi = fit.intervals[k]
         assert lo <= v <= hi, (k, fit.intervals[k])
     with pytest.raises(ValueError, match=r"none is free; add 'law'"):
-        of.fit_trajectory(rough(chain_of(truth)), rec, free=["c"], prior=calibration)
+        of.fit_trajectory(rough(truth_chain(truth)), rec, free=["c"], prior=calibration)

@@ -2,9 +2,6 @@
 snap however many frames it spans), the asymmetry factors from the pressures or, without
 them, from the quasi-static balance, whatever the chain's own c."""
 
-import json
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -12,12 +9,7 @@ import ogdenfit as of
 from ogdenfit.analysis.trajectory_noise import noise_levels
 from ogdenfit.analysis.trajectory_parameters import parse_free
 from ogdenfit.analysis.trajectory_starts import data_starts, recorded_snaps
-
-RECORDINGS = Path(__file__).resolve().parents[2] / "data" / "recordings"
-
-
-def truth_of(name):
-    return json.loads((RECORDINGS / f"{name}_truth.json").read_text(encoding="utf-8"))
+from testkit.recordings import truth_of
 
 
 def rough_chain(truth):

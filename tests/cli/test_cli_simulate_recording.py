@@ -1,20 +1,12 @@
 """``ogdenfit simulate --recording``: a replay of the recording (its chamber count, its pump,
 its first frame), radii converted with --r0, --initial, and the errors a hurried user meets."""
 
-import json
-from pathlib import Path
-
 import pandas as pd
 import pytest
 
 import ogdenfit as of
 from ogdenfit.cli import main
-
-RECORDINGS = Path(__file__).resolve().parents[2] / "data" / "recordings"
-
-
-def truth_of(name):
-    return json.loads((RECORDINGS / f"{name}_truth.json").read_text(encoding="utf-8"))
+from testkit.recordings import RECORDINGS, truth_of
 
 
 def states_line(out):

@@ -8,21 +8,20 @@ from __future__ import annotations
 
 import json
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 import ogdenfit as of
 from ogdenfit.data import DataError
+from testkit.recordings import RECORDINGS, truth_chain, truth_of, truth_protocol
 
-RECORDINGS = Path(__file__).resolve().parents[2] / "data" / "recordings"
 CSV = RECORDINGS / "chain3_camera.csv"
 
 
 @pytest.fixture(scope="module")
 def truth() -> dict:
-    return json.loads((RECORDINGS / "chain3_camera_truth.json").read_text(encoding="utf-8"))
+    return truth_of("chain3_camera")
 
 
 def test_loads_with_r0_as_a_camera_only_recording(truth) -> None:
@@ -75,14 +74,7 @@ def test_truth_is_the_chain3_asym_chain_in_pump_time(truth) -> None:
 
 
 def test_radii_scatter_around_the_truth_by_the_stated_1_5_percent(truth) -> None:
-    law = of.laws.from_dict(truth["law"])
-    chambers = [of.Chamber(law, r0=c["r0_m"], d0=c["d0_m"], c=c["c"]) for c in truth["chambers"]]
-    tubes = [of.Tube(t["length_m"], t["radius_m"]) for t in truth["tubes"]]
-    fluid = of.Fluid(truth["fluid"]["viscosity_Pa_s"], truth["fluid"]["density_kg_m3"])
-    proto = of.Protocol.steps(
-        [(p["inflow_m3_s"], p["t1_s"] - p["t0_s"]) for p in truth["protocol"]]
-    )
-    tr = of.simulate(of.Chain(chambers, tubes=tubes, fluid=fluid), proto)
+    tr = of.simulate(truth_chain(truth), truth_protocol(truth))
     assert tr.states() == truth["states"]
     rec = of.load_recording(CSV, r0=0.01)
     sim = tr.at(rec.time + truth["clock_offset_s"])

@@ -1,32 +1,18 @@
 """The simulator against the independently made synthetic recordings (scipy Radau, rtol 1e-10)."""
 
-import json
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 import ogdenfit as of
+from testkit.recordings import RECORDINGS, truth_chain, truth_of, truth_protocol
 
-RECORDINGS = Path(__file__).resolve().parents[2] / "data" / "recordings"
 NAMES = ["chain2_slow", "chain3_asym", "chain5_slow"]
-
-
-def chain_and_protocol(truth):
-    law = of.laws.from_dict(truth["law"])
-    chambers = [of.Chamber(law, r0=c["r0_m"], d0=c["d0_m"], c=c["c"]) for c in truth["chambers"]]
-    tubes = [of.Tube(t["length_m"], t["radius_m"]) for t in truth["tubes"]]
-    fluid = of.Fluid(truth["fluid"]["viscosity_Pa_s"], truth["fluid"]["density_kg_m3"])
-    proto = of.Protocol.steps(
-        [(p["inflow_m3_s"], p["t1_s"] - p["t0_s"]) for p in truth["protocol"]]
-    )
-    return of.Chain(chambers, tubes=tubes, fluid=fluid), proto
 
 
 @pytest.mark.parametrize("name", NAMES)
 def test_simulation_reproduces_the_recorded_truth(name):
-    truth = json.loads((RECORDINGS / f"{name}_truth.json").read_text(encoding="utf-8"))
-    chain, proto = chain_and_protocol(truth)
+    truth = truth_of(name)
+    chain, proto = truth_chain(truth), truth_protocol(truth)
     tr = of.simulate(chain, proto)
     assert tr.states() == truth["states"]
     got = tr.transitions()
@@ -50,8 +36,8 @@ def test_simulation_reproduces_the_recorded_truth(name):
 @pytest.mark.parametrize("name", NAMES)
 def test_a_loaded_recording_drives_the_simulation(name, merge):
     # of.load_recording's output plugs straight into Protocol.from_recording
-    truth = json.loads((RECORDINGS / f"{name}_truth.json").read_text(encoding="utf-8"))
-    chain, _ = chain_and_protocol(truth)
+    truth = truth_of(name)
+    chain = truth_chain(truth)
     rec = of.load_recording(RECORDINGS / f"{name}.csv")
     proto = of.Protocol.from_recording(rec, merge=merge)
     if merge:
