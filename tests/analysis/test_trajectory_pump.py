@@ -2,6 +2,7 @@
 frame gaps, the clock offset; pumped volumes against hand integrals of the recorded rates."""
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import ogdenfit as of
@@ -27,7 +28,17 @@ def rec():
 
 
 def test_without_switch_times_the_pump_is_replays(rec):
-    assert pump_protocol(rec).segments == of.Protocol.from_recording(rec).segments
+    # the bundled recording (constant rates) and a smoothly varying inflow, which replay's
+    # tolerance merges too: the fit's pump is the protocol replay simulates
+    t = np.linspace(0.0, 1e6, 400)
+    q = 5e-9 * (np.cos(np.pi * t / t[-1]) + 0.1)
+    frame = {"time [s]": t, "inflow [m^3/s]": q, "stretch_1": 1.0, "stretch_2": 1.0}
+    cos = of.load_recording(pd.DataFrame(frame), name="cos")
+    chamber = of.Chamber(of.laws.get("ogden3"), r0=0.01, d0=3e-4)
+    chain = of.Chain([chamber] * 2, tubes=of.Tube(0.4, 1.5e-3), fluid=of.Fluid(1.2, 1260.0))
+    for r in (rec, cos):
+        assert pump_protocol(r).segments == of.replay(chain, r).protocol.segments
+    assert len(pump_protocol(cos)) < len(of.Protocol.from_recording(cos))  # exact: per frame
 
 
 def test_the_switches_are_the_two_isolated_steps(rec):

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ogdenfit.analysis.recording_replay import REPLAY_MERGE_TOLERANCE
 from ogdenfit.simulation.protocol import Protocol, Segment
 
 Array = NDArray[np.float64]
@@ -140,8 +141,9 @@ def pump_protocol(
     recording : Recording
     switch_times : array_like, optional
         Time of each :func:`pump_switches` step, s from the first frame, inside its gap.
-        None: the recorded inflow joined linearly between frames, runs on one line merged
-        (:meth:`~ogdenfit.simulation.protocol.Protocol.from_recording`, as
+        None: the recorded inflow joined linearly between frames, runs merged within
+        replay's tolerance (:meth:`~ogdenfit.simulation.protocol.Protocol.from_recording`
+        at :data:`~ogdenfit.analysis.recording_replay.REPLAY_MERGE_TOLERANCE`, as
         :func:`~ogdenfit.analysis.recording_replay.replay` drives a chain).
     offset : float, default 0
         Clock offset, s: the recording's first frame is at simulation time ``offset``.
@@ -155,7 +157,8 @@ def pump_protocol(
     """
     q = np.asarray(recording.inflow, dtype=float)
     if switch_times is None:
-        return _shifted(Protocol.from_recording(recording), float(offset), float(q[0]))
+        merged = Protocol.from_recording(recording, tolerance=REPLAY_MERGE_TOLERANCE)
+        return _shifted(merged, float(offset), float(q[0]))
     t = np.asarray(recording.time, dtype=float)
     t = t - t[0]
     switches = pump_switches(recording)
