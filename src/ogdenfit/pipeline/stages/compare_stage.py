@@ -183,14 +183,8 @@ class CompareStage(Stage):
 
 
 def _num(value: Any, digits: int = 4) -> str:
-    """A number cell ("–" for None/NaN), through the report's one formatter."""
-    if value is None:
-        return "–"
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        return str(value)
-    return "–" if x != x else fmt(x, digits, style="report")
+    """A number cell through the report's one formatter ("–" for None and NaN)."""
+    return fmt(None if value is None else float(value), digits, style="report")
 
 
 def _chamber_table(cmp: Any) -> Table:
