@@ -57,9 +57,13 @@ def test_a_recorded_run_against_its_truth_matches_in_the_report(tmp_path):
     for part in ("compare-overlay", "compare-chambers", "compare-transitions"):
         assert f'id="section-{part}"' in html
     # RMSE / noise of each chamber, read back from the table: the truth explains the noise
-    row = re.findall(r"<tr>\s*<td>([123])</td>((?:\s*<td>[^<]*</td>)+)", html)
-    ratios = [float(re.findall(r"<td>([^<]*)</td>", cells)[3]) for _, cells in row[:3]]
-    assert all(0.8 < r < 1.2 for r in ratios), ratios
+    chambers = html[html.index('id="section-compare-chambers"') :]
+    chambers = chambers[: chambers.index("</table>")]
+    header = re.findall(r'<th scope="col">([^<]*)</th>', chambers)
+    col = header.index("RMSE / noise") - 1  # the first column is the row's <th>
+    rows = re.findall(r'<tr><th scope="row">[123]</th>(.*?)</tr>', chambers)
+    ratios = [float(re.findall(r"<td>([^<]*)</td>", cells)[col]) for cells in rows]
+    assert len(ratios) == 3 and all(0.8 < r < 1.2 for r in ratios), ratios
     assert "sha256 ogdenfit:recordings/chain3_asym.csv" in html  # the recording is hashed
 
 
