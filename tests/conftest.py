@@ -15,6 +15,10 @@ from testkit import paper
 
 matplotlib.use("Agg")
 
+# The suite tests numba's kernels: no ahead-of-time module a build left in the user's cache is
+# loaded, and none is built in the background (tests/integrate/test_aot.py builds its own).
+os.environ["OGDENFIT_AOT"] = "0"
+
 settings.register_profile(
     "ogdenfit", max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow]
 )

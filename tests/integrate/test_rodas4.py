@@ -243,7 +243,9 @@ def test_compiled_power_sum_is_the_power_sum_to_round_off():
     # 1 / (w**2 lam**9); against numpy's lam**e term by term, relative to sum |terms|,
     # compiled and as plain Python (the same source)
     pytest.importorskip("numba")
-    from numba import njit
+    from ogdenfit.integrate.jit import activate
+
+    njit = activate().njit  # numba, with ogdenfit's jitable functions registered
 
     from ogdenfit.simulation import power_sum_kernel as psk
     from ogdenfit.simulation.driver import _ode_for
@@ -278,7 +280,9 @@ def test_compiled_factor_and_solve_match_lapack_dgtsv():
     # one factorisation, several right-hand sides, rows with and without pivoting; the
     # compiled functions and the same source as plain Python
     pytest.importorskip("numba")
-    from numba import njit
+    from ogdenfit.integrate.jit import activate
+
+    njit = activate().njit  # numba, with ogdenfit's jitable functions registered
     from scipy.linalg.lapack import dgtsv
 
     from ogdenfit.integrate import tridiagonal as tri

@@ -17,7 +17,7 @@ import sys
 from typing import Any
 
 #: subcommand modules, in help order
-COMMANDS = ("run", "fit", "sample", "simulate", "graph", "report", "export")
+COMMANDS = ("run", "fit", "sample", "simulate", "graph", "report", "export", "compile")
 
 #: an argument that starts with '-' and then a digit (or '.' and a digit) is a value, never an
 #: option: ``--c -0.15,0,0``, ``--steps -1e-8:6e5``, ``--rate -1e-9`` (argparse itself takes

@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ogdenfit.integrate.jit import njit
+from ogdenfit.integrate.jit import jitable, njit
 
 
-@njit(cache=True)
+@jitable
 def dense_step(y0, y1, a1, a2, th):  # pragma: no cover - compiled
     """RODAS4 continuous extension at fraction ``th`` of a step (as ``dense_eval``)."""
     return (1.0 - th) * y0 + th * y1 + th * (1.0 - th) * (a1 + th * a2)

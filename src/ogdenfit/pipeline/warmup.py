@@ -60,7 +60,12 @@ _CHILD = (
 
 
 def cache_is_cold() -> bool:
-    """True when numba's cache holds no kernel of the simulator (a first run)."""
+    """True when numba's cache holds no kernel of the simulator (a first run) and no
+    ahead-of-time module is built (:mod:`ogdenfit.integrate.aot`)."""
+    from ogdenfit.integrate import aot
+
+    if aot.enabled() and aot.is_built():
+        return False
     simulation = Path(__file__).resolve().parents[1] / "simulation"
     user_dir = os.environ.get("NUMBA_CACHE_DIR")
     if user_dir:  # numba then keeps every cache under it, in folders named after the sources

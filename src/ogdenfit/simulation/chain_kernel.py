@@ -193,7 +193,7 @@ KERNEL_SOURCES = (
 )
 
 
-def _build_kernel(fingerprint: int, steps: Any = rodas4_steps) -> Any:
+def _build_kernel(fingerprint: int, steps: Any = rodas4_steps, method: str = "rodas4") -> Any:
     def chain_piece_kernel(
         t0, t1, y0, rtol, atol, h0, max_step, max_steps,
         code, C, E, P, inv_v0, G, gsum, q0, slope, vstop, vmax, unstable_step,
@@ -206,7 +206,7 @@ def _build_kernel(fingerprint: int, steps: Any = rodas4_steps) -> Any:
         problem = (_rhs_jac, _stage_rhs, _time_slope, _in_domain, _stop)
         return steps(problem, args, t0, t1, y0, rtol, atol, h0, max_step, max_steps)
 
-    return njit(cache=True)(chain_piece_kernel)
+    return njit(cache=True, name=f"{__name__}.chain_piece_kernel.{method}")(chain_piece_kernel)
 
 
 #: the integration methods of the chain kernel: the compiled method, the same as plain Python
@@ -223,7 +223,7 @@ def compiled_kernel(method: str = "rodas4") -> Any:
     numba compiles it on its first call, or loads it from its on-disk cache)."""
     kernel = _KERNELS.get(method)
     if kernel is None:
-        kernel = _build_kernel(source_fingerprint(*KERNEL_SOURCES), STEPS[method][0])
+        kernel = _build_kernel(source_fingerprint(*KERNEL_SOURCES), STEPS[method][0], method)
         _KERNELS[method] = kernel
     return kernel
 

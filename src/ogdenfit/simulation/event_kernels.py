@@ -36,7 +36,7 @@ from ogdenfit.integrate.jit import AVAILABLE, jitable, njit, source_fingerprint 
 from ogdenfit.simulation.law_kernels import chamber_slope
 
 
-@njit(cache=True)
+@jitable
 def _step_thetas(t, k, t_end, out):  # pragma: no cover - compiled
     """Sample fractions of step ``k`` (its start, middle, end, cut at ``t_end``) in ``out``;
     returns how many (0 when the step starts at or after ``t_end``)."""
@@ -53,7 +53,7 @@ def _step_thetas(t, k, t_end, out):  # pragma: no cover - compiled
     return m + 1
 
 
-@njit(cache=True)
+@jitable
 def _sample_time(t, k, th, t_end):  # pragma: no cover - compiled
     """Time of the sample at fraction ``th`` of step ``k``, as the numpy path forms it."""
     if th == 1.0:
@@ -63,7 +63,7 @@ def _sample_time(t, k, th, t_end):  # pragma: no cover - compiled
     return t_end
 
 
-@njit(cache=True)
+@jitable
 def _root(y0, y1, a1, a2, target, tha, thb, ga, gb, tol):  # pragma: no cover - compiled
     """Fraction in ``[tha, thb]`` where the step's polynomial equals ``target``.
 
@@ -187,7 +187,7 @@ def threshold_crossings(t, y, h1, h2, t_end, vth, xtol):  # pragma: no cover - c
     return times[:count].copy(), chambers[:count].copy(), directions[:count].copy()
 
 
-@njit(cache=True)
+@jitable
 def _n_samples(t, t_end):  # pragma: no cover - compiled
     th = np.empty(3)
     total = 1
@@ -199,7 +199,7 @@ def _n_samples(t, t_end):  # pragma: no cover - compiled
     return total
 
 
-@njit(cache=True)
+@jitable
 def _samples(t, t_end):  # pragma: no cover - compiled
     """Every sample as (step, fraction of it, time): t[0], then each step's midpoint and end
     (cut at ``t_end``), in time order."""
@@ -222,7 +222,7 @@ def _samples(t, t_end):  # pragma: no cover - compiled
     return ks, ths, ts
 
 
-@njit(cache=True)
+@jitable
 def _fill(y, h1, h2, k, th, out):  # pragma: no cover - compiled
     """The volumes at fraction ``th`` of step ``k`` into ``out`` (the node itself at 0)."""
     for i in range(y.shape[1]):
@@ -303,7 +303,10 @@ def _stability_kernels() -> tuple:
                     bad = r
             return ts, ss, bad
 
-        _STABILITY = (njit(cache=True)(at), njit(cache=True)(samples))
+        _STABILITY = (
+            njit(cache=True, name=f"{__name__}.stability_at")(at),
+            njit(cache=True, name=f"{__name__}.stability_samples")(samples),
+        )
     return _STABILITY
 
 

@@ -166,7 +166,10 @@ def _build(fingerprint: int) -> Any:
             count += 1
         return times[:count].copy(), dirs[:count].copy()
 
-    return njit(cache=True)(screened_samples), njit(cache=True)(stability_crossings)
+    return (
+        njit(cache=True, name=f"{__name__}.screened_samples")(screened_samples),
+        njit(cache=True, name=f"{__name__}.stability_crossings")(stability_crossings),
+    )
 
 
 _KERNELS: Any = None
