@@ -100,8 +100,9 @@ def _exercise(of: Any) -> str:
     chain2 = of.Chain([of.Chamber(paper, 0.01, 3e-4)] * 2, tubes=tubes, fluid=fluid)
     for method in ("rodas4", "rodas5"):
         runs.append(of.simulate(chain2, design, method=method))
+    asymmetry = (0.0, 0.05, -0.05)
     mixed = of.Chain(
-        [of.Chamber(law, 0.01, 3e-4, c=c) for law, c in zip(mixed_laws, (0.0, 0.05, -0.05), strict=True)],
+        [of.Chamber(law, 0.01, 3e-4, c=c) for law, c in zip(mixed_laws, asymmetry, strict=True)],
         tubes=tubes,
         fluid=fluid,
     )
