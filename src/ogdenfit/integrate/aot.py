@@ -11,11 +11,12 @@ llvmlite.
 How a call is routed (:class:`ogdenfit.integrate.jit.Kernel`): the extension module holds each
 kernel for the argument types it was built with (those of the builder's own calls). A call
 whose arguments have exactly one of these type sets (the same check numba's dispatcher makes:
-Python or numpy float64 / int64 / bool scalars, float64 / int64 / bool arrays of the same
-dimension, layout, writability and alignment) runs the ahead-of-time form; any other call,
-and every call when no module is built, goes to numba's dispatcher. The ahead-of-time forms
-are compiled by the same compiler from the same typed code for the same CPU, and the builder
-checks that they return the same numbers, bit for bit, before it installs them.
+Python or numpy float64 / int64 / bool scalars, float64 / int64 / bool arrays, not
+subclasses, of the same dimension, layout and writability) runs the ahead-of-time form; any
+other call, and every call when no module is built, goes to numba's dispatcher. The
+ahead-of-time forms are compiled by the same compiler from the same typed code for the same
+CPU, and the builder checks that they return the same numbers, bit for bit, before it
+installs them.
 
 Where and when:
 
@@ -189,14 +190,16 @@ def _array_check(a: str, desc: str) -> str:
     """``desc`` like ``f8[C1]``: dtype, numba's layout letter, dimensions."""
     dt, rest = desc.split("[", 1)
     layout, ndim = rest[0], int(rest[1:-1])
-    # numba types a 1-d contiguous array 'C'; a 0-d or 1-d array is C when c_contiguous
+    # as numba.typeof: the layout 'C' when C-contiguous (so any contiguous 0-d or 1-d
+    # array), 'F' when only Fortran-contiguous, else 'A'; read-only arrays are another type;
+    # alignment is not part of numba's array type. Subclasses (np.matrix, masked arrays) are
+    # left to numba's dispatcher.
     f = f"{a}.flags"
     checks = [
         f"type({a}) is _ND",
         f"{a}.dtype == _DT_{dt}",
         f"{a}.ndim == {ndim}",
         f"{f}.writeable",
-        f"{f}.aligned",
         _LAYOUT_CHECKS[layout].format(f=f),
     ]
     return "(" + " and ".join(checks) + ")"
@@ -236,6 +239,15 @@ def make_checker(descs: list[str]) -> Callable[..., bool]:
 
 
 # ---------------------------------------------------------------------------- loading
+def file_digest(path: Path) -> str:
+    """The SHA-256 of a file (hex), what the manifest records of the module it names."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
 _LOADED: dict[str, Any] | None = None
 _MODULE: Any = None
 
@@ -258,6 +270,18 @@ def _load() -> dict[str, Any]:
         logger.warning("ignoring the ahead-of-time kernels' manifest %s: %s", manifest, exc)
         return _LOADED
     if data.get("key") != key() or not path.is_file():
+        return _LOADED
+    try:  # a damaged shared object can crash the process that loads it: check it first
+        intact = file_digest(path) == data.get("sha256")
+    except OSError as exc:
+        logger.warning("ignoring the ahead-of-time kernels %s: %s", path, exc)
+        return _LOADED
+    if not intact:
+        logger.warning(
+            "ignoring the ahead-of-time kernels %s: the file does not match its manifest "
+            "(damaged or replaced; 'ogdenfit compile --force' builds it again)",
+            path,
+        )
         return _LOADED
     try:
         loader = importlib.machinery.ExtensionFileLoader(module_name(), str(path))

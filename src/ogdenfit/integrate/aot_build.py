@@ -301,6 +301,7 @@ def build(*, force: bool = False, verify: bool = True) -> BuildReport | None:
         staged_module = staging / "aot" / aot.module_path().name
         if not staged_module.is_file():
             raise BuildError(f"the compiler wrote no {staged_module.name}")
+        manifest["sha256"] = aot.file_digest(staged_module)
         _write_atomic(staging / "aot" / aot.manifest_path().name, manifest)
         if verify:
             logger.info("checking the module against numba's kernels in a new process")
