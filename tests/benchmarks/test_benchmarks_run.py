@@ -33,6 +33,7 @@ HARNESSES = sorted(p for p in BENCHMARKS.glob("*.py") if not p.name.startswith("
 TIMEOUT = 240
 #: what each harness's tiny output must contain (stdout and stderr together)
 EXPECT = {
+    "bench_first_call.py": r"same transitions in every process: yes",
     "bench_fit_jacobian.py": r"\| whole of\.fit \(2 starts\) \| analytic \|",
     "bench_robust_bands.py": r"\| balloons ogden2 \(sigma\) \| huber \(given scale\) \|",
     "bench_sampling.py": r"\| emcee run, 36 walkers x 20 steps \|",
