@@ -33,7 +33,7 @@ import numpy as np
 
 from ogdenfit.integrate.dense_compiled import dense_step as _dense
 from ogdenfit.integrate.jit import AVAILABLE, jitable, njit, source_fingerprint  # noqa: F401
-from ogdenfit.simulation.law_kernels import chamber_slope
+from ogdenfit.simulation.law_kernels import LAW_POWER, chamber_slope
 
 
 @jitable
@@ -244,7 +244,13 @@ def _indicator(y, code, C, E, P, inv_v0):  # pragma: no cover - compiled
     """:func:`ogdenfit.simulation.chain_ode.stability_indicator` of ``k_i = dF_i/dV_i`` at
     volumes y, with ``p_i`` the chambers' law table
     (:func:`ogdenfit.simulation.law_kernels.law_table`, the integrator's own evaluation); NaN
-    when a volume is outside the domain."""
+    when a volume is outside the domain.
+
+    A power-sum chamber's ``lam dp/dlam`` is that of ``power_sum_slope``
+    (:mod:`ogdenfit.simulation.power_sum_kernel`), term for term in the same order (the same
+    value, bit for bit), written out here: through the call of ``chamber_slope``, which
+    holds every law's branch, an evaluation cost ~60 ns against ~26 ns (the stability samples of a short N = 2 run:
+    30 us against 20 us)."""
     n = y.size
     nneg = 0
     sneg = 0.0
@@ -253,7 +259,18 @@ def _indicator(y, code, C, E, P, inv_v0):  # pragma: no cover - compiled
         v = y[i]
         if not (math.isfinite(v) and v > 0.0):
             return math.nan
-        _, ds = chamber_slope(v * inv_v0[i], code, C, E, P, i)
+        x = v * inv_v0[i]
+        if code[i] == LAW_POWER:  # power_sum_slope's lam dp/dlam, written out (below)
+            loglam = math.log(x) / 3.0
+            x3 = x * x * x
+            ds = 0.0
+            for k in range(0, C.shape[0], 2):
+                w = math.exp(E[k, i] * loglam)
+                w2 = 1.0 / (w * w * x3)
+                ds += C[k, i] * E[k, i] * w
+                ds += C[k + 1, i] * E[k + 1, i] * w2
+        else:
+            _, ds = chamber_slope(x, code, C, E, P, i)
         if not math.isfinite(ds):
             return math.nan
         kk = ds / (3.0 * v)  # dp/dV, as the integrator's Jacobian has it

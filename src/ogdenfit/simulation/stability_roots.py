@@ -52,9 +52,18 @@ KERNEL_SOURCES = (
 
 
 @jitable
-def _screened(buf, code, C, E, P, inv_v0, vlo, vhi, vcap):  # pragma: no cover - compiled
-    """The indicator at volumes ``buf``; the slopes only when exactly one chamber is
-    inside one of its falling intervals ``(vlo[i, w], vhi[i, w])`` (NaN padded)."""
+def _screen(buf, vlo, vhi, vcap):  # pragma: no cover - compiled
+    """The indicator at volumes ``buf`` where the chambers' falling intervals ``(vlo[i, w],
+    vhi[i, w])`` (NaN padded) decide it: 1 with none of them inside one, -1 with two or
+    more, NaN outside the domain; 0 where the slopes are needed (exactly one inside, or a
+    volume at or above ``vcap``): the caller then evaluates :func:`_indicator`, which is
+    never 0 there (a falling chamber's term makes it differ from 1 and -1, and 0 only at a
+    root, which the caller's evaluation gives itself).
+
+    Kept free of the law evaluation: with the call to :func:`_indicator` inside it, the
+    compiled screen cost ~60 ns per sample and chamber instead of ~5 (the sample loop of a
+    short run took 40 us instead of 5 with no chamber falling).
+    """
     n = buf.size
     nneg = 0
     for i in range(n):
@@ -62,7 +71,7 @@ def _screened(buf, code, C, E, P, inv_v0, vlo, vhi, vcap):  # pragma: no cover -
         if not (math.isfinite(v) and v > 0.0):
             return math.nan
         if v >= vcap[i]:  # beyond what the limit points describe: the full evaluation
-            return _indicator(buf, code, C, E, P, inv_v0)
+            return 0.0
         for w in range(vlo.shape[1]):
             if vlo[i, w] < v < vhi[i, w]:
                 nneg += 1
@@ -71,7 +80,7 @@ def _screened(buf, code, C, E, P, inv_v0, vlo, vhi, vcap):  # pragma: no cover -
         return 1.0
     if nneg >= 2:
         return -1.0
-    return _indicator(buf, code, C, E, P, inv_v0)
+    return 0.0
 
 
 def _build(fingerprint: int) -> Any:
@@ -89,7 +98,10 @@ def _build(fingerprint: int) -> Any:
         bad = -1
         for r in range(ts.size):
             _fill(y, h1, h2, ks[r], ths[r], buf)
-            ss[r] = _screened(buf, code, C, E, P, inv_v0, vlo, vhi, vcap)
+            g = _screen(buf, vlo, vhi, vcap)
+            if g == 0.0:  # the slopes are needed
+                g = _indicator(buf, code, C, E, P, inv_v0)
+            ss[r] = g
             if bad < 0 and math.isnan(ss[r]):
                 bad = r
         return ts, ss, bad
@@ -138,7 +150,9 @@ def _build(fingerprint: int) -> Any:
                         th = 0.5 * (tha + thb)
                         slow = 0
                     _fill(y, h1, h2, k, th, buf)
-                    g = _screened(buf, code, C, E, P, inv_v0, vlo, vhi, vcap)
+                    g = _screen(buf, vlo, vhi, vcap)
+                    if g == 0.0:  # the slopes are needed
+                        g = _indicator(buf, code, C, E, P, inv_v0)
                     if not math.isfinite(g):
                         break
                     if g == 0.0:
