@@ -15,20 +15,32 @@ import pytest
 import ogdenfit as of
 from ogdenfit import chamber as chamber_module
 from ogdenfit.laws.extrema import tension_extrema
+from ogdenfit.simulation import stability_roots
+
+compiled_search = stability_roots.law_extrema
 
 PAPER = dict(mu=[0.63e6, 0.0012e6, -0.01e6], alpha=[1.3, 5.0, -2.0])
 
 
 @pytest.fixture
 def scans(monkeypatch):
-    """Count the calls of the scan behind Chamber.limit_points (cache emptied first)."""
+    """Count the calls of the scans behind Chamber.limit_points (cache emptied first): the
+    numpy search, and the compiled one a simulation runs first (a search it hands over to
+    the numpy one is counted once)."""
     calls: list[object] = []
 
     def counting(law, *args, **kwargs):
         calls.append(law)
         return tension_extrema(law, *args, **kwargs)
 
+    def counting_compiled(law, *args, **kwargs):
+        out = compiled_search(law, *args, **kwargs)
+        if out is not None:
+            calls.append(law)
+        return out
+
     monkeypatch.setattr(chamber_module, "tension_extrema", counting)
+    monkeypatch.setattr(stability_roots, "law_extrema", counting_compiled)
     monkeypatch.setattr(chamber_module, "_EXTREMA_CACHE", type(chamber_module._EXTREMA_CACHE)())
     return calls
 

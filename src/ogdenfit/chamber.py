@@ -257,8 +257,15 @@ class Chamber:
         )
 
 
-def _law_extrema(law: Any, lam_max: float | None) -> tuple[tuple[float, float, bool], ...]:
-    """``(lam, T, is_max)`` of every extremum of the law's tension (cached per law)."""
+def _law_extrema(
+    law: Any, lam_max: float | None, search: Any = None
+) -> tuple[tuple[float, float, bool], ...]:
+    """``(lam, T, is_max)`` of every extremum of the law's tension (cached per law).
+
+    ``search(law, lam_max)``, when given, is tried first on a miss (the simulator's compiled
+    search of a built-in law, which returns the same extrema to ~1e-12, or None where it does
+    not apply); the numpy search otherwise.
+    """
     if not _cacheable(law):
         return _search(law, lam_max)
     key = (law, lam_max)
@@ -269,7 +276,9 @@ def _law_extrema(law: Any, lam_max: float | None) -> tuple[tuple[float, float, b
     if hit is not None:
         _EXTREMA_CACHE.move_to_end(key)
         return hit
-    out = _search(law, lam_max)
+    out = search(law, lam_max) if search is not None else None
+    if out is None:
+        out = _search(law, lam_max)
     _EXTREMA_CACHE[key] = out
     if len(_EXTREMA_CACHE) > EXTREMA_CACHE_SIZE:
         _EXTREMA_CACHE.popitem(last=False)

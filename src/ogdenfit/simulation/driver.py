@@ -225,6 +225,9 @@ def simulate(
             f"initial_stretch of chamber {i + 1} ({lam0[i]:.6g}) is below min_stretch "
             f"({min_stretch:g})"
         )
+    use_jit = method in ROSENBROCK and _use_jit(jit, ode)
+    if use_jit:  # the chambers' limit points (tolerance, thresholds) by the compiled search
+        _search_limit_points(chain)
     v_total0 = float(np.sum(v0))
     pieces = protocol.resolve(chain.fluid, v_total0)
     tol = resolve_tolerance(chain, protocol, v_total0, rtol, atol)
@@ -237,7 +240,6 @@ def simulate(
 
     t_start = _time.perf_counter()
     if method in ROSENBROCK:
-        use_jit = _use_jit(jit, ode)
         name = rosenbrock_method(method, tol.rtol)  # "auto": RODAS5 at tight tolerances
         if method == "auto" and name == "rodas5":  # as accurate as RODAS4 at the asked rtol
             tol = dataclasses.replace(
@@ -270,6 +272,21 @@ def simulate(
         warn_caller(msg)
         logger.info(msg)
     return analyse(chain, protocol, pieces, tol, stats, dense, ode, v0, t_end, stop, int(n_grid))
+
+
+def _search_limit_points(chain: Chain) -> None:
+    """The extrema of the chain's laws not searched yet, by the compiled search where a law
+    has one (:func:`~ogdenfit.simulation.stability_roots.law_extrema`: ~30 us for an Ogden
+    law against ~0.8 ms for the numpy search), into the cache behind
+    :meth:`ogdenfit.Chamber.limit_points` (a fit over a law's parameters builds a new law at
+    every call)."""
+    if "limit_points" in chain.__dict__:  # this chain's are known already
+        return
+    from ogdenfit.chamber import _law_extrema
+    from ogdenfit.simulation.stability_roots import law_extrema
+
+    for group in chain.identical_groups:
+        _law_extrema(chain.chambers[group[0]].law, None, law_extrema)
 
 
 def _use_jit(jit: bool | None, ode: ChainODE) -> bool:

@@ -39,6 +39,8 @@ from numpy.typing import NDArray
 
 from ogdenfit.integrate.jit import jitable, njit, source_fingerprint
 from ogdenfit.simulation.event_kernels import _fill, _indicator, _samples
+from ogdenfit.simulation.law_kernels import LAW_GENT as _LAW_GENT
+from ogdenfit.simulation.law_kernels import LAW_POWER as _LAW_POWER
 
 Array = NDArray[np.float64]
 
@@ -81,6 +83,86 @@ def _screen(buf, vlo, vhi, vcap):  # pragma: no cover - compiled
     if nneg >= 2:
         return -1.0
     return 0.0
+
+
+#: relative step at which the compiled limit-point search's bisections and Newton steps stop
+#: (as :mod:`ogdenfit.laws.extrema`: Brent's rtol = 4 eps)
+_SEARCH_RTOL = 4.0 * 2.220446049250313e-16
+_SEARCH_MAX_ITER = 100
+#: grid points between exact evaluations of a power sum's powers in the compiled scan
+_RESEED = 32
+
+
+@jitable
+def _tension_derivs(lam, code, C, E, P):  # pragma: no cover - compiled
+    """``(T, dT/dlam, d2T/dlam2)`` of a one-chamber law table (scale 1: the law's tension)
+    at stretch ``lam``: a power sum term by term, an ``I1`` law from the first three
+    derivatives of ``f`` along the equibiaxial path (``law_kernels``' codes and
+    parameters)."""
+    c = code[0]
+    if c == _LAW_POWER:
+        loglam = math.log(lam)
+        t0 = 0.0
+        t1 = 0.0
+        t2 = 0.0
+        for k in range(C.shape[0]):
+            ck = C[k, 0]
+            if ck == 0.0:
+                continue
+            e = E[k, 0]
+            w = math.exp(e * loglam)  # lam**e
+            t0 += ck * w
+            t1 += ck * e * w / lam
+            t2 += ck * e * (e - 1.0) * w / (lam * lam)
+        return t0, t1, t2
+    il = 1.0 / lam
+    il2 = il * il
+    il4 = il2 * il2
+    il5 = il4 * il
+    il6 = il4 * il2
+    il7 = il6 * il
+    xi = 2.0 * lam * lam + il4 - 3.0
+    d1 = 4.0 * (lam - il5)  # dI1/dlam
+    d2 = 4.0 + 20.0 * il6  # d2I1/dlam2
+    g0 = 4.0 * (il - il7)  # g = lam**-2 dI1/dlam
+    g1 = 4.0 * (7.0 * il7 * il - il2)
+    g2 = 4.0 * (2.0 * il2 * il - 56.0 * il7 * il2)
+    if c == _LAW_GENT:
+        gap = P[1, 0] - xi
+        if not gap > 0.0:
+            return math.nan, math.nan, math.nan
+        f1 = P[0, 0] / gap
+        f2 = f1 / gap
+        f3 = 2.0 * f2 / gap
+    else:  # a polynomial f'(x) = sum_j P[1 + j] (x + P[0])**j, with two derivatives
+        z = xi + P[0, 0]
+        f1 = 0.0
+        f2 = 0.0
+        f3 = 0.0
+        for j in range(P.shape[0] - 1, 0, -1):
+            f3 = f3 * z + 2.0 * f2
+            f2 = f2 * z + f1
+            f1 = f1 * z + P[j, 0]
+    t0 = f1 * g0
+    t1 = f2 * d1 * g0 + f1 * g1
+    t2 = f3 * d1 * d1 * g0 + f2 * (d2 * g0 + 2.0 * d1 * g1) + f1 * g2
+    return t0, t1, t2
+
+
+@jitable
+def _one_sign(a, m, b):  # pragma: no cover - compiled
+    """Finite values, the middle one non-zero, all of its sign (``extrema._one_sign``)."""
+    if not (math.isfinite(a) and math.isfinite(m) and math.isfinite(b)) or m == 0.0:
+        return False
+    neg = m < 0.0
+    return ((a < 0.0) == neg) and ((b < 0.0) == neg)
+
+
+@jitable
+def _grad_sign(lam, code, C, E, P):  # pragma: no cover - compiled
+    """``4 T' + lam T''``: the sign of the lam-derivative of the grid's ``lam**4 T'``."""
+    _, t1, t2 = _tension_derivs(lam, code, C, E, P)
+    return 4.0 * t1 + lam * t2
 
 
 def _build(fingerprint: int) -> Any:
@@ -180,9 +262,196 @@ def _build(fingerprint: int) -> Any:
             count += 1
         return times[:count].copy(), dirs[:count].copy()
 
+    def limit_search(grid, code, C, E, P):  # pragma: no cover - compiled
+        """Every extremum of one law's tension on ``grid``: ``(lam, T, is_max, status)``,
+        status 0, or 1 when the numpy search must decide (a grid value zero or not finite,
+        more extrema or candidates than the buffers hold)."""
+        n = grid.size
+        empty = np.zeros(0)
+        flags = np.zeros(0, dtype=np.bool_)
+        s = np.empty(n)
+        if code[0] == _LAW_POWER:  # sum_j C_j E_j lam**(E_j + 3), the powers by recurrence
+            nt = C.shape[0]
+            ce = np.empty(nt)
+            a = np.empty(nt)
+            q = np.empty(nt)
+            u = np.empty(nt)
+            h = math.log(grid[n - 1]) / (n - 1)  # the grid's step in log(lam)
+            for j in range(nt):
+                ce[j] = C[j, 0] * E[j, 0]
+                a[j] = E[j, 0] + 3.0
+                q[j] = math.exp(a[j] * h)
+            for k in range(n):
+                if k % _RESEED == 0:  # exact powers again (the recurrence's error stays
+                    lg = math.log(grid[k])  # below _RESEED units in the last place)
+                    for j in range(nt):
+                        u[j] = math.exp(a[j] * lg)
+                else:
+                    for j in range(nt):
+                        u[j] *= q[j]
+                v = 0.0
+                for j in range(nt):
+                    v += ce[j] * u[j]
+                s[k] = v
+        else:
+            for k in range(n):  # the grid's slope lam**4 dT/dlam
+                lam = grid[k]
+                _, t1, _ = _tension_derivs(lam, code, C, E, P)
+                l2 = lam * lam
+                s[k] = l2 * l2 * t1
+        for k in range(n):
+            if not math.isfinite(s[k]) or s[k] == 0.0 or fingerprint < 0:
+                return empty, empty, flags, 1
+        cap = 16
+        lo = np.empty(cap)
+        hi = np.empty(cap)
+        flo = np.empty(cap)
+        fhi = np.empty(cap)
+        nb = 0
+        for c in range(n - 1):  # sign changes between neighbours
+            if (s[c] < 0.0) != (s[c + 1] < 0.0):
+                if nb == cap:
+                    return empty, empty, flags, 1
+                lo[nb] = grid[c]
+                hi[nb] = grid[c + 1]
+                flo[nb] = s[c]
+                fhi[nb] = s[c + 1]
+                nb += 1
+        # candidates of a pair hidden between grid points: |s| at a local minimum between
+        # neighbours of its sign, and in the range's first and last intervals
+        ccap = 16
+        cx = np.empty((ccap, 3))
+        cf = np.empty((ccap, 3))
+        nc = 0
+        for c in range(n - 2):
+            a1 = abs(s[c + 1])
+            if a1 < abs(s[c]) and a1 <= abs(s[c + 2]) and _one_sign(s[c], s[c + 1], s[c + 2]):
+                if nc == ccap:
+                    return empty, empty, flags, 1
+                cx[nc, 0], cx[nc, 1], cx[nc, 2] = grid[c], grid[c + 1], grid[c + 2]
+                cf[nc, 0], cf[nc, 1], cf[nc, 2] = s[c], s[c + 1], s[c + 2]
+                nc += 1
+        if _one_sign(s[1], s[0], s[1]) and abs(s[0]) < abs(s[1]):
+            if nc == ccap:
+                return empty, empty, flags, 1
+            cx[nc, 0], cx[nc, 1], cx[nc, 2] = grid[0], grid[0], grid[1]
+            cf[nc, 0], cf[nc, 1], cf[nc, 2] = s[0], s[0], s[1]
+            nc += 1
+        if _one_sign(s[n - 2], s[n - 1], s[n - 2]) and abs(s[n - 1]) < abs(s[n - 2]):
+            if nc == ccap:
+                return empty, empty, flags, 1
+            cx[nc, 0], cx[nc, 1], cx[nc, 2] = grid[n - 2], grid[n - 1], grid[n - 1]
+            cf[nc, 0], cf[nc, 1], cf[nc, 2] = s[n - 2], s[n - 1], s[n - 1]
+            nc += 1
+        # the slope's extremum next to each candidate, by bisection on the sign of its
+        # derivative (every candidate until the last has converged, as the numpy search)
+        keep = np.zeros(nc, dtype=np.bool_)
+        negs = np.zeros(nc, dtype=np.bool_)
+        left = np.empty(nc)
+        right = np.empty(nc)
+        fleft = np.empty(nc)
+        fright = np.empty(nc)
+        blo = np.empty(nc)
+        bhi = np.empty(nc)
+        for q in range(nc):
+            neg = cf[q, 1] < 0.0
+            d_l = _grad_sign(cx[q, 0], code, C, E, P)
+            d_m = _grad_sign(cx[q, 1], code, C, E, P)
+            d_r = _grad_sign(cx[q, 2], code, C, E, P)
+            falls_l = (d_l < 0.0) != neg  # |s| falls where d's sign differs from s's
+            rises_m = ((d_m < 0.0) == neg) and d_m != 0.0
+            rises_r = (d_r < 0.0) == neg
+            first = falls_l and rises_m
+            second = (not rises_m) and d_m != 0.0 and rises_r
+            fin = math.isfinite(d_l) and math.isfinite(d_m) and math.isfinite(d_r)
+            if (first or second) and fin:
+                keep[q] = True
+                negs[q] = neg
+                j = 0 if first else 1
+                left[q] = cx[q, j]
+                right[q] = cx[q, j + 1]
+                fleft[q] = cf[q, j]
+                fright[q] = cf[q, j + 1]
+                blo[q] = left[q]
+                bhi[q] = right[q]
+        if np.any(keep):
+            for _ in range(_SEARCH_MAX_ITER):
+                done = True
+                for q in range(nc):
+                    if not keep[q]:
+                        continue
+                    mid = 0.5 * (blo[q] + bhi[q])
+                    if (_grad_sign(mid, code, C, E, P) < 0.0) != negs[q]:
+                        blo[q] = mid  # |s| still falling
+                    else:
+                        bhi[q] = mid
+                    if not (bhi[q] - blo[q] <= _SEARCH_RTOL * bhi[q]):
+                        done = False
+                if done:
+                    break
+            for q in range(nc):
+                if not keep[q]:
+                    continue
+                x = 0.5 * (blo[q] + bhi[q])
+                _, s_x, _ = _tension_derivs(x, code, C, E, P)
+                if ((s_x < 0.0) != negs[q]) and s_x != 0.0:  # two roots either side of x
+                    if nb + 2 > cap:
+                        return empty, empty, flags, 1
+                    lo[nb], hi[nb], flo[nb], fhi[nb] = left[q], x, fleft[q], s_x
+                    lo[nb + 1], hi[nb + 1] = x, right[q]
+                    flo[nb + 1], fhi[nb + 1] = s_x, fright[q]
+                    nb += 2
+        order = np.argsort(lo[:nb], kind="mergesort")
+        lam_out = np.empty(nb)
+        t_out = np.empty(nb)
+        is_max = np.empty(nb, dtype=np.bool_)
+        for r in range(nb):
+            b = order[r]
+            a_lo = lo[b]
+            a_hi = hi[b]
+            f_lo = flo[b]
+            # Newton's step where it stays inside the bracket and shrinks fast enough, else
+            # bisection (rtsafe, as extrema._refine), to a relative step of 4 eps
+            if f_lo < 0.0:
+                xl, xh = a_lo, a_hi
+            else:
+                xl, xh = a_hi, a_lo
+            x = 0.5 * (a_lo + a_hi)
+            dx_old = abs(a_hi - a_lo)
+            dx = dx_old
+            _, f, df = _tension_derivs(x, code, C, E, P)
+            if f != 0.0:
+                for _ in range(_SEARCH_MAX_ITER):
+                    outside = ((x - xh) * df - f) * ((x - xl) * df - f) > 0.0
+                    slow = abs(2.0 * f) > abs(dx_old * df)
+                    if outside or slow or not math.isfinite(df) or df == 0.0:
+                        step = 0.5 * (xh - xl)
+                        new = xl + step
+                    else:
+                        step = f / df
+                        new = x - step
+                    dx_old = dx
+                    dx = step
+                    x = new
+                    if abs(step) <= _SEARCH_RTOL * abs(new):
+                        break
+                    _, f, df = _tension_derivs(x, code, C, E, P)
+                    if f < 0.0:
+                        xl = x
+                    else:
+                        xh = x
+                    if f == 0.0:
+                        break
+            t0, _, _ = _tension_derivs(x, code, C, E, P)
+            lam_out[r] = x
+            t_out[r] = t0
+            is_max[r] = f_lo > 0.0
+        return lam_out, t_out, is_max, 0
+
     return (
         njit(cache=True, name=f"{__name__}.screened_samples")(screened_samples),
         njit(cache=True, name=f"{__name__}.stability_crossings")(stability_crossings),
+        njit(cache=True, name=f"{__name__}.limit_search")(limit_search),
     )
 
 
@@ -194,6 +463,87 @@ def _kernels() -> Any:
     if _KERNELS is None:
         _KERNELS = _build(source_fingerprint(*KERNEL_SOURCES))
     return _KERNELS
+
+
+#: stretch grids of the compiled limit-point search, by their upper end (the default range's
+#: is the same for every law without lock-up)
+_GRIDS: dict[float, Array] = {}
+#: grids kept (one per Gent lock-up a fit tries would grow without bound)
+GRIDS_KEPT = 64
+
+
+def _exact_builtin(law: Any) -> bool:
+    """An exact built-in class with a compiled form (not a Mullins law, not a subclass)."""
+    from ogdenfit.laws import ArrudaBoyce, Gent, MooneyRivlin, NeoHookean, Ogden, Yeoh
+
+    return type(law) in (ArrudaBoyce, Gent, MooneyRivlin, NeoHookean, Ogden, Yeoh)
+
+
+def law_extrema(
+    law: Any, lam_max: float | None = None
+) -> tuple[tuple[float, float, bool], ...] | None:
+    """Every extremum of a built-in law's tension on ``1 <= lam <= lam_max``, compiled.
+
+    The search of :func:`ogdenfit.laws.extrema.tension_extrema` for one law (the same
+    logarithmic grid of :data:`~ogdenfit.laws.extrema.GRID_POINTS` points up to the same
+    upper end, its sign changes, the pairs hidden between two grid points, the same
+    safeguarded Newton refinement to a relative step of 4 eps) in one compiled pass, with
+    ``T``, ``T'`` and ``T''`` from the law's compiled form
+    (:func:`~ogdenfit.simulation.law_kernels.law_code`): ~15 us against ~0.8 ms. The roots
+    agree with the numpy search's to ~1e-15 relative (both converge to machine precision;
+    ``tests/simulation/test_stability_roots.py`` checks them against it).
+
+    Parameters
+    ----------
+    law : HyperelasticLaw
+        The law.
+    lam_max : float, optional
+        Upper end of the search (default :data:`~ogdenfit.laws.extrema.DEFAULT_SEARCH_STRETCH`;
+        just below lock-up when that comes first, as the numpy search).
+
+    Returns
+    -------
+    tuple of (float, float, bool) or None
+        ``(lam, T, is_max)`` of every extremum in order of stretch (``T`` in Pa), as
+        :func:`ogdenfit.chamber._law_extrema`; None where the compiled search does not
+        apply (a law that is not an exact built-in class, a Mullins law, numba off) or
+        cannot decide alone (a grid value exactly zero or not finite): the numpy search
+        then runs.
+    """
+    from ogdenfit.integrate import jit
+    from ogdenfit.laws.extrema import DEFAULT_SEARCH_STRETCH, GRID_POINTS
+    from ogdenfit.simulation.law_kernels import law_code
+
+    if not jit.enabled() or not _exact_builtin(law):
+        return None
+    form = law_code(law)
+    if form is None:
+        return None
+    top = DEFAULT_SEARCH_STRETCH if lam_max is None else float(lam_max)
+    lock = float(law.max_stretch("equibiaxial"))
+    upper = min(top, 1.0 + (lock - 1.0) * (1.0 - 1e-9)) if math.isfinite(lock) else top
+    if not (math.isfinite(upper) and upper > 1.0):
+        return None
+    grid = _GRIDS.get(upper)
+    if grid is None:
+        grid = np.geomspace(1.0, upper, GRID_POINTS)
+        if len(_GRIDS) >= GRIDS_KEPT:
+            _GRIDS.clear()
+        _GRIDS[upper] = grid
+    code, params, power = form
+    if power is not None:  # the terms as the law gives them (no pairs needed here)
+        C = np.array(power[0], dtype=float).reshape(-1, 1)
+        E = np.array(power[1], dtype=float).reshape(-1, 1)
+    else:
+        C = E = np.zeros((1, 1))
+    P = np.ascontiguousarray(params, dtype=float).reshape(-1, 1)
+    lam, t, is_max, status = _kernels()[2](grid, np.array([code], dtype=np.int64), C, E, P)
+    if status != 0:
+        return None
+    return tuple(
+        (float(a), float(b), bool(c))
+        for a, b, c in zip(lam.tolist(), t.tolist(), is_max.tolist(), strict=True)
+    )
 
 
 def falling_volumes(
