@@ -212,3 +212,15 @@ def test_compiler_problem_names_what_is_missing(monkeypatch, tmp_path):
     monkeypatch.setattr(sysconfig, "get_paths", lambda: {"include": str(tmp_path)})
     problem = aot.compiler_problem()
     assert problem is not None and "Python.h" in problem and str(tmp_path) in problem
+
+
+def test_compiler_problem_names_a_missing_setuptools(monkeypatch):
+    import importlib.util
+
+    real = importlib.util.find_spec
+
+    def find_spec(name, *args):
+        return None if name == "setuptools" else real(name, *args)
+
+    monkeypatch.setattr(importlib.util, "find_spec", find_spec)
+    assert "setuptools" in aot.compiler_problem()

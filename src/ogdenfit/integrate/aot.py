@@ -353,6 +353,8 @@ def compiler_problem() -> str | None:
         return "numba is not installed"
     if importlib.util.find_spec("numba.pycc") is None:
         return "this numba has no ahead-of-time compiler (numba.pycc)"
+    if importlib.util.find_spec("setuptools") is None:
+        return "setuptools is not installed (numba's ahead-of-time compiler needs it)"
     cc = (sysconfig.get_config_var("CC") or "cc").split()
     if not cc or shutil.which(cc[0]) is None:
         if shutil.which("cc") is None and shutil.which("gcc") is None:
