@@ -319,6 +319,9 @@ class ChainODE:
         self.volume_max = np.where(
             np.isfinite(self.lam_max), self.volume0 * self.lam_max**3, np.inf
         )
+        #: the chambers' falling intervals as volumes, once per chain (the stability screen:
+        #: :func:`~ogdenfit.simulation.stability_roots.falling_volumes`)
+        self.falling: tuple[Array, Array, Array] | None = None
 
     # ------------------------------------------------------------------ state -> physics
     def stretch(self, volumes: ArrayLike) -> Array:

@@ -80,6 +80,11 @@ class ChamberEmptied(IntegrationError):
 _ODE_CACHE: weakref.WeakKeyDictionary[Chain, ChainODE] = weakref.WeakKeyDictionary()
 
 
+#: facts of a chain computed once (``functools.cached_property``) that an equal chain shares
+#: (immutable tuples; equal chains have equal chambers, so equal limit points and groups)
+_SHARED_FACTS = ("limit_points", "identical_groups")
+
+
 def _ode_for(chain: Chain) -> ChainODE:
     try:
         ode = _ODE_CACHE.get(chain)
@@ -91,6 +96,11 @@ def _ode_for(chain: Chain) -> ChainODE:
             _ODE_CACHE[chain] = ode
         except TypeError:
             pass
+    elif ode.chain is not chain:  # an equal chain built again (a fit builds one per call)
+        known, mine = ode.chain.__dict__, chain.__dict__
+        for name in _SHARED_FACTS:
+            if name in known and name not in mine:
+                mine[name] = known[name]
     return ode
 
 
@@ -230,7 +240,7 @@ def simulate(
         _search_limit_points(chain)
     v_total0 = float(np.sum(v0))
     pieces = protocol.resolve(chain.fluid, v_total0)
-    tol = resolve_tolerance(chain, protocol, v_total0, rtol, atol)
+    tol = resolve_tolerance(chain, protocol, v_total0, rtol, atol, pieces=pieces)
     # the floor, less a relative 1e-9: round-off must not stop a chamber that rests at it
     vmin = chain.volume0 * min_stretch**3 * (1.0 - FLOOR_SLACK)
     # rodas4 detects the floor with a slack scaled by rtol (the integration error of a

@@ -249,8 +249,8 @@ def _indicator(y, code, C, E, P, inv_v0):  # pragma: no cover - compiled
     A power-sum chamber's ``lam dp/dlam`` is that of ``power_sum_slope``
     (:mod:`ogdenfit.simulation.power_sum_kernel`), term for term in the same order (the same
     value, bit for bit), written out here: through the call of ``chamber_slope``, which
-    holds every law's branch, an evaluation cost ~60 ns against ~26 ns (the stability samples of a short N = 2 run:
-    30 us against 20 us)."""
+    holds every law's branch, an evaluation cost ~60 ns against ~26 ns (the stability
+    samples of a short N = 2 run: 30 us against 20 us)."""
     n = y.size
     nneg = 0
     sneg = 0.0

@@ -425,15 +425,19 @@ class Protocol:
 
 def pumped_volume(pieces: tuple[Piece, ...], t: Array) -> Array:
     """Volume pumped in (m^3) from t = 0 to each time ``t`` (s) over resolved ``pieces``."""
-    starts = np.array([p.t0 for p in pieces])
-    q0 = np.array([p.q0 for p in pieces])
-    slope = np.array([p.slope for p in pieces])
-    span = np.array([p.t1 for p in pieces]) - starts
-    # each piece's volume_in(t1) and volume_in(t), vectorised (the same arithmetic)
-    before = np.concatenate(([0.0], np.cumsum(q0 * span + 0.5 * slope * span**2)))
+    # each piece's volume_in(t1) (the same arithmetic as numpy's: span**2 is span * span,
+    # the sum runs in order) and volume_in(t), vectorised over t
+    rows = []
+    acc = 0.0
+    for p in pieces:
+        slope = p.slope
+        span = p.t1 - p.t0
+        rows.append((p.t0, p.q0, slope, acc))
+        acc = acc + (p.q0 * span + 0.5 * slope * (span * span))
+    starts, q0, slopes, before = np.array(rows).T
     idx = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(pieces) - 1)
     dt = np.asarray(t, dtype=float) - starts[idx]
-    return before[idx] + (q0[idx] * dt + 0.5 * slope[idx] * dt**2)
+    return before[idx] + (q0[idx] * dt + 0.5 * slopes[idx] * dt**2)
 
 
 # ---------------------------------------------------------------------------- inflation target

@@ -93,7 +93,11 @@ def quasi_static_lag(chain: Chain, pieces: tuple[Piece, ...]) -> float:
 
 
 def default_tolerance(
-    chain: Chain, protocol: Protocol, initial_volume: float | None = None
+    chain: Chain,
+    protocol: Protocol,
+    initial_volume: float | None = None,
+    *,
+    pieces: tuple[Piece, ...] | None = None,
 ) -> Tolerance:
     """The tolerance that resolves the chain's pressure lag.
 
@@ -105,10 +109,12 @@ def default_tolerance(
     sequence was right down to rtol >= 0.46 Delta p_min / p_A on every chain tried, see
     ``reports/lag_margin.md``), clipped to ``[1e-11, 1e-4]`` (``1e-6`` when no segment
     pumps), and ``atol = 1e-3 * rtol * V0_i`` per chamber (the volume never falls below the
-    stress-free one, so the relative part governs).
+    stress-free one, so the relative part governs). ``pieces``: the protocol already resolved
+    from ``initial_volume`` (:meth:`Protocol.resolve`; resolved here when not given).
     """
-    v_init = float(np.sum(chain.volume0)) if initial_volume is None else float(initial_volume)
-    pieces = protocol.resolve(chain.fluid, v_init)
+    if pieces is None:
+        v_init = float(np.sum(chain.volume0)) if initial_volume is None else float(initial_volume)
+        pieces = protocol.resolve(chain.fluid, v_init)
     lag = quasi_static_lag(chain, pieces)
     p_ref = _peak_pressure(chain)
     if lag <= 0.0 or p_ref <= 0.0:
@@ -140,9 +146,14 @@ def default_tolerance(
 
 
 def resolve_tolerance(
-    chain: Chain, protocol: Protocol, v_total0: float, rtol: Any, atol: Any
+    chain: Chain,
+    protocol: Protocol,
+    v_total0: float,
+    rtol: Any,
+    atol: Any,
+    pieces: tuple[Piece, ...] | None = None,
 ) -> Tolerance:
-    derived = default_tolerance(chain, protocol, v_total0)
+    derived = default_tolerance(chain, protocol, v_total0, pieces=pieces)
     if rtol is None and atol is None:
         return derived
     r = derived.rtol

@@ -102,7 +102,7 @@ class Trajectory:
     _calibration: tuple[str, ...] = field(default=(), repr=False)
     _burst: tuple[str, ...] = field(default=(), repr=False)
     _peak_stretch: tuple[float, ...] = field(default=(), repr=False)
-    _summary: str = field(default="", repr=False)
+    _summary: Any = field(default="", repr=False, compare=False)  # str, or a callable forming it
 
     # ------------------------------------------------------------------ evaluation
     @property
@@ -173,7 +173,9 @@ class Trajectory:
         reached stretch up to 93.2, 1764% beyond the calibrated range 1..5; burst scale
         (stretch > 8): chambers 1-3"``.
         """
-        return self._summary
+        if callable(self._summary):  # formed on first use (most runs never ask)
+            object.__setattr__(self, "_summary", str(self._summary()))
+        return str(self._summary)
 
     @property
     def unstable_intervals(self) -> tuple[tuple[float, float], ...]:

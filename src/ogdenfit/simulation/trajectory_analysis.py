@@ -4,6 +4,7 @@ the volume invariant and the plausibility checks that make a :class:`Trajectory`
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 from typing import Any
@@ -74,7 +75,7 @@ def analyse(
     )
     thr = Thresholds(lam_a, lam_b)
     xtol = 1e-10 * max(t_end, 1.0)
-    inv_v0 = 1.0 / chain.volume0
+    inv_v0 = ode._inv_v0.tolist()  # 1 / chain.volume0, as Python floats (the same values)
 
     def lam_scalar(t: float, j: int) -> float:
         return math.cbrt(dense.scalar(t, j) * inv_v0[j])
@@ -84,7 +85,10 @@ def analyse(
         if ode.kernel.compiled_table is not None:
             from ogdenfit.simulation.stability_roots import falling_volumes
 
-            screen = falling_volumes(ode, chain.chambers, chain.identical_groups)
+            screen = getattr(ode, "falling", None)  # once per chain
+            if screen is None:
+                screen = falling_volumes(ode, chain.chambers, chain.identical_groups)
+                ode.falling = screen
         t_fine, s_fine, lam_first, crossings = _events_compiled(
             ode, dense, t_end, lam_a, lam_b, xtol, screen
         )
@@ -93,14 +97,6 @@ def analyse(
             ode, dense, t_end, lam_a, lam_b, xtol, lam_scalar
         )
     t_nodes, y_nodes = _nodes_until(dense, t_end)
-
-    stability_at = _compiled_stability(ode) if isinstance(dense, RosenbrockDense) else None
-
-    def stability_scalar(t: float, _k: int) -> float:
-        y = dense(np.array([t]))
-        if stability_at is not None:
-            return float(stability_at(y[0]))
-        return float(_stability_on_samples(ode, ode.stretch(y), y)[0])
 
     # the indicator has kinks (where a chamber enters its window) between the samples, so the
     # episodes' ends are roots of the indicator on the dense output, not interpolated
@@ -111,8 +107,18 @@ def analyse(
             dense.t, dense.y, dense.h1, dense.h2, t_end, ode.kernel.compiled_table,
             ode._inv_v0, screen, s_fine, xtol,
         )  # fmt: skip
-        s_cross = [Crossing(float(a), 0, "stability", int(d)) for a, d in zip(tc, dc, strict=True)]
+        s_cross = [
+            Crossing(a, 0, "stability", d) for a, d in zip(tc.tolist(), dc.tolist(), strict=True)
+        ]
     else:
+        stability_at = _compiled_stability(ode) if isinstance(dense, RosenbrockDense) else None
+
+        def stability_scalar(t: float, _k: int) -> float:
+            y = dense(np.array([t]))
+            if stability_at is not None:
+                return float(stability_at(y[0]))
+            return float(_stability_on_samples(ode, ode.stretch(y), y)[0])
+
         s_cross = locate_crossings(t_fine, s_fine[:, None], stability_scalar, "stability", xtol)
     unstable = episodes(0.0, t_end, bool(s_fine[0] < 0), s_cross)
 
@@ -121,20 +127,23 @@ def analyse(
     )
 
     # volume invariant on the nodes
-    traj_tmp_pieces = pieces
-    expected = float(np.sum(v0)) + pumped_volume(traj_tmp_pieces, t_nodes)
+    v_total0 = float(np.sum(v0))
+    expected = v_total0 + pumped_volume(pieces, t_nodes)
     total = np.sum(y_nodes, axis=1)
-    vol_err = float(np.max(np.abs(total - expected)) / np.sum(v0))
+    vol_err = float(np.max(np.abs(total - expected))) / v_total0
 
     lam_nodes = ode.stretch(y_nodes)
     calibration = calibration_warnings(chain, t_nodes, lam_nodes)
-    burst = burst_warnings(t_nodes, lam_nodes)
-    peaks = tuple(float(x) for x in np.max(lam_nodes, axis=0)) if lam_nodes.size else ()
+    ks = np.argmax(lam_nodes, axis=0) if lam_nodes.size else None  # each chamber's first peak
+    burst = burst_warnings(t_nodes, lam_nodes, peak_rows=ks)
+    # the largest stretches: the values at the column argmax (np.max's, NaN where one is)
+    peaks = tuple(lam_nodes[ks, np.arange(lam_nodes.shape[1])].tolist()) if ks is not None else ()
     # burst scale is a caveat about the material, not about the run or a fitted law's claim:
     # listed (Trajectory.burst_warnings, extrapolation_warnings), logged, not warned, since
     # the paper's own law puts a snapped chamber near lam = 11 in every chain run
-    for w in burst:
-        logger.info(w)
+    if burst and logger.isEnabledFor(logging.INFO):
+        for w in burst:
+            logger.info(w)
     warns: list[str] = list(calibration)
     lam0 = lam_first
     for a, b, chs in window_overlaps(windows, chain.identical_groups):
@@ -170,7 +179,7 @@ def analyse(
         _calibration=tuple(calibration),
         _burst=tuple(burst),
         _peak_stretch=peaks,
-        _summary=extrapolation_summary(chain, peaks),
+        _summary=functools.partial(extrapolation_summary, chain, peaks),  # when asked for
     )
 
 
@@ -210,7 +219,9 @@ def calibration_warnings(chain: Chain, t: Array, lam: Array) -> list[str]:
     return out
 
 
-def burst_warnings(t: Array, lam: Array, limit: float = BURST_STRETCH) -> list[str]:
+def burst_warnings(
+    t: Array, lam: Array, limit: float = BURST_STRETCH, peak_rows: Array | None = None
+) -> list[str]:
     """One warning for the chambers whose stretch went above burst scale.
 
     Parameters
@@ -221,6 +232,8 @@ def burst_warnings(t: Array, lam: Array, limit: float = BURST_STRETCH) -> list[s
         Stretches at ``t``, shape (M, N).
     limit : float
         The burst-scale stretch (:data:`BURST_STRETCH`).
+    peak_rows : ndarray of int, optional
+        ``np.argmax(lam, axis=0)`` when the caller has it already.
 
     Returns
     -------
@@ -231,7 +244,7 @@ def burst_warnings(t: Array, lam: Array, limit: float = BURST_STRETCH) -> list[s
     if lam.shape[0] == 0:
         return []
     over = []
-    ks = np.argmax(lam, axis=0)  # the first largest of each chamber, as a column argmax
+    ks = np.argmax(lam, axis=0) if peak_rows is None else peak_rows  # each column's first max
     for j in np.nonzero(lam[ks, np.arange(lam.shape[1])] > limit)[0]:
         k = int(ks[j])
         over.append(
@@ -423,7 +436,8 @@ def _events_compiled(
         v_th = ode.volume0 * th**3
         tc, ch, dr = aj.threshold_crossings(t, y, h1, h2, float(t_end), v_th, float(xtol))
         crossings += [
-            Crossing(float(a), int(b), name, int(c)) for a, b, c in zip(tc, ch, dr, strict=True)
+            Crossing(a, b, name, c)
+            for a, b, c in zip(tc.tolist(), ch.tolist(), dr.tolist(), strict=True)
         ]
     return t_fine, s_fine, ode.stretch(y[0]), crossings
 
