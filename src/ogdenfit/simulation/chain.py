@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import logging
 import math
+import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -260,3 +261,20 @@ def _chamber_key(ch: Chamber) -> Any:
         return ch
     except TypeError:  # a fitted model that is not hashable: identity only
         return ("id", id(ch))
+
+
+_MEMO: dict[int, tuple[weakref.ref[Chain], dict[str, Any]]] = {}
+
+
+def chain_memo(chain: Chain) -> dict[str, Any]:
+    """A scratch dict for this very chain object: what the simulator derives from it once
+    (its ChainODE, its calibrated chambers), found by identity instead of by hashing every
+    chamber (160 us at N = 200). Dropped with the chain, never pickled with it."""
+    key = id(chain)
+    hit = _MEMO.get(key)
+    if hit is not None and hit[0]() is chain:
+        return hit[1]
+    scratch: dict[str, Any] = {}
+    drop = _MEMO.pop  # bound now: the callback may run while the interpreter shuts down
+    _MEMO[key] = (weakref.ref(chain, lambda _ref, key=key: drop(key, None)), scratch)
+    return scratch

@@ -41,7 +41,7 @@ from ogdenfit.integrate.rodas4 import (
     IntegrationError,
 )
 from ogdenfit.simulation import chain_kernel
-from ogdenfit.simulation.chain import Chain
+from ogdenfit.simulation.chain import Chain, chain_memo
 from ogdenfit.simulation.chain_ode import ChainODE
 from ogdenfit.simulation.methods import (
     AUTO_RODAS5_TIGHTEN,
@@ -86,6 +86,14 @@ _SHARED_FACTS = ("limit_points", "identical_groups")
 
 
 def _ode_for(chain: Chain) -> ChainODE:
+    memo = chain_memo(chain)  # this very chain's (no hashing of every chamber)
+    ode = memo.get("ode")
+    if ode is None:
+        ode = memo["ode"] = _equal_chains_ode(chain)
+    return ode  # type: ignore[no-any-return]
+
+
+def _equal_chains_ode(chain: Chain) -> ChainODE:
     try:
         ode = _ODE_CACHE.get(chain)
     except TypeError:  # unhashable chamber law

@@ -77,7 +77,7 @@ def quasi_static_lag(chain: Chain, pieces: tuple[Piece, ...]) -> float:
     n = chain.n
     if n < 2:
         return 0.0
-    share = np.array([(n - i) / n for i in range(1, n)])
+    share = (n - np.arange(1, n)) / n  # (n - i) / n, the same correctly rounded quotients
     r_eff = float(np.min(chain.resistances * share))
     qs = []
     for p in pieces:
@@ -141,7 +141,7 @@ def default_tolerance(
             f"p_A = {p_ref:.4g} Pa (ratio {ratio:.3g}); rtol = {LAG_FRACTION:g} * ratio = "
             f"{raw:.3g}{clip}"
         )
-    atol = tuple(float(ATOL_FRACTION * rtol * v) for v in chain.volume0)
+    atol = tuple(((ATOL_FRACTION * rtol) * chain.volume0).tolist())
     return Tolerance(rtol, atol, reason, float(lag), float(p_ref))
 
 

@@ -17,7 +17,7 @@ from ogdenfit.core.warn import warn_caller
 from ogdenfit.integrate import jit
 from ogdenfit.integrate.dense_output import RosenbrockDense
 from ogdenfit.integrate.rodas4 import IntegrationError
-from ogdenfit.simulation.chain import Chain
+from ogdenfit.simulation.chain import Chain, chain_memo
 from ogdenfit.simulation.chain_ode import (
     ChainODE,
     growth_rate,
@@ -201,12 +201,18 @@ def calibration_warnings(chain: Chain, t: Array, lam: Array) -> list[str]:
         For each chamber whose largest stretch exceeds ``max * (1 + CALIBRATION_MARGIN)``:
         the chamber, its calibrated range, the stretch reached and when.
     """
-    out = []
-    for j, ch in enumerate(chain.chambers):
-        cal = ch.calibrated_stretch
-        if cal is None or lam.shape[0] == 0:
-            continue
-        lo, hi = cal
+    out: list[str] = []
+    if lam.shape[0] == 0:
+        return out
+    memo = chain_memo(chain)  # the chambers with a range, once per chain object
+    claims = memo.get("calibrated")
+    if claims is None:
+        claims = memo["calibrated"] = tuple(
+            (j, ch.calibrated_stretch)
+            for j, ch in enumerate(chain.chambers)
+            if ch.calibrated_stretch is not None
+        )
+    for j, (lo, hi) in claims:
         k = int(np.argmax(lam[:, j]))
         top = float(lam[k, j])
         if top > hi * (1.0 + CALIBRATION_MARGIN):
