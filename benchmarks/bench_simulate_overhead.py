@@ -5,11 +5,15 @@ Four measurements, each a ratio against a baseline taken in the same run:
 1. N = 2, the whole call with the chain built inside it: ``Chain([...])`` + ``simulate()``
    on DESIGN.md's protocol (deflation stopped 1e3 s early, as ``_cases``' ``N2-design``),
    against the integration time of the same calls (``Trajectory.solver.wall_time``).
-   Interleaved per repeat; medians. Also the same with a new law at every call (a fit over
-   the law's parameters: the limit-point search runs every time). Floor: 1.5x.
+   Interleaved per repeat; medians. Three cases: the same chain built again at every call
+   (equal chains share their derived facts), a new ``c`` at every call (a fit over ``c``: a
+   new chain the simulator has not seen, the law's limit points known) and a new law at
+   every call (a fit over the law's parameters: the limit-point search runs every time).
+   Floor: 1.5x.
 2. N = 200, everything that is not integration (set-up, event location, checks, building the
    Trajectory: the call's time less ``solver.wall_time``) as a share of the whole call (the
-   median of the per-call shares), on DESIGN.md's protocol and on a slower one. Floor: 20 %.
+   median of the per-call shares), on DESIGN.md's protocol, on a slower one and on a short
+   one (an inflation to the first snap). Floor: 20 %.
 3. A first ``simulate()`` in a new process (numba's on-disk cache warm): ``import ogdenfit``,
    the first call and a second call in the same process, in fresh interpreters (medians);
    beside it the same for a trivial cached numba function (numba's own import and first
@@ -46,14 +50,16 @@ PAPER = dict(mu=[0.63e6, 0.0012e6, -0.01e6], alpha=[1.3, 5.0, -2.0])
 DESIGN = [(1e-8, 6e5), (0.0, 2e4), (-1e-8, 5.99e5)]
 #: slower inflation (a fifth of the rate): a smaller lag, more steps
 SLOW = [(2e-9, 2.4e6), (0.0, 2e4), (-2e-9, 2.0e6)]
+#: a short run: DESIGN.md's inflation until just past the first snap
+SHORT = [(1e-8, 3e5)]
 
 
 def med(xs: list[float]) -> float:
     return statistics.median(xs)
 
 
-def build(n: int, law: of.Ogden | None = None) -> of.Chain:
-    ch = of.Chamber(of.Ogden(**PAPER) if law is None else law, r0=0.01, d0=3e-4)
+def build(n: int, law: of.Ogden | None = None, c: float = 0.0) -> of.Chain:
+    ch = of.Chamber(of.Ogden(**PAPER) if law is None else law, r0=0.01, d0=3e-4, c=c)
     return of.Chain([ch] * n, tubes=of.Tube(0.4, 1.5e-3), fluid=of.Fluid(1.2, 1260.0))
 
 
@@ -61,12 +67,16 @@ def build(n: int, law: of.Ogden | None = None) -> of.Chain:
 def part1(repeats: int) -> dict[str, float]:
     proto = of.Protocol.steps(DESIGN)
     of.simulate(build(2), proto)  # load the kernels
-    tot, integ, tot_new, integ_new = [], [], [], []
+    tot, integ, tot_new, integ_new, tot_c, integ_c = [], [], [], [], [], []
     for i in range(repeats):
         t0 = time.perf_counter()
         tr = of.simulate(build(2), proto)
         tot.append(time.perf_counter() - t0)
         integ.append(tr.solver.wall_time)
+        t0 = time.perf_counter()
+        tr = of.simulate(build(2, c=1e-9 * (i + 1)), proto)
+        tot_c.append(time.perf_counter() - t0)
+        integ_c.append(tr.solver.wall_time)
         law = of.Ogden(mu=[0.63e6 * (1 + 1e-9 * (i + 1)), 0.0012e6, -0.01e6], alpha=[1.3, 5, -2])
         t0 = time.perf_counter()
         tr = of.simulate(build(2, law), proto)
@@ -77,19 +87,24 @@ def part1(repeats: int) -> dict[str, float]:
         "integration_ms": med(integ) * 1e3,
         "total_new_law_ms": med(tot_new) * 1e3,
         "integration_new_law_ms": med(integ_new) * 1e3,
+        "total_new_c_ms": med(tot_c) * 1e3,
+        "integration_new_c_ms": med(integ_c) * 1e3,
         "steps": tr.solver.n_steps,
     }
     out["ratio"] = out["total_ms"] / out["integration_ms"]
     k = tot.index(min(tot))
     out["ratio_fastest_call"] = tot[k] / integ[k]
     out["ratio_new_law"] = out["total_new_law_ms"] / out["integration_new_law_ms"]
+    out["ratio_new_c"] = out["total_new_c_ms"] / out["integration_new_c_ms"]
     print(
         f"\n1. N = 2, chain built in the call, DESIGN.md protocol ({out['steps']} steps), "
         f"median of {repeats} interleaved\n"
         "| case | whole call | integration | ratio (floor 1.5x) |\n|---|---:|---:|---:|\n"
-        f"| same law every call (a fit over c, viscosity, ...) | {out['total_ms']:.3f} ms | "
+        f"| the same chain every call | {out['total_ms']:.3f} ms | "
         f"{out['integration_ms']:.3f} ms | {out['ratio']:.2f}x (fastest call: "
         f"{out['ratio_fastest_call']:.2f}x) |\n"
+        f"| a new c every call (a fit over c, viscosity, ...) | {out['total_new_c_ms']:.3f} ms | "
+        f"{out['integration_new_c_ms']:.3f} ms | {out['ratio_new_c']:.2f}x |\n"
         f"| a new law every call (a fit over the law) | {out['total_new_law_ms']:.3f} ms | "
         f"{out['integration_new_law_ms']:.3f} ms | {out['ratio_new_law']:.2f}x |"
     )
@@ -101,7 +116,7 @@ def part2(n: int, repeats: int) -> dict[str, float]:
     chain = build(n)
     rows = []
     res: dict[str, float] = {}
-    for name, steps in (("DESIGN.md", DESIGN), ("slower inflation", SLOW)):
+    for name, steps in (("DESIGN.md", DESIGN), ("slower inflation", SLOW), ("short", SHORT)):
         proto = of.Protocol.steps(steps)
         tr = of.simulate(chain, proto)
         tot, integ = [], []
