@@ -322,6 +322,8 @@ class ChainODE:
         #: the chambers' falling intervals as volumes, once per chain (the stability screen:
         #: :func:`~ogdenfit.simulation.stability_roots.falling_volumes`)
         self.falling: tuple[Array, Array, Array] | None = None
+        #: ``(lam_A, lam_B, (V_A, V_B))`` of the chambers, once per chain (the analysis)
+        self.thresholds: tuple[Any, ...] | None = None
 
     # ------------------------------------------------------------------ state -> physics
     def stretch(self, volumes: ArrayLike) -> Array:

@@ -100,7 +100,7 @@ class Trajectory:
     _windows: tuple[tuple[tuple[float, float], ...], ...] = field(repr=False)
     _n_grid: int = field(default=1001, repr=False)
     _calibration: tuple[str, ...] = field(default=(), repr=False)
-    _burst: tuple[str, ...] = field(default=(), repr=False)
+    _burst: Any = field(default=(), repr=False, compare=False)  # or a callable forming them
     _peak_stretch: tuple[float, ...] = field(default=(), repr=False)
     _summary: Any = field(default="", repr=False, compare=False)  # str, or a callable forming it
 
@@ -147,13 +147,15 @@ class Trajectory:
         shown by ``ogdenfit simulate`` and the report), logged, but neither in
         :attr:`warnings` nor emitted with :func:`warnings.warn`.
         """
-        return self._burst
+        if callable(self._burst):  # formed on first use (most runs never ask)
+            object.__setattr__(self, "_burst", tuple(self._burst()))
+        return self._burst  # type: ignore[no-any-return]
 
     @property
     def extrapolation_warnings(self) -> tuple[str, ...]:
         """:attr:`calibration_warnings` then :attr:`burst_warnings`: why the run's numbers
         may not describe a real chamber even though the integration is sound."""
-        return self._calibration + self._burst
+        return self._calibration + self.burst_warnings
 
     @property
     def extrapolated(self) -> bool:
@@ -341,7 +343,7 @@ class Trajectory:
             "volume_error": self.volume_error,
             "warnings": list(self.warnings),
             "calibration_warnings": list(self._calibration),
-            "burst_warnings": list(self._burst),
+            "burst_warnings": list(self.burst_warnings),
             "extrapolated": self.extrapolated,
             "solver": vars(self.solver),
         }

@@ -4,6 +4,7 @@ the volume invariant and the plausibility checks that make a :class:`Trajectory`
 
 from __future__ import annotations
 
+import bisect
 import functools
 import logging
 import math
@@ -68,17 +69,31 @@ def analyse(
     stop: StopInfo | None,
     n_grid: int,
 ) -> Trajectory:
-    lps = chain.limit_points
-    lam_a = np.array([lp.lam_a if lp is not None else np.nan for lp in lps])
-    lam_b = np.array(
-        [lp.lam_b if (lp is not None and lp.lam_b is not None) else np.nan for lp in lps]
-    )
+    lam_a, lam_b, v_th = _thresholds(chain, ode)
     thr = Thresholds(lam_a, lam_b)
     xtol = 1e-10 * max(t_end, 1.0)
     inv_v0 = ode._inv_v0.tolist()  # 1 / chain.volume0, as Python floats (the same values)
 
-    def lam_scalar(t: float, j: int) -> float:
-        return math.cbrt(dense.scalar(t, j) * inv_v0[j])
+    if isinstance(dense, RosenbrockDense):
+        t_list: list[float] = []
+
+        def lam_scalar(t: float, j: int) -> float:
+            # dense.scalar(t, j) in Python floats (the same operations, the same bits; a
+            # third of the cost of numpy's scalar indexing and searchsorted)
+            if not t_list:
+                t_list.extend(dense.t.tolist())
+            i = min(max(bisect.bisect_right(t_list, t) - 1, 0), len(t_list) - 2)
+            ta = t_list[i]
+            th = (t - ta) / (t_list[i + 1] - ta)
+            y0 = dense.y[i, j]
+            y1 = dense.y[i + 1, j]
+            v = (1.0 - th) * y0 + th * y1 + th * (1.0 - th) * (dense.h1[i, j] + th * dense.h2[i, j])
+            return math.cbrt(v * inv_v0[j])
+
+    else:
+
+        def lam_scalar(t: float, j: int) -> float:
+            return math.cbrt(dense.scalar(t, j) * inv_v0[j])
 
     screen = None
     if isinstance(dense, RosenbrockDense) and jit.enabled():
@@ -90,7 +105,7 @@ def analyse(
                 screen = falling_volumes(ode, chain.chambers, chain.identical_groups)
                 ode.falling = screen
         t_fine, s_fine, lam_first, crossings = _events_compiled(
-            ode, dense, t_end, lam_a, lam_b, xtol, screen
+            ode, dense, t_end, lam_a, lam_b, xtol, screen, v_th
         )
     else:
         t_fine, s_fine, lam_first, crossings = _events_numpy(
@@ -135,13 +150,17 @@ def analyse(
     lam_nodes = ode.stretch(y_nodes)
     calibration = calibration_warnings(chain, t_nodes, lam_nodes)
     ks = np.argmax(lam_nodes, axis=0) if lam_nodes.size else None  # each chamber's first peak
-    burst = burst_warnings(t_nodes, lam_nodes, peak_rows=ks)
     # the largest stretches: the values at the column argmax (np.max's, NaN where one is)
     peaks = tuple(lam_nodes[ks, np.arange(lam_nodes.shape[1])].tolist()) if ks is not None else ()
+    # burst_warnings(t_nodes, lam_nodes), its message formed when asked for (or logged)
+    burst: Any = ()
+    if any(x > BURST_STRETCH for x in peaks):
+        burst = functools.partial(burst_warnings, t_nodes, lam_nodes, peak_rows=ks)
     # burst scale is a caveat about the material, not about the run or a fitted law's claim:
     # listed (Trajectory.burst_warnings, extrapolation_warnings), logged, not warned, since
     # the paper's own law puts a snapped chamber near lam = 11 in every chain run
     if burst and logger.isEnabledFor(logging.INFO):
+        burst = tuple(burst())
         for w in burst:
             logger.info(w)
     warns: list[str] = list(calibration)
@@ -177,7 +196,7 @@ def analyse(
         _windows=tuple(tuple(w) for w in windows),
         _n_grid=n_grid,
         _calibration=tuple(calibration),
-        _burst=tuple(burst),
+        _burst=burst,
         _peak_stretch=peaks,
         _summary=functools.partial(extrapolation_summary, chain, peaks),  # when asked for
     )
@@ -318,6 +337,32 @@ def _chambers_text(ids: list[int]) -> str:
     return "chambers " + ", ".join(str(i) for i in ids)
 
 
+def _threshold_volumes(
+    ode: ChainODE, lam_a: Array, lam_b: Array
+) -> tuple[Array | None, Array | None]:
+    """The thresholds as volumes, m^3 (None where no chamber has that threshold)."""
+    return tuple(  # type: ignore[return-value]
+        ode.volume0 * th**3 if np.any(np.isfinite(th)) else None for th in (lam_a, lam_b)
+    )
+
+
+def _thresholds(
+    chain: Chain, ode: ChainODE
+) -> tuple[Array, Array, tuple[Array | None, Array | None]]:
+    """Each chamber's ``lam_A`` and ``lam_B`` (NaN where it has none) and both as volumes,
+    once per ChainODE (equal chains share it, and their limit points)."""
+    hit = getattr(ode, "thresholds", None)
+    if hit is None:
+        lps = chain.limit_points
+        lam_a = np.array([lp.lam_a if lp is not None else np.nan for lp in lps])
+        lam_b = np.array(
+            [lp.lam_b if (lp is not None and lp.lam_b is not None) else np.nan for lp in lps]
+        )
+        hit = (lam_a, lam_b, _threshold_volumes(ode, lam_a, lam_b))
+        ode.thresholds = hit
+    return hit  # type: ignore[no-any-return]
+
+
 def _nodes_until(dense: Any, t_end: float) -> tuple[Array, Array]:
     """Step nodes up to ``t_end`` (views) and ``t_end`` itself when it falls inside a step."""
     n_keep = int(np.searchsorted(dense.t, t_end, side="right"))
@@ -406,6 +451,7 @@ def _events_compiled(
     lam_b: Array,
     xtol: float,
     screen: tuple[Array, Array, Array] | None = None,
+    v_th: tuple[Array | None, Array | None] | None = None,
 ) -> tuple[Array, Array, Array, list[Crossing]]:
     """:func:`_events_numpy` on the RODAS4 dense output, compiled (:mod:`.event_kernels`):
     the same samples, the same crossings (to the root finder's ``xtol``); with ``screen``
@@ -436,11 +482,12 @@ def _events_compiled(
         _check_domain(t_fine, y_fine)
         s_fine = _stability_on_samples(ode, ode.stretch(y_fine), y_fine)
     crossings: list[Crossing] = []  # in the order found; label_transitions sorts them by time
-    for name, th in (("lam_a", lam_a), ("lam_b", lam_b)):
-        if not np.any(np.isfinite(th)):
+    if v_th is None:
+        v_th = _threshold_volumes(ode, lam_a, lam_b)
+    for name, vol in zip(("lam_a", "lam_b"), v_th, strict=True):
+        if vol is None:  # no chamber has this threshold
             continue
-        v_th = ode.volume0 * th**3
-        tc, ch, dr = aj.threshold_crossings(t, y, h1, h2, float(t_end), v_th, float(xtol))
+        tc, ch, dr = aj.threshold_crossings(t, y, h1, h2, float(t_end), vol, float(xtol))
         crossings += [
             Crossing(a, b, name, c)
             for a, b, c in zip(tc.tolist(), ch.tolist(), dr.tolist(), strict=True)
