@@ -237,7 +237,7 @@ def simulate(
     v0 = _initial_volumes(chain, initial_stretch, ode)
     lam0 = ode.stretch(v0)
     low = lam0 < min_stretch * (1 - 1e-12)
-    if np.any(low):
+    if low.any():
         i = int(np.argmax(low))
         raise ValueError(
             f"initial_stretch of chamber {i + 1} ({lam0[i]:.6g}) is below min_stretch "
@@ -246,7 +246,7 @@ def simulate(
     use_jit = method in ROSENBROCK and _use_jit(jit, ode)
     if use_jit:  # the chambers' limit points (tolerance, thresholds) by the compiled search
         _search_limit_points(chain)
-    v_total0 = float(np.sum(v0))
+    v_total0 = float(v0.sum())
     pieces = protocol.resolve(chain.fluid, v_total0)
     tol = resolve_tolerance(chain, protocol, v_total0, rtol, atol, pieces=pieces)
     # the floor, less a relative 1e-9: round-off must not stop a chamber that rests at it

@@ -434,10 +434,12 @@ def pumped_volume(pieces: tuple[Piece, ...], t: Array) -> Array:
         span = p.t1 - p.t0
         rows.append((p.t0, p.q0, slope, acc))
         acc = acc + (p.q0 * span + 0.5 * slope * (span * span))
-    starts, q0, slopes, before = np.array(rows).T
-    idx = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(pieces) - 1)
-    dt = np.asarray(t, dtype=float) - starts[idx]
-    return before[idx] + (q0[idx] * dt + 0.5 * slopes[idx] * dt**2)
+    tab = np.array(rows)  # (pieces, 4): start, q0, slope, volume before it
+    # the piece of each time (searchsorted is at most len(pieces): no upper clip needed)
+    idx = np.maximum(np.searchsorted(tab[:, 0], t, side="right") - 1, 0)
+    c = tab[idx]
+    dt = np.asarray(t, dtype=float) - c[..., 0]
+    return c[..., 3] + (c[..., 1] * dt + 0.5 * c[..., 2] * dt**2)
 
 
 # ---------------------------------------------------------------------------- inflation target

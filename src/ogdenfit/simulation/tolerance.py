@@ -77,8 +77,11 @@ def quasi_static_lag(chain: Chain, pieces: tuple[Piece, ...]) -> float:
     n = chain.n
     if n < 2:
         return 0.0
-    share = (n - np.arange(1, n)) / n  # (n - i) / n, the same correctly rounded quotients
-    r_eff = float(np.min(chain.resistances * share))
+    if n <= 16:  # R_i (n - i) / n in Python floats: the same products, without numpy's cost
+        r_eff = min(r * ((n - i) / n) for i, r in enumerate(chain.resistances.tolist(), 1))
+    else:
+        share = (n - np.arange(1, n)) / n  # (n - i) / n, the same correctly rounded quotients
+        r_eff = float(np.min(chain.resistances * share))
     qs = []
     for p in pieces:
         if p.q0 == 0.0 and p.q1 == 0.0:

@@ -18,6 +18,7 @@ from ogdenfit.core.warn import warn_caller
 from ogdenfit.integrate import jit
 from ogdenfit.integrate.dense_output import RosenbrockDense
 from ogdenfit.integrate.rodas4 import IntegrationError
+from ogdenfit.simulation import event_kernels as aj
 from ogdenfit.simulation.chain import Chain, chain_memo
 from ogdenfit.simulation.chain_ode import (
     ChainODE,
@@ -33,6 +34,11 @@ from ogdenfit.simulation.events import (
     window_overlaps,
 )
 from ogdenfit.simulation.protocol import Piece, Protocol, pumped_volume
+from ogdenfit.simulation.stability_roots import (
+    falling_volumes,
+    screened_samples,
+    stability_crossings,
+)
 from ogdenfit.simulation.tolerance import Tolerance
 from ogdenfit.simulation.trajectory import SolverStats, StopInfo, Trajectory
 
@@ -98,8 +104,6 @@ def analyse(
     screen = None
     if isinstance(dense, RosenbrockDense) and jit.enabled():
         if ode.kernel.compiled_table is not None:
-            from ogdenfit.simulation.stability_roots import falling_volumes
-
             screen = getattr(ode, "falling", None)  # once per chain
             if screen is None:
                 screen = falling_volumes(ode, chain.chambers, chain.identical_groups)
@@ -116,8 +120,6 @@ def analyse(
     # the indicator has kinks (where a chamber enters its window) between the samples, so the
     # episodes' ends are roots of the indicator on the dense output, not interpolated
     if screen is not None and dense.t.size >= 2:  # the same search, compiled
-        from ogdenfit.simulation.stability_roots import stability_crossings
-
         tc, dc = stability_crossings(
             dense.t, dense.y, dense.h1, dense.h2, t_end, ode.kernel.compiled_table,
             ode._inv_v0, screen, s_fine, xtol,
@@ -142,10 +144,10 @@ def analyse(
     )
 
     # volume invariant on the nodes
-    v_total0 = float(np.sum(v0))
+    v_total0 = float(v0.sum())
     expected = v_total0 + pumped_volume(pieces, t_nodes)
-    total = np.sum(y_nodes, axis=1)
-    vol_err = float(np.max(np.abs(total - expected))) / v_total0
+    total = y_nodes.sum(axis=1)
+    vol_err = float(np.abs(total - expected).max()) / v_total0
 
     lam_nodes = ode.stretch(y_nodes)
     calibration = calibration_warnings(chain, t_nodes, lam_nodes)
@@ -437,8 +439,6 @@ def _compiled_stability(ode: ChainODE) -> Any:
     table = ode.kernel.compiled_table
     if table is None:
         return None
-    from ogdenfit.simulation import event_kernels as aj
-
     inv_v0 = ode._inv_v0
     return lambda y: aj.stability_at(np.ascontiguousarray(y, dtype=float), *table, inv_v0)
 
@@ -458,16 +458,12 @@ def _events_compiled(
     (:func:`~ogdenfit.simulation.stability_roots.falling_volumes`) the stability indicator
     evaluates the slopes only where it needs them
     (:func:`~ogdenfit.simulation.stability_roots.screened_samples`)."""
-    from ogdenfit.simulation import event_kernels as aj
-
     t, y, h1, h2 = dense.t, dense.y, dense.h1, dense.h2
     if t.size < 2:  # nothing was integrated (t_end = 0): the start is the only sample
         t, y = t[:1], y[:1]
         h1 = h2 = np.zeros((0, y.shape[1]))
     table = ode.kernel.compiled_table  # the integrator's own evaluation of the laws
     if table is not None and screen is not None:
-        from ogdenfit.simulation.stability_roots import screened_samples
-
         t_fine, s_fine, bad = screened_samples(
             t, y, h1, h2, float(t_end), table, ode._inv_v0, screen
         )
