@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections import OrderedDict
 from typing import Any
 
 import numpy as np
@@ -98,13 +99,42 @@ def _matches_tension(law: Any, coef: list[float], exps: list[float]) -> bool:
 
 
 def _lock_stretch(ch: Chamber) -> float:
-    fn = getattr(ch.law, "max_stretch", None)
+    return lock_stretch(ch.law)
+
+
+#: lock-up stretches of the laws seen lately (Gent's is a Newton iteration, ~50 us, and a
+#: fit builds a new chain of the same law at every call)
+_LOCKS: OrderedDict[Any, float] = OrderedDict()
+LOCKS_KEPT = 1024
+
+
+def lock_stretch(law: Any) -> float:
+    """The law's equibiaxial lock-up stretch (``max_stretch``; inf without), kept per law
+    for the built-in laws (:func:`ogdenfit.chamber._cacheable`: a registered law's name may
+    be registered again with another energy)."""
+    from ogdenfit.chamber import _cacheable
+
+    keep = _cacheable(law)
+    if keep:
+        try:
+            hit = _LOCKS.get(law)
+        except TypeError:  # unhashable
+            keep, hit = False, None
+        if hit is not None:
+            return hit
+    fn = getattr(law, "max_stretch", None)
     if fn is None:
-        return math.inf
-    try:
-        return float(fn("equibiaxial"))
-    except TypeError:
-        return float(fn())
+        out = math.inf
+    else:
+        try:
+            out = float(fn("equibiaxial"))
+        except TypeError:
+            out = float(fn())
+    if keep:
+        _LOCKS[law] = out
+        if len(_LOCKS) > LOCKS_KEPT:
+            _LOCKS.popitem(last=False)
+    return out
 
 
 class TensionKernel:

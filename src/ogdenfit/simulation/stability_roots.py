@@ -293,12 +293,37 @@ def _build(fingerprint: int) -> Any:
                 for j in range(nt):
                     v += ce[j] * u[j]
                 s[k] = v
-        else:
-            for k in range(n):  # the grid's slope lam**4 dT/dlam
+        else:  # an I1 law: lam**4 (f'' I1' g + f' g'), written out (a call per point costs
+            gent = code[0] == _LAW_GENT  # more than the arithmetic)
+            p0 = P[0, 0]
+            p1 = P[1, 0]
+            nr = P.shape[0]
+            for k in range(n):
                 lam = grid[k]
-                _, t1, _ = _tension_derivs(lam, code, C, E, P)
+                il = 1.0 / lam
+                il2 = il * il
+                il4 = il2 * il2
+                il7 = il4 * il2 * il
+                xi = 2.0 * lam * lam + il4 - 3.0
+                d1 = 4.0 * (lam - il4 * il)
+                g0 = 4.0 * (il - il7)
+                g1 = 4.0 * (7.0 * il7 * il - il2)
+                if gent:
+                    gap = p1 - xi
+                    if not gap > 0.0:
+                        s[k] = math.nan
+                        continue
+                    f1 = p0 / gap
+                    f2 = f1 / gap
+                else:
+                    z = xi + p0
+                    f1 = 0.0
+                    f2 = 0.0
+                    for j in range(nr - 1, 0, -1):
+                        f2 = f2 * z + f1
+                        f1 = f1 * z + P[j, 0]
                 l2 = lam * lam
-                s[k] = l2 * l2 * t1
+                s[k] = l2 * l2 * (f2 * d1 * g0 + f1 * g1)
         for k in range(n):
             if not math.isfinite(s[k]) or s[k] == 0.0 or fingerprint < 0:
                 return empty, empty, flags, 1
@@ -472,11 +497,31 @@ _GRIDS: dict[float, Array] = {}
 GRIDS_KEPT = 64
 
 
+#: the parameters (none) of a power-sum law and the terms (none) of an I1 law, as the
+#: compiled search takes them (read only)
+_NO_PARAMS = np.zeros((6, 1))
+_NO_TERMS = np.zeros((1, 1))
+#: one-chamber code arrays, by code
+_CODES: dict[int, NDArray[np.int64]] = {}
+_BUILTIN: tuple[tuple[type, ...], tuple[type, ...]] | None = None
+
+
+def _builtin_classes() -> tuple[tuple[type, ...], tuple[type, ...]]:
+    """The exact built-in classes with a compiled form: those whose tension is a power sum
+    (Ogden, Mooney-Rivlin, neo-Hookean) and the others (Gent, Yeoh, Arruda-Boyce); not a
+    Mullins law, not a subclass."""
+    global _BUILTIN
+    if _BUILTIN is None:
+        from ogdenfit.laws import ArrudaBoyce, Gent, MooneyRivlin, NeoHookean, Ogden, Yeoh
+
+        _BUILTIN = ((MooneyRivlin, NeoHookean, Ogden), (ArrudaBoyce, Gent, Yeoh))
+    return _BUILTIN
+
+
 def _exact_builtin(law: Any) -> bool:
     """An exact built-in class with a compiled form (not a Mullins law, not a subclass)."""
-    from ogdenfit.laws import ArrudaBoyce, Gent, MooneyRivlin, NeoHookean, Ogden, Yeoh
-
-    return type(law) in (ArrudaBoyce, Gent, MooneyRivlin, NeoHookean, Ogden, Yeoh)
+    power, other = _builtin_classes()
+    return type(law) in power or type(law) in other
 
 
 def law_extrema(
@@ -512,16 +557,29 @@ def law_extrema(
     """
     from ogdenfit.integrate import jit
     from ogdenfit.laws.extrema import DEFAULT_SEARCH_STRETCH, GRID_POINTS
-    from ogdenfit.simulation.law_kernels import law_code
+    from ogdenfit.simulation.chain_ode import lock_stretch
+    from ogdenfit.simulation.law_kernels import LAW_POWER, law_code
 
-    if not jit.enabled() or not _exact_builtin(law):
-        return None
-    form = law_code(law)
-    if form is None:
+    power_law, other_law = _builtin_classes()
+    kind = type(law)
+    if not (kind in power_law or kind in other_law) or not jit.enabled():
         return None
     top = DEFAULT_SEARCH_STRETCH if lam_max is None else float(lam_max)
-    lock = float(law.max_stretch("equibiaxial"))
-    upper = min(top, 1.0 + (lock - 1.0) * (1.0 - 1e-9)) if math.isfinite(lock) else top
+    if kind in power_law:  # its terms as the law gives them (no pairs needed here)
+        coef, exps = law.tension_power_terms()
+        C = np.array(coef, dtype=float).reshape(-1, 1)
+        E = np.array(exps, dtype=float).reshape(-1, 1)
+        code, P = LAW_POWER, _NO_PARAMS
+        upper = top  # no lock-up
+    else:
+        form = law_code(law)
+        if form is None:
+            return None
+        code, params, _ = form
+        C = E = _NO_TERMS
+        P = np.ascontiguousarray(params, dtype=float).reshape(-1, 1)
+        lock = lock_stretch(law)  # law.max_stretch("equibiaxial"), kept per law
+        upper = min(top, 1.0 + (lock - 1.0) * (1.0 - 1e-9)) if math.isfinite(lock) else top
     if not (math.isfinite(upper) and upper > 1.0):
         return None
     grid = _GRIDS.get(upper)
@@ -530,14 +588,10 @@ def law_extrema(
         if len(_GRIDS) >= GRIDS_KEPT:
             _GRIDS.clear()
         _GRIDS[upper] = grid
-    code, params, power = form
-    if power is not None:  # the terms as the law gives them (no pairs needed here)
-        C = np.array(power[0], dtype=float).reshape(-1, 1)
-        E = np.array(power[1], dtype=float).reshape(-1, 1)
-    else:
-        C = E = np.zeros((1, 1))
-    P = np.ascontiguousarray(params, dtype=float).reshape(-1, 1)
-    lam, t, is_max, status = _kernels()[2](grid, np.array([code], dtype=np.int64), C, E, P)
+    codes = _CODES.get(code)
+    if codes is None:
+        codes = _CODES[code] = np.array([code], dtype=np.int64)
+    lam, t, is_max, status = _kernels()[2](grid, codes, C, E, P)
     if status != 0:
         return None
     return tuple(
@@ -615,12 +669,12 @@ def falling_volumes(
         for j, (a, b) in enumerate(own):
             lo[rows, j] = a
             hi[rows, j] = b
-    cube = v0[:, None]
-    with np.errstate(invalid="ignore"):
-        vlo = cube * lo**3
-        vhi = cube * hi**3  # inf stays inf, NaN padding stays NaN
+    cube = v0[:, None]  # > 0: inf stays inf, NaN padding stays NaN (no invalid operation)
+    vlo = cube * lo**3
+    vhi = cube * hi**3
     vcap = np.minimum(v0 * DEFAULT_SEARCH_STRETCH**3, np.asarray(ode.volume_max, dtype=float))
-    vcap[mullins] = 0.0
+    if mullins:
+        vcap[mullins] = 0.0
     return vlo, vhi, vcap
 
 
