@@ -98,6 +98,20 @@ def _matches_tension(law: Any, coef: list[float], exps: list[float]) -> bool:
     )
 
 
+_POWER_CLASSES: tuple[type, ...] | None = None
+
+
+def _builtin_power_classes() -> tuple[type, ...]:
+    """The exact built-in classes whose tension is a power sum (their compiled table needs
+    no check: :func:`~ogdenfit.simulation.law_kernels.is_builtin_law`)."""
+    global _POWER_CLASSES
+    if _POWER_CLASSES is None:
+        from ogdenfit.laws import MooneyRivlin, NeoHookean, Ogden
+
+        _POWER_CLASSES = (MooneyRivlin, NeoHookean, Ogden)
+    return _POWER_CLASSES
+
+
 def _lock_stretch(ch: Chamber) -> float:
     return lock_stretch(ch.law)
 
@@ -169,10 +183,18 @@ class TensionKernel:
         generic: dict[Any, list[int]] = {}  # the other chambers, grouped by law
         generic_law: dict[Any, Any] = {}
         law_terms: dict[Any, tuple[list[float], list[float]] | None] = {}
+        locks: dict[Any, float] = {}  # one lock-up search per distinct law
+        keys = []
+        builtin = _builtin_power_classes()
+        self._builtin_power = True  # every law an exact Ogden, Mooney-Rivlin, neo-Hookean
         for i, ch in enumerate(chambers):
             law_key = _key(ch.law)
+            keys.append(law_key)
             if law_key not in law_terms:
                 law_terms[law_key] = _power_terms(ch.law)
+                locks[law_key] = _lock_stretch(ch)
+                if type(ch.law) not in builtin:
+                    self._builtin_power = False
             ps = law_terms[law_key]
             if ps is not None:
                 power.append(i)
@@ -199,12 +221,7 @@ class TensionKernel:
             (np.array(idx, dtype=int), generic_law[k], np.array([chambers[i].scale for i in idx]))
             for k, idx in generic.items()
         ]
-        locks: dict[Any, float] = {}  # one lock-up search per distinct law
-        for ch in chambers:
-            key = _key(ch.law)
-            if key not in locks:
-                locks[key] = _lock_stretch(ch)
-        self.lam_max = np.array([locks[_key(ch.law)] for ch in chambers], dtype=float)
+        self.lam_max = np.array([locks[k] for k in keys], dtype=float)
         self._chambers = tuple(chambers)
         self._table: Any = _UNSET
         self._user: Any = _UNSET
@@ -215,9 +232,20 @@ class TensionKernel:
         (:func:`~ogdenfit.simulation.law_kernels.law_table`, built on first use), or None
         when a chamber's law has no compiled form (the numpy path then runs)."""
         if self._table is _UNSET:
-            from ogdenfit.simulation.law_kernels import law_table
+            if self.all_power and self._builtin_power and self.n:
+                # law_table's own arithmetic from this kernel's power sums: its C, E are the
+                # laws' terms times each chamber's scale, zero padded, in pair form (the
+                # same arrays, bit for bit; tests/simulation/test_chain_ode_table.py)
+                from ogdenfit.simulation.law_kernels import LAW_POWER, N_PARAMS
+                from ogdenfit.simulation.power_sum_kernel import paired_power_sums
 
-            self._table = law_table(self._chambers)
+                C, E = paired_power_sums(self)
+                code = np.full(self.n, LAW_POWER, dtype=np.int64)
+                self._table = (code, C, E, np.zeros((N_PARAMS, self.n)))
+            else:
+                from ogdenfit.simulation.law_kernels import law_table
+
+                self._table = law_table(self._chambers)
         return self._table  # type: ignore[no-any-return]
 
     @property
