@@ -53,3 +53,13 @@ def test_other_laws_still_go_through_law_table():
     ref = law_table(chambers)
     for a, b in zip(got, ref, strict=True):
         assert np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("laws", [[OGDEN3, OGDEN3], [MR, OGDEN2], [NH]], ids=str)
+def test_a_chain_of_the_same_laws_again_gets_law_tables_arrays_too(laws):
+    # the second kernel finds its exponents known to be in pair form (MR's are not)
+    for c in (0.0, 0.05, 0.2):
+        chambers = _chambers(laws, [c] * len(laws))
+        got = TensionKernel(chambers).compiled_table
+        for a, b in zip(got, law_table(chambers), strict=True):
+            assert np.array_equal(a, b)

@@ -98,6 +98,29 @@ def _matches_tension(law: Any, coef: list[float], exps: list[float]) -> bool:
     )
 
 
+#: whether power sums of these exponents and zero coefficients are in pair form as they
+#: are (``pair_form`` returns them unchanged; it looks at nothing else), by their bytes
+_AS_PAIRED: dict[tuple[Any, ...], bool] = {}
+AS_PAIRED_KEPT = 256
+
+
+def _paired(kernel: TensionKernel) -> tuple[Array, Array]:
+    """:func:`~ogdenfit.simulation.power_sum_kernel.pair_form` of the kernel's power sums,
+    without its ~15 us of array tests when sums of the same exponents and zero pattern were
+    found in pair form already (a fit builds the same laws' chain again at every call)."""
+    from ogdenfit.simulation.power_sum_kernel import paired_power_sums
+
+    C, E = kernel._C1, kernel._E1
+    key = (E.shape, E.tobytes(), (C == 0.0).tobytes())
+    if _AS_PAIRED.get(key):
+        return C, E
+    out = paired_power_sums(kernel)
+    if len(_AS_PAIRED) >= AS_PAIRED_KEPT:
+        _AS_PAIRED.clear()
+    _AS_PAIRED[key] = out[0] is C and out[1] is E
+    return out
+
+
 _POWER_CLASSES: tuple[type, ...] | None = None
 
 
@@ -237,9 +260,8 @@ class TensionKernel:
                 # laws' terms times each chamber's scale, zero padded, in pair form (the
                 # same arrays, bit for bit; tests/simulation/test_chain_ode_table.py)
                 from ogdenfit.simulation.law_kernels import LAW_POWER, N_PARAMS
-                from ogdenfit.simulation.power_sum_kernel import paired_power_sums
 
-                C, E = paired_power_sums(self)
+                C, E = _paired(self)
                 code = np.full(self.n, LAW_POWER, dtype=np.int64)
                 self._table = (code, C, E, np.zeros((N_PARAMS, self.n)))
             else:
