@@ -66,6 +66,8 @@ def _power_terms(law: Any) -> tuple[list[float], list[float]] | None:
     if terms is None:
         return None
     coef, exps = [float(c) for c in terms[0]], [float(e) for e in terms[1]]
+    if type(law) in _builtin_power_classes():  # is_builtin_law, without its imports
+        return coef, exps
     from ogdenfit.simulation.law_kernels import is_builtin_law
 
     if not is_builtin_law(law) and not _matches_tension(law, coef, exps):
