@@ -257,8 +257,11 @@ def test_paper_chain_same_sequence_and_switching_times_fewer_steps(paper_runs):
     grid = np.linspace(0.0, r4.t_end, 2001)
     v4, v5 = r4.volumes_at(grid), r5.volumes_at(grid)
     assert np.max(np.abs(v4 - v5) / v4) < 3e-6
-    # far fewer steps at rtol 1e-9 (measured 8397 against 2449)
+    # far fewer steps at rtol 1e-9 (measured 8397 against 2726)
     assert r5.solver.n_steps * 3 < r4.solver.n_steps
+    # RODAS4 does not see the near-limit flag (its growth factor is 1): its steps are those
+    # measured before the flag existed
+    assert r4.solver.n_steps == 8397 and r4.solver.n_rejected == 14
 
 
 def test_compiled_and_numpy_rodas5_take_the_same_steps():
@@ -269,6 +272,44 @@ def test_compiled_and_numpy_rodas5_take_the_same_steps():
     off = of.simulate(chain, proto, method="rodas5", rtol=1e-8, jit=False, n_grid=2)
     assert on.solver.method == "rodas5 (numba)" and off.solver.method == "rodas5 (numpy)"
     assert on.solver.n_steps == off.solver.n_steps
-    # same steps; the two kernels' round-off differs (the compiled chain's pressures are
-    # their own code) and the snap amplifies it, as for RODAS4 (tests/integrate/test_rodas4.py)
-    np.testing.assert_allclose(on._dense.y, off._dense.y, rtol=1e-7)
+    assert on.states() == off.states()
+    # the same steps, up to round-off: the two kernels' round-off differs (the compiled
+    # chain's pressures are their own code) and the step-size control passes it on (node
+    # times differ by ~3e-7 relative from the first step, so nodes are not compared). On a
+    # common grid the two solutions differ far less than either differs from the exact one
+    # (a reference at rtol 1e-12); measured 1.1e-12 apart against an error of 9.4e-8
+    ref = of.simulate(chain, proto, method="rodas5", rtol=1e-12, n_grid=2)
+    grid = np.linspace(0.0, on.t_end, 4001)
+    v_on, v_off, v_ref = on.volumes_at(grid), off.volumes_at(grid), ref.volumes_at(grid)
+    apart = np.max(np.abs(v_on - v_off) / v_ref)
+    error = min(np.max(np.abs(v_on - v_ref) / v_ref), np.max(np.abs(v_off - v_ref) / v_ref))
+    assert apart < error / 100
+
+
+def test_a_chamber_near_its_limit_point_flags_a_cap_that_limits_no_step():
+    # (V / p) dp/dV in (0, NEAR_LIMIT): the chain kernel reports NEAR_LIMIT_CAP (finite, so
+    # that RODAS5 counts its error estimate x10, too large to limit a step); both forms agree
+    from ogdenfit.simulation import chain_kernel as ck
+    from ogdenfit.simulation.chain_ode import ChainODE
+
+    chain = paper_chain(2)
+    ode = ChainODE(chain)
+    lam_a = chain.chambers[0].limit_points().lam_a
+    code, c, e, pars = ode.kernel.compiled_table
+    n = ode.n
+
+    def caps(lam1):
+        y = ode.volume0 * np.array([lam1, 1.2]) ** 3
+        args = (code, c, e, pars, ode._inv_v0, ode.conductances, ode._gsum, 1e-9, 0.0, 0.0,
+                np.zeros(n), ode.volume_max, 1.0, np.empty(n), np.empty(n))  # fmt: skip
+        jac = [np.empty(n), np.empty(n - 1), np.empty(n), np.empty(n - 1)]
+        _, compiled = ck._rhs_jac(args, 0.0, 0.0, y, jac[0], jac[1], jac[2], jac[3])
+        args = (ode, 1e-9, 0.0, 0.0, np.zeros(n), ode.volume_max, False, 1.0)
+        _, numpy_form = ck._np_rhs_jac(args, 0.0, 0.0, y, jac[0], jac[1], jac[2], jac[3])
+        return compiled, numpy_form
+
+    for lam1 in (0.999 * lam_a, 0.99 * lam_a):  # just below the pressure maximum
+        assert caps(lam1) == (ck.NEAR_LIMIT_CAP, ck.NEAR_LIMIT_CAP)
+    for lam1 in (1.05, 0.5 * (1.0 + lam_a)):  # far below it: a stable chain, no cap
+        assert caps(lam1) == (math.inf, math.inf)
+    assert ck.NEAR_LIMIT_CAP > 1e290  # no step of any protocol comes near it

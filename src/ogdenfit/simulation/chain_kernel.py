@@ -46,6 +46,20 @@ from ogdenfit.simulation.protocol import Piece
 Array = NDArray[np.float64]
 
 
+#: a chamber whose relative stiffness ``(V / p) dp/dV`` lies in ``(0, NEAR_LIMIT)`` is close
+#: to its limit point on its rising branch: the chain's restoring rate through it vanishes,
+#: errors made there are neither damped nor (the chain still stable) capped, and the
+#: instability that follows amplifies them. Measured on the paper's N = 2 protocol
+#: (``benchmarks/README.md``, "RODAS5 at tight tolerances"): two thirds of RODAS5's largest
+#: error came from the ~3e4 s of that approach
+NEAR_LIMIT = 0.1
+#: the step cap :func:`rhs_jac` reports from such a state while the chain is stable: finite,
+#: so that the method counts its error estimate ``x GROWTH_ERROR_FACTOR`` there as on a
+#: growing mode (RODAS5: 10; RODAS4: 1, so RODAS4 is unchanged bit for bit), and far too large
+#: to limit a step
+NEAR_LIMIT_CAP = 1e300
+
+
 @jitable(inline="always")
 def step_cap(kk: Array, gsum: Array, unstable_step: float) -> float:
     """The largest step while the chain is unstable, ``unstable_step / mu``; ``inf`` when it
@@ -102,12 +116,15 @@ def _chain_callbacks(slope_fn: Any, pressure_fn: Any) -> tuple[Any, Any]:
         code, C, E, P, inv_v0, G, gsum, q0, slope, t0, vstop, vmax, unstable_step, p, kk = args
         n = y.size
         ok = True
+        near = False  # a chamber close to its limit point (NEAR_LIMIT)
         for i in range(n):
             s, ds = slope_fn(y[i] * inv_v0[i], code, C, E, P, i)
             p[i] = s
             kk[i] = ds / (3.0 * y[i])  # dp/dlam * lam / (3 V), with ds = lam dp/dlam
             if not (math.isfinite(s) and math.isfinite(ds)):
                 ok = False
+            if 0.0 < ds and ds < 3.0 * NEAR_LIMIT * s:  # (V / p) dp/dV = ds / (3 p)
+                near = True
         q_in = q0 + slope * ((t - t0) + dt)
         for i in range(n):
             q_out = (p[i] - p[i + 1]) * G[i] if i < n - 1 else 0.0
@@ -117,7 +134,10 @@ def _chain_callbacks(slope_fn: Any, pressure_fn: Any) -> tuple[Any, Any]:
             if i < n - 1:
                 lo[i] = G[i] * kk[i]
                 up[i] = G[i] * kk[i + 1]
-        return ok, step_cap(kk, gsum, unstable_step)
+        cap = step_cap(kk, gsum, unstable_step)
+        if near and cap == math.inf:
+            cap = NEAR_LIMIT_CAP
+        return ok, cap
 
     @jitable(inline="always")
     def stage_rhs(args, t, dt, y, f):  # pragma: no cover - compiled
@@ -352,7 +372,11 @@ def _np_rhs_jac(args, t, dt, y, f, lo, di, up):
     up[:] = up_
     if (k < 0).any() and float(stability_indicator(k)) < 0:  # a growing mode: cap the step
         mu = growth_rate_bound(k, ode._gsum)
-        return True, unstable_step / mu if mu > 0 else math.inf
+        if mu > 0:
+            return True, unstable_step / mu
+    ky = k * y  # (V / p) dp/dV < NEAR_LIMIT: a chamber close to its limit point
+    if ((ky > 0.0) & (ky < NEAR_LIMIT * ode.pressures(y))).any():
+        return True, NEAR_LIMIT_CAP
     return True, math.inf
 
 
