@@ -188,6 +188,104 @@ def threshold_crossings(t, y, h1, h2, t_end, vth, xtol):  # pragma: no cover - c
 
 
 @jitable
+def _grow(times, chambers, directions, count):  # pragma: no cover - compiled
+    """The crossing buffers at twice their size (the first ``count`` entries kept)."""
+    cap = 2 * times.size
+    t2 = np.empty(cap)
+    c2 = np.empty(cap, dtype=np.int64)
+    d2 = np.empty(cap, dtype=np.int64)
+    for r in range(count):  # (a slice copy compiles numba's error texts)
+        t2[r] = times[r]
+        c2[r] = chambers[r]
+        d2[r] = directions[r]
+    return t2, c2, d2
+
+
+@njit(cache=True)
+def threshold_crossings_pair(t, y, h1, h2, t_end, va, vb, xtol):  # pragma: no cover - compiled
+    """:func:`threshold_crossings` of ``va`` and of ``vb`` in one pass over the steps (each
+    dense value computed once for both): the crossings of ``va`` (in that function's order:
+    by step, then chamber), then those of ``vb``, and how many are of ``va``. The same
+    times, chambers and directions as the two calls, bit for bit.
+    """
+    n_steps = t.size - 1
+    n = y.shape[1]
+    ta_t = np.empty(16)
+    ta_c = np.empty(16, dtype=np.int64)
+    ta_d = np.empty(16, dtype=np.int64)
+    tb_t = np.empty(16)
+    tb_c = np.empty(16, dtype=np.int64)
+    tb_d = np.empty(16, dtype=np.int64)
+    na = 0
+    nb = 0
+    th = np.empty(3)
+    d = np.empty(3)
+    for k in range(n_steps):
+        m = _step_thetas(t, k, t_end, th)
+        if m == 0:
+            break
+        ta = t[k]
+        dt = t[k + 1] - ta
+        tol = max(xtol / dt, 4e-16)
+        for j in range(n):
+            fa = math.isfinite(va[j])
+            fb = math.isfinite(vb[j])
+            if not (fa or fb):
+                continue
+            y0 = y[k, j]
+            y1 = y[k + 1, j]
+            a1 = h1[k, j]
+            a2 = h2[k, j]
+            for s in range(m):
+                d[s] = _dense(y0, y1, a1, a2, th[s])
+            for which in range(2):
+                if which == 0 and not fa:
+                    continue
+                if which == 1 and not fb:
+                    continue
+                v = va[j] if which == 0 else vb[j]
+                for s in range(m - 1):
+                    ga = d[s] - v
+                    gb = d[s + 1] - v
+                    if not (math.isfinite(ga) and math.isfinite(gb)):
+                        continue
+                    if (ga > 0.0) == (gb > 0.0):
+                        continue
+                    if ga == 0.0:
+                        tc = ta if th[s] == 0.0 else _sample_time(t, k, th[s], t_end)
+                    elif gb == 0.0:
+                        tc = _sample_time(t, k, th[s + 1], t_end)
+                    else:
+                        tc = ta + _root(y0, y1, a1, a2, v, th[s], th[s + 1], ga, gb, tol) * dt
+                    if which == 0:
+                        if na == ta_t.size:
+                            ta_t, ta_c, ta_d = _grow(ta_t, ta_c, ta_d, na)
+                        ta_t[na] = tc
+                        ta_c[na] = j
+                        ta_d[na] = 1 if gb > ga else -1
+                        na += 1
+                    else:
+                        if nb == tb_t.size:
+                            tb_t, tb_c, tb_d = _grow(tb_t, tb_c, tb_d, nb)
+                        tb_t[nb] = tc
+                        tb_c[nb] = j
+                        tb_d[nb] = 1 if gb > ga else -1
+                        nb += 1
+    times = np.empty(na + nb)
+    chambers = np.empty(na + nb, dtype=np.int64)
+    directions = np.empty(na + nb, dtype=np.int64)
+    for r in range(na):
+        times[r] = ta_t[r]
+        chambers[r] = ta_c[r]
+        directions[r] = ta_d[r]
+    for r in range(nb):
+        times[na + r] = tb_t[r]
+        chambers[na + r] = tb_c[r]
+        directions[na + r] = tb_d[r]
+    return times, chambers, directions, na
+
+
+@jitable
 def _n_samples(t, t_end):  # pragma: no cover - compiled
     th = np.empty(3)
     total = 1
