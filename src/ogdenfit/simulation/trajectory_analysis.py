@@ -480,14 +480,6 @@ def _events_compiled(
     crossings: list[Crossing] = []  # in the order found; label_transitions sorts them by time
     if v_th is None:
         v_th = _threshold_volumes(ode, lam_a, lam_b)
-    if v_th[0] is not None and v_th[1] is not None:  # both in one pass, the same crossings
-        tc, ch, dr, na = aj.threshold_crossings_pair(
-            t, y, h1, h2, float(t_end), v_th[0], v_th[1], float(xtol)
-        )
-        na = int(na)
-        for r, (a, b, c) in enumerate(zip(tc.tolist(), ch.tolist(), dr.tolist(), strict=True)):
-            crossings.append(Crossing(a, b, "lam_a" if r < na else "lam_b", c))
-        return t_fine, s_fine, ode.stretch(y[0]), crossings
     for name, vol in zip(("lam_a", "lam_b"), v_th, strict=True):
         if vol is None:  # no chamber has this threshold
             continue
