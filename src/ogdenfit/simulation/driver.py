@@ -113,8 +113,8 @@ def _equal_chains_ode(chain: Chain) -> ChainODE:
 
 
 def _initial_volumes(chain: Chain, initial_stretch: Any, ode: ChainODE) -> Array:
-    if initial_stretch is None:
-        lam = np.ones(chain.n)
+    if initial_stretch is None:  # V0 * 1**3: the stress-free volumes themselves
+        return chain.volume0.copy()
     else:
         lam = np.asarray(initial_stretch, dtype=float)
         if lam.ndim == 0:

@@ -413,7 +413,8 @@ class Protocol:
                 assert s.duration is not None
                 dur = s.duration
             piece = Piece(t, t + dur, q0, q1, i)
-            vol += float(piece.volume_in(t + dur))
+            dt = (t + dur) - t  # piece.volume_in(t + dur) in Python floats (the same bits)
+            vol += piece.q0 * dt + 0.5 * piece.slope * (dt * dt)
             t += dur
             pieces.append(piece)
         return tuple(pieces)
