@@ -162,6 +162,26 @@ class Transition:
     stretch: float
 
 
+def _start_labels(thresholds: Thresholds, lam0: Array) -> tuple[list[int], list[bool]]:
+    """:meth:`Thresholds.initial_labels` and :meth:`Thresholds.inside` at ``lam0`` in one
+    pass over Python floats (the same comparisons and logarithms; numpy's per-call overhead
+    was most of a short chain's labelling)."""
+    lam = np.asarray(lam0, dtype=float).tolist()
+    a_all = np.asarray(thresholds.lam_a, dtype=float).tolist()
+    b_all = np.asarray(thresholds.lam_b, dtype=float).tolist()
+    labels, inside = [], []
+    for x, a, b in zip(lam, a_all, b_all, strict=True):
+        has_a, has_b = math.isfinite(a), math.isfinite(b)
+        above_a = has_a and x > a
+        label = above_a and (not has_b or x >= b)
+        ins = above_a and (not has_b or x < b)
+        if ins and has_b:  # the nearer threshold, as initial_labels
+            label = math.log(x / a) < math.log(b / x)
+        labels.append(int(label))
+        inside.append(bool(ins))
+    return labels, inside
+
+
 def label_transitions(
     thresholds: Thresholds,
     lam0: Array,
@@ -180,9 +200,8 @@ def label_transitions(
     windows : list (per chamber) of intervals spent inside the bistable window.
     """
     n = lam0.size
-    labels = thresholds.initial_labels(lam0)
+    labels, inside = _start_labels(thresholds, lam0)
     labels0 = list(labels)
-    inside = [bool(x) for x in thresholds.inside(np.asarray(lam0, dtype=float))]
     entered = [0.0 if inside[j] else math.nan for j in range(n)]
     windows: list[list[tuple[float, float]]] = [[] for _ in range(n)]
     # first pass: window intervals per chamber
