@@ -185,7 +185,8 @@ def test_lock_is_live_only_for_a_running_recent_process(tmp_path):
 
 
 @pytest.mark.parametrize(
-    "situation", ["off", "built", "building", "no compiler", "start", "once per process"]
+    "situation",
+    ["off", "built", "building", "failed recently", "no compiler", "start", "once per process"],
 )
 def test_when_the_first_jit_use_starts_a_background_build(fresh_loader, monkeypatch, situation):
     started = []
@@ -200,6 +201,8 @@ def test_when_the_first_jit_use_starts_a_background_build(fresh_loader, monkeypa
         aot.lock_path().write_text(f"{os.getpid()} 0\n")
     elif situation == "no compiler":
         monkeypatch.setattr(aot, "compiler_problem", lambda: "no C compiler")
+    elif situation == "failed recently":
+        aot.failure_path().write_text("BuildError: the compiler exploded")
     aot.jit_used("k")
     if situation == "once per process":
         aot.jit_used("k")
@@ -224,3 +227,80 @@ def test_compiler_problem_names_a_missing_setuptools(monkeypatch):
 
     monkeypatch.setattr(importlib.util, "find_spec", find_spec)
     assert "setuptools" in aot.compiler_problem()
+
+
+@pytest.mark.parametrize("value", ["0", "false", "No", " off "])
+def test_the_usual_words_for_off_turn_it_off(monkeypatch, value):
+    monkeypatch.setenv("OGDENFIT_AOT", value)
+    assert not aot.enabled()
+    monkeypatch.setenv("OGDENFIT_AOT", "1")
+    assert aot.enabled()
+
+
+def test_no_home_directory_means_no_module_and_no_crash(fresh_loader, monkeypatch):
+    from pathlib import Path
+
+    def no_home():
+        raise RuntimeError("Could not determine home directory.")
+
+    monkeypatch.delenv("OGDENFIT_CACHE_DIR")
+    monkeypatch.delenv("XDG_CACHE_HOME", raising=False)
+    monkeypatch.setattr(Path, "home", staticmethod(no_home))
+    with pytest.raises(aot.NoCacheFolder, match="OGDENFIT_CACHE_DIR"):
+        aot.cache_dir()
+    assert aot.entries("ogdenfit.integrate.dense_compiled.dense_at") == ()
+    status = aot.status()
+    assert status["folder"] is None and "OGDENFIT_CACHE_DIR" in status["compiler"]
+    aot.jit_used("k")  # no exception, no build
+
+
+def test_a_failed_build_is_recorded_and_a_success_clears_it(fresh_loader, monkeypatch):
+    from ogdenfit.integrate import aot_build
+
+    monkeypatch.setattr(aot, "compiler_problem", lambda: None)
+
+    def explode(folder, verify):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(aot_build, "_build_locked", explode)
+    with pytest.raises(aot_build.BuildError, match="the build failed: OSError: disk full"):
+        aot_build.build()
+    assert "disk full" in aot.recent_failure()
+    assert not aot.lock_path().exists()  # the lock is released
+    report = aot_build.BuildReport(aot.module_path(), {"k": 1}, 1.0, 1.0, [])
+    monkeypatch.setattr(aot_build, "_build_locked", lambda folder, verify: report)
+    assert aot_build.build() is report
+    assert aot.recent_failure() is None
+
+
+def test_build_waits_for_another_builder_and_reports_its_module(fresh_loader, monkeypatch):
+    import threading
+
+    from ogdenfit.integrate import aot_build
+
+    monkeypatch.setattr(aot, "compiler_problem", lambda: None)
+    aot.lock_path().write_text(f"{os.getpid()} 0\n")  # "another" builder: alive
+
+    def finish():  # it installs the module and releases the lock 1.5 s later
+        time.sleep(1.5)
+        aot.module_path().write_bytes(b"built elsewhere")
+        sha = aot.file_digest(aot.module_path())
+        aot.manifest_path().write_text(json.dumps({"key": aot.key(), "sha256": sha}))
+        aot.lock_path().unlink()
+
+    threading.Thread(target=finish).start()
+    report = aot_build.build(wait=30.0)
+    assert report is not None and report.path == aot.module_path() and report.kernels == {}
+    assert aot.is_built()
+
+
+def test_staging_folders_of_killed_builds_are_removed(tmp_path):
+    from ogdenfit.integrate.aot_build import _clean_staging
+
+    old, new = tmp_path / ".staging-old", tmp_path / ".staging-new"
+    for d in (old, new):
+        (d / "aot").mkdir(parents=True)
+    past = time.time() - 7200
+    os.utime(old, (past, past))
+    _clean_staging(tmp_path)
+    assert not old.exists() and new.exists()  # a running build's folder is kept

@@ -25,7 +25,7 @@ Where and when:
   (:func:`key`) of the kernels' source files, ogdenfit's, numba's, numpy's and Python's
   versions and the CPU (its model and instruction-set flags), so an edit, an upgrade or
   another machine sharing the folder never loads a module built for something else;
-* ``ogdenfit compile`` builds it now (about a minute); otherwise the first process that
+* ``ogdenfit compile`` builds it now (20-40 s); otherwise the first process that
   needs numba for a kernel starts the build in the background (one process, lowest
   priority, a lock so that only one runs), when a C compiler and Python's headers are found;
 * ``OGDENFIT_AOT=0`` turns both the loading and the building off.
@@ -72,25 +72,52 @@ KERNEL_MODULES = (
     "ogdenfit.simulation.power_sum_kernel",
     "ogdenfit.simulation.stability_roots",
 )
-#: a build lock older than this is taken to be left by a killed builder, s
-STALE_LOCK = 3600.0
+#: a build lock older than this is taken to be left by a killed builder, s (a build takes
+#: 20-60 s; a process id reused by another program blocks builds at most this long)
+STALE_LOCK = 900.0
 
 Entries = tuple[tuple[Callable[..., bool], Callable[..., Any]], ...]
 
 
+#: values of :data:`ENV` that turn the modules off
+OFF = ("0", "false", "no", "off")
+#: a background build that failed is not tried again by other processes for this long, s
+#: (``ogdenfit compile`` always tries)
+RETRY_AFTER = 24 * 3600.0
+
+
+class NoCacheFolder(OSError):
+    """No folder for the modules: no home directory and no cache variable set."""
+
+
 def enabled() -> bool:
-    """Whether ahead-of-time kernels are loaded and built (``OGDENFIT_AOT`` not ``0``)."""
-    return os.environ.get(ENV) != "0"
+    """Whether ahead-of-time kernels are loaded and built (``OGDENFIT_AOT`` not ``0``,
+    ``false``, ``no`` or ``off``)."""
+    return os.environ.get(ENV, "").strip().lower() not in OFF
 
 
 def cache_dir() -> Path:
-    """The folder of the ahead-of-time modules (see the module's docstring)."""
+    """The folder of the ahead-of-time modules (see the module's docstring).
+
+    Raises
+    ------
+    NoCacheFolder
+        Neither ``OGDENFIT_CACHE_DIR`` nor ``XDG_CACHE_HOME`` is set and there is no home
+        directory (then no module is loaded or built).
+    """
     root = os.environ.get("OGDENFIT_CACHE_DIR")
     if root:
         return Path(root).expanduser() / "aot"
     xdg = os.environ.get("XDG_CACHE_HOME")
-    base = Path(xdg).expanduser() if xdg else Path.home() / ".cache"
-    return base / "ogdenfit" / "aot"
+    if xdg:
+        return Path(xdg).expanduser() / "ogdenfit" / "aot"
+    try:
+        home = Path.home()
+    except (RuntimeError, KeyError, OSError) as exc:
+        raise NoCacheFolder(
+            f"no home directory ({exc}); set OGDENFIT_CACHE_DIR to keep the ahead-of-time kernels"
+        ) from exc
+    return home / ".cache" / "ogdenfit" / "aot"
 
 
 def _cpu_signature() -> str:
@@ -167,9 +194,54 @@ def module_path() -> Path:
     return cache_dir() / f"{module_name()}{sysconfig.get_config_var('EXT_SUFFIX') or '.so'}"
 
 
+def read_manifest() -> dict[str, Any] | None:
+    """This installation's manifest, or None when there is none, it does not parse or is
+    another build's."""
+    try:
+        data = json.loads(manifest_path().read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) and data.get("key") == key() else None
+
+
 def is_built() -> bool:
-    """Whether this installation's ahead-of-time module is built (manifest and file)."""
-    return manifest_path().is_file() and module_path().is_file()
+    """Whether this installation's module is built and intact: its manifest parses, is this
+    installation's, and records the module file's SHA-256 (a damaged or half-replaced module
+    is not built: it is built again)."""
+    data = read_manifest()
+    if data is None:
+        return False
+    try:
+        return file_digest(module_path()) == data.get("sha256")
+    except OSError:
+        return False
+
+
+def failure_path() -> Path:
+    """Where a failed build of this installation's module leaves its message."""
+    return cache_dir() / f"{module_name()}.failed"
+
+
+def recent_failure() -> str | None:
+    """The message of a build of this module that failed less than :data:`RETRY_AFTER` ago."""
+    try:
+        path = failure_path()
+        if time.time() - path.stat().st_mtime > RETRY_AFTER:
+            return None
+        return path.read_text(encoding="utf-8", errors="replace").strip() or "failed"
+    except OSError:
+        return None
+
+
+def lock_holder() -> int | None:
+    """The process id of a live builder of this module (:func:`lock_is_live`), or None."""
+    try:
+        path = lock_path()
+        if not lock_is_live(path):
+            return None
+        return int(path.read_text().split()[0])
+    except (OSError, ValueError, IndexError):
+        return None
 
 
 # ---------------------------------------------------------------------------- argument checks
@@ -260,8 +332,11 @@ def _load() -> dict[str, Any]:
     _LOADED = {}
     if not enabled():
         return _LOADED
-    manifest = manifest_path()
-    path = module_path()
+    try:
+        manifest = manifest_path()
+        path = module_path()
+    except NoCacheFolder:
+        return _LOADED
     try:
         data = json.loads(manifest.read_text(encoding="utf-8"))
     except FileNotFoundError:
@@ -323,25 +398,24 @@ def loaded() -> bool:
 def status() -> dict[str, Any]:
     """What is built and where: key, folder, module file, built or not, its manifest's
     build time, compile time and kernels, and whether this process loaded it."""
-    out: dict[str, Any] = {
-        "enabled": enabled(),
-        "key": key(),
-        "folder": str(cache_dir()),
-        "module": str(module_path()),
-        "built": is_built(),
-        "loaded": loaded(),
-        "compiler": compiler_problem() or "found",
-    }
-    if out["built"]:
-        try:
-            data = json.loads(manifest_path().read_text(encoding="utf-8"))
-            out.update(
-                built_at=data.get("built_at"),
-                build_seconds=data.get("build_seconds"),
-                kernels=sorted(data.get("kernels", {})),
-            )
-        except (OSError, ValueError):
-            out["built"] = False
+    out: dict[str, Any] = {"enabled": enabled(), "key": key()}
+    try:
+        out.update(folder=str(cache_dir()), module=str(module_path()))
+    except NoCacheFolder as exc:
+        out.update(folder=None, module=None, built=False, compiler=str(exc))
+        return out
+    out["built"] = is_built()
+    out["compiler"] = compiler_problem() or "found"
+    out["building"] = lock_holder()
+    out["last_failure"] = None if out["built"] else recent_failure()
+    data = read_manifest()
+    if data is not None:
+        out["damaged"] = not out["built"]
+        out.update(
+            built_at=data.get("built_at"),
+            build_seconds=data.get("build_seconds"),
+            kernels=sorted(data.get("kernels", {})),
+        )
     return out
 
 
@@ -362,6 +436,9 @@ def compiler_problem() -> str | None:
     include = sysconfig.get_paths().get("include")
     if not include or not Path(include, "Python.h").is_file():
         return f"no Python headers (Python.h not in {include})"
+    env_cc = os.environ.get("CC", "").split()  # the compiler numba's build would use
+    if env_cc and shutil.which(env_cc[0]) is None:
+        return f"CC={os.environ['CC']!r}: {env_cc[0]} not found"
     return None
 
 
@@ -401,7 +478,7 @@ def jit_used(name: str) -> None:
         return
     _REQUESTED = True
     try:
-        if is_built() or lock_is_live():
+        if is_built() or lock_is_live() or recent_failure() is not None:
             return
         problem = compiler_problem()
         if problem is not None:
@@ -417,7 +494,14 @@ def start_background_build() -> subprocess.Popen[bytes]:
     process (its log: ``build.log`` in :func:`cache_dir`)."""
     folder = cache_dir()
     folder.mkdir(parents=True, exist_ok=True)
-    log = open(folder / "build.log", "ab")  # noqa: SIM115 - handed to the child
+    logfile = folder / "build.log"
+    try:  # keep the log short: the last ~100 kB
+        if logfile.stat().st_size > 1_000_000:
+            tail = logfile.read_bytes()[-100_000:]
+            logfile.write_bytes(tail)
+    except OSError:
+        pass
+    log = open(logfile, "ab")  # noqa: SIM115 - handed to the child
     try:
         proc = subprocess.Popen(
             [sys.executable, "-m", "ogdenfit.integrate.aot_build", "--background"],
@@ -444,7 +528,11 @@ __all__ = [
     "compiler_problem",
     "enabled",
     "entries",
+    "failure_path",
     "is_built",
+    "lock_holder",
+    "read_manifest",
+    "recent_failure",
     "jit_used",
     "key",
     "loaded",

@@ -220,7 +220,7 @@ def _verify(staging_root: Path, expected: str) -> None:
         )
 
 
-def build(*, force: bool = False, verify: bool = True) -> BuildReport | None:
+def build(*, force: bool = False, verify: bool = True, wait: float = 0.0) -> BuildReport | None:
     """Build and install this installation's ahead-of-time module.
 
     Parameters
@@ -230,36 +230,99 @@ def build(*, force: bool = False, verify: bool = True) -> BuildReport | None:
     verify : bool
         Check the module against the just-in-time kernels in a new process before
         installing it (on by default; off only for tests of the build itself).
+    wait : float
+        When another process is building it, wait up to this long for that build (s), then
+        report its module (or build, when it failed).
 
     Returns
     -------
     BuildReport or None
-        None when another process holds the build lock (it is building the same module).
+        None when another process holds the build lock beyond ``wait``.
 
     Raises
     ------
     BuildError
-        No compiler, the compilation failed, or the check found a difference.
+        Off, no compiler, no cache folder, the compilation failed, or the check found a
+        difference. A failure is recorded (:func:`ogdenfit.integrate.aot.failure_path`), so
+        that processes do not start the same failing build in the background again for a
+        day; ``ogdenfit compile`` always tries.
     """
     if not aot.enabled():
-        raise BuildError(f"ahead-of-time kernels are off ({aot.ENV}=0); unset it to build")
+        raise BuildError(
+            f"ahead-of-time kernels are off ({aot.ENV}={os.environ.get(aot.ENV)}); unset it "
+            "to build"
+        )
+    if not jit.enabled():
+        raise BuildError("numba's kernels are off (OGDENFIT_JIT=0): there is nothing to build")
     problem = aot.compiler_problem()
     if problem is not None:
         raise BuildError(f"cannot build the ahead-of-time kernels here: {problem}")
+    try:
+        folder = aot.cache_dir()
+    except aot.NoCacheFolder as exc:
+        raise BuildError(str(exc)) from exc
     if aot.is_built() and not force:
         logger.info("ahead-of-time kernels already built: %s", aot.module_path())
         return BuildReport(aot.module_path(), {}, 0.0, 0.0, [])
-    lock = _Lock(aot.lock_path())
-    if not lock.acquire():
-        logger.info("another process is building the ahead-of-time kernels (%s)", lock.path)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        lock = _Lock(aot.lock_path())
+        held = lock.acquire()
+        deadline = time.monotonic() + wait
+        while not held and time.monotonic() < deadline:
+            holder = aot.lock_holder()
+            logger.info("waiting for the build of process %s", holder)
+            time.sleep(1.0)
+            if aot.is_built() and not force:
+                logger.info("built by process %s: %s", holder, aot.module_path())
+                return BuildReport(aot.module_path(), {}, 0.0, 0.0, [])
+            held = lock.acquire()
+    except OSError as exc:
+        raise BuildError(f"cannot write the cache folder {folder}: {exc}") from exc
+    if not held:
+        logger.info("process %s is building the ahead-of-time kernels", aot.lock_holder())
         return None
+    try:
+        report = _build_locked(folder, verify)
+    except BuildError as exc:
+        _record_failure(exc)
+        raise
+    except Exception as exc:  # noqa: BLE001 - the compiler, the disk, numba: say it plainly
+        _record_failure(exc)
+        raise BuildError(f"the build failed: {type(exc).__name__}: {exc}") from exc
+    finally:
+        lock.release()
+    aot.failure_path().unlink(missing_ok=True)
+    return report
+
+
+def _record_failure(exc: BaseException) -> None:
+    """Leave the failure's message where background builds look before they start."""
+    try:
+        stamp = time.strftime("%Y-%m-%dT%H:%M:%S%z")
+        aot.failure_path().write_text(f"{stamp}: {type(exc).__name__}: {exc}\n", encoding="utf-8")
+    except OSError:  # pragma: no cover - the folder went away
+        pass
+
+
+def _clean_staging(folder: Path) -> None:
+    """Remove staging folders of builds killed more than an hour ago."""
+    for old in folder.glob(".staging-*"):
+        try:
+            if time.time() - old.stat().st_mtime > 3600.0:
+                shutil.rmtree(old, ignore_errors=True)
+        except OSError:
+            pass
+
+
+def _build_locked(folder: Path, verify: bool) -> BuildReport:
+    """:func:`build` with the lock held."""
     t0 = time.perf_counter()
+    _clean_staging(folder)
     aot._LOADED = {}  # this process runs numba's kernels, never a module it may find
     for kernel in jit.REGISTRY.values():
         kernel._aot = ()
     aot._REQUESTED = True  # and starts no other build
-    folder = aot.cache_dir()
-    folder.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=".staging-", dir=folder))
     (staging / "aot").mkdir()
     try:
@@ -272,15 +335,15 @@ def build(*, force: bool = False, verify: bool = True) -> BuildReport | None:
             warnings.simplefilter("ignore")  # numba.pycc's deprecation notice
             from numba.pycc import CC
 
-            cc = CC(aot.module_name())
-            cc.output_dir = str(staging / "aot")
-            cc.target_cpu = "host"
-            cc.verbose = False
-            for _name, symbol, py_func, signature, _descs in forms:
-                cc.export(symbol, signature)(py_func)
             logger.info("compiling %d typed kernels ahead of time", len(forms))
             t1 = time.perf_counter()
             try:
+                cc = CC(aot.module_name())  # probes the C compiler
+                cc.output_dir = str(staging / "aot")
+                cc.target_cpu = "host"
+                cc.verbose = False
+                for _name, symbol, py_func, signature, _descs in forms:
+                    cc.export(symbol, signature)(py_func)
                 cc.compile()
             except Exception as exc:  # noqa: BLE001 - a compiler failure of any kind
                 raise BuildError(f"numba's ahead-of-time compilation failed: {exc}") from exc
@@ -325,7 +388,6 @@ def build(*, force: bool = False, verify: bool = True) -> BuildReport | None:
         )
     finally:
         shutil.rmtree(staging, ignore_errors=True)
-        lock.release()
 
 
 def _write_atomic(path: Path, data: dict[str, Any]) -> None:
