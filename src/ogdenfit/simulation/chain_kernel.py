@@ -53,7 +53,8 @@ Array = NDArray[np.float64]
 #: (``benchmarks/README.md``, "RODAS5 at tight tolerances"): two thirds of RODAS5's largest
 #: error came from the ~3e4 s of that approach
 NEAR_LIMIT = 0.1
-#: the step cap :func:`rhs_jac` reports from such a state while the chain is stable: finite,
+#: the step cap the chain's ``rhs_jac`` callback reports from such a state while the chain is
+#: stable: finite,
 #: so that the method counts its error estimate ``x GROWTH_ERROR_FACTOR`` there as on a
 #: growing mode (RODAS5: 10; RODAS4: 1, so RODAS4 is unchanged bit for bit), and far too large
 #: to limit a step
