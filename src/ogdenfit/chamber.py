@@ -285,6 +285,19 @@ def _law_extrema(
     return out
 
 
+def _first_window(law: Any) -> tuple[float, float, float | None] | None:
+    """``(lam_a, T_a, lam_b)`` of the law's tension: its first maximum and the first minimum
+    beyond it (None when there is none), exactly as :meth:`Chamber.limit_points` picks them
+    from the same cached extrema; None when the tension is monotone. A chamber's ``p_a`` is
+    ``float(chamber.scale * T_a)``, the value of its :class:`LimitPoints`."""
+    ext = _law_extrema(law, None)
+    for lam, t, is_max in ext:
+        if is_max:
+            lam_b = next((e[0] for e in ext if not e[2] and e[0] > lam), None)
+            return lam, t, lam_b
+    return None
+
+
 def _cacheable(law: Any) -> bool:
     """Whether equal laws have equal tensions: a built-in law (or one wrapping only built-in
     laws). A registered law compares by name and values, and its name may be registered

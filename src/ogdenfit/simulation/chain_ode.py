@@ -406,6 +406,11 @@ class ChainODE:
         self.falling: tuple[Array, Array, Array] | None = None
         #: ``(lam_A, lam_B, (V_A, V_B))`` of the chambers, once per chain (the analysis)
         self.thresholds: tuple[Any, ...] | None = None
+        #: the largest p_A of the chambers (the default tolerance), once per chain
+        self.peak_pressure: float | None = None
+        #: the laws' extrema were searched by the simulator's compiled search (equal chains
+        #: share the ChainODE and what it keeps of them: thresholds, falling volumes, p_A)
+        self.extrema_searched = False
 
     # ------------------------------------------------------------------ state -> physics
     def stretch(self, volumes: ArrayLike) -> Array:

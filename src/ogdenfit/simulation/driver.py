@@ -245,7 +245,9 @@ def simulate(
         )
     use_jit = method in ROSENBROCK and _use_jit(jit, ode)
     if use_jit:  # the chambers' limit points (tolerance, thresholds) by the compiled search
-        _search_limit_points(chain)
+        if not ode.extrema_searched:
+            _search_limit_points(chain)
+            ode.extrema_searched = True
     v_total0 = float(v0.sum())
     pieces = protocol.resolve(chain.fluid, v_total0)
     tol = resolve_tolerance(chain, protocol, v_total0, rtol, atol, pieces=pieces)

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ogdenfit.simulation.chain import Chain
+from ogdenfit.simulation.chain import Chain, chain_memo
 from ogdenfit.simulation.protocol import Piece, Protocol
 
 logger = logging.getLogger(__name__)
@@ -58,8 +58,38 @@ class Tolerance:
     peak_pressure: float
 
 
+#: chains of at most this many chambers take their peak pressure from their laws' cached
+#: extrema directly (the values of ``chain.limit_points``, without forming them)
+DIRECT_PEAK_CHAMBERS = 16
+
+
 def _peak_pressure(chain: Chain) -> float:
-    ps = [lp.p_a for lp in chain.limit_points if lp is not None]
+    ode = chain_memo(chain).get("ode")  # the simulator's ChainODE keeps it (equal chains)
+    if ode is not None and ode.peak_pressure is not None:
+        return ode.peak_pressure  # type: ignore[no-any-return]
+    p = _peak_pressure_of(chain)
+    if ode is not None:
+        ode.peak_pressure = p
+    return p
+
+
+def _peak_pressure_of(chain: Chain) -> float:
+    from ogdenfit.chamber import _cacheable, _first_window
+
+    chambers = chain.chambers
+    if (
+        "limit_points" not in chain.__dict__
+        and chain.n <= DIRECT_PEAK_CHAMBERS
+        and all(_cacheable(ch.law) for ch in chambers)
+    ):  # each distinct chamber's p_a = float(scale * T_a), as its LimitPoints holds it
+        ps = []
+        for group in chain.identical_groups:
+            ch = chambers[group[0]]
+            w = _first_window(ch.law)
+            if w is not None:
+                ps.append(float(ch.scale * w[1]))
+    else:
+        ps = [lp.p_a for lp in chain.limit_points if lp is not None]
     if ps:
         return float(max(ps))
     lam = np.array([2.0])

@@ -106,7 +106,12 @@ def analyse(
         if ode.kernel.compiled_table is not None:
             screen = getattr(ode, "falling", None)  # once per chain
             if screen is None:
-                screen = falling_volumes(ode, chain.chambers, chain.identical_groups)
+                shape = _shape_facts(chain)
+                screen = shape.get("falling") if shape is not None else None
+                if screen is None:
+                    screen = falling_volumes(ode, chain.chambers, chain.identical_groups)
+                    if shape is not None:
+                        shape["falling"] = screen
                 ode.falling = screen
         t_fine, s_fine, lam_first, crossings = _events_compiled(
             ode, dense, t_end, lam_a, lam_b, xtol, screen, v_th
@@ -354,15 +359,75 @@ def _thresholds(
     """Each chamber's ``lam_A`` and ``lam_B`` (NaN where it has none) and both as volumes,
     once per ChainODE (equal chains share it, and their limit points)."""
     hit = getattr(ode, "thresholds", None)
+    if hit is not None:
+        return hit  # type: ignore[no-any-return]
+    shape = _shape_facts(chain)
+    hit = shape.get("thresholds") if shape is not None else None
     if hit is None:
-        lps = chain.limit_points
-        lam_a = np.array([lp.lam_a if lp is not None else np.nan for lp in lps])
-        lam_b = np.array(
-            [lp.lam_b if (lp is not None and lp.lam_b is not None) else np.nan for lp in lps]
-        )
+        if shape is not None and "limit_points" not in chain.__dict__:
+            # the cached extrema's first window per distinct chamber (chain.limit_points'
+            # lam_a and lam_b, without forming them; shape: every law cacheable, N <= 16)
+            from ogdenfit.chamber import _first_window
+
+            nan = math.nan
+            a_list = [nan] * chain.n
+            b_list = [nan] * chain.n
+            for group in chain.identical_groups:
+                w = _first_window(chain.chambers[group[0]].law)
+                if w is not None:
+                    for i in group:
+                        a_list[i] = w[0]
+                        b_list[i] = nan if w[2] is None else w[2]
+            lam_a = np.array(a_list)
+            lam_b = np.array(b_list)
+        else:
+            lps = chain.limit_points
+            lam_a = np.array([lp.lam_a if lp is not None else np.nan for lp in lps])
+            lam_b = np.array(
+                [lp.lam_b if (lp is not None and lp.lam_b is not None) else np.nan for lp in lps]
+            )
         hit = (lam_a, lam_b, _threshold_volumes(ode, lam_a, lam_b))
-        ode.thresholds = hit
+        if shape is not None:
+            shape["thresholds"] = hit
+    ode.thresholds = hit
     return hit  # type: ignore[no-any-return]
+
+
+#: chains of at most this many chambers share their thresholds and falling volumes with an
+#: earlier chain of the same laws, r0 and d0 (a longer chain's key would cost more to hash
+#: than a short call's bookkeeping; a long chain is rebuilt rarely)
+SHAPE_CACHE_CHAMBERS = 16
+#: chains' shapes kept (the most recent first out when full)
+SHAPE_CACHE_SIZE = 64
+_SHAPE_CACHE: dict[tuple[Any, ...], dict[str, Any]] = {}
+
+
+def _shape_facts(chain: Chain) -> dict[str, Any] | None:
+    """The facts of a chain that do not depend on its chambers' asymmetries ``c`` (their
+    thresholds in stretch and as volumes, their falling intervals as volumes), shared by
+    every chain of the same laws, ``r0`` and ``d0`` in the same order (a fit over ``c``
+    builds one per call; ``c`` scales the pressure only). Kept in this very chain's memo;
+    None for a long chain or a law whose extrema are not cached per value
+    (:func:`ogdenfit.chamber._cacheable`)."""
+    memo = chain_memo(chain)
+    if "shape" in memo:
+        return memo["shape"]  # type: ignore[no-any-return]
+    facts: dict[str, Any] | None = None
+    if chain.n <= SHAPE_CACHE_CHAMBERS:
+        from ogdenfit.chamber import _cacheable
+
+        try:
+            key = tuple((ch.law, ch.r0, ch.d0) for ch in chain.chambers)
+            if all(_cacheable(ch.law) for ch in chain.chambers):
+                facts = _SHAPE_CACHE.get(key)
+                if facts is None:
+                    if len(_SHAPE_CACHE) >= SHAPE_CACHE_SIZE:
+                        del _SHAPE_CACHE[next(iter(_SHAPE_CACHE))]
+                    facts = _SHAPE_CACHE[key] = {}
+        except TypeError:  # a law that is not hashable
+            facts = None
+    memo["shape"] = facts
+    return facts
 
 
 def _nodes_until(dense: Any, t_end: float) -> tuple[Array, Array]:
