@@ -126,6 +126,14 @@ def _paired(kernel: TensionKernel) -> tuple[Array, Array]:
 _POWER_CLASSES: tuple[type, ...] | None = None
 
 
+#: chains of at most this many chambers build their TensionKernel from a kept template of
+#: the same laws (a fit over ``c`` or the geometry builds one per call)
+TEMPLATE_CHAMBERS = 16
+#: templates kept (cleared when full)
+TEMPLATES_KEPT = 256
+_TEMPLATES: dict[tuple[Any, ...], tuple[Array, Array, Array]] = {}
+
+
 def _builtin_power_classes() -> tuple[type, ...]:
     """The exact built-in classes whose tension is a power sum (their compiled table needs
     no check: :func:`~ogdenfit.simulation.law_kernels.is_builtin_law`)."""
@@ -203,6 +211,8 @@ class TensionKernel:
     def __init__(self, chambers: tuple[Chamber, ...]):
         n = len(chambers)
         self.n = n
+        if 0 < n <= TEMPLATE_CHAMBERS and self._from_template(chambers):
+            return
         power: list[int] = []
         sums: dict[int, tuple[list[float], list[float]]] = {}
         generic: dict[Any, list[int]] = {}  # the other chambers, grouped by law
@@ -232,10 +242,19 @@ class TensionKernel:
         kmax = max((len(sums[i][0]) for i in power), default=0)
         C = np.zeros((kmax, len(power)))
         E = np.zeros((kmax, len(power)))
-        for j, i in enumerate(power):
-            c, e = sums[i]
-            C[: len(c), j] = np.asarray(c) * chambers[i].scale
-            E[: len(e), j] = e
+        keep = 0 < n <= TEMPLATE_CHAMBERS and self._builtin_power and self.all_power
+        if keep:  # the terms, then times each chamber's scale: the same products
+            for j in range(n):
+                c, e = sums[j]
+                C[: len(c), j] = c
+                E[: len(e), j] = e
+            Cu = C
+            C = Cu * np.array([ch.scale for ch in chambers])
+        else:
+            for j, i in enumerate(power):
+                c, e = sums[i]
+                C[: len(c), j] = np.asarray(c) * chambers[i].scale
+                E[: len(e), j] = e
         self._C = C[:, None, :] if len(power) else C  # broadcast over a leading sample axis
         self._E = E[:, None, :] if len(power) else E
         self._CE = self._C * self._E
@@ -250,6 +269,44 @@ class TensionKernel:
         self._chambers = tuple(chambers)
         self._table: Any = _UNSET
         self._user: Any = _UNSET
+        key = self.__dict__.pop("_template_key", None)
+        if keep and key is not None:
+            if len(_TEMPLATES) >= TEMPLATES_KEPT:
+                _TEMPLATES.clear()
+            _TEMPLATES[key] = (Cu, E, self.lam_max.copy())
+
+    def _from_template(self, chambers: tuple[Chamber, ...]) -> bool:
+        """This kernel from an earlier one of the same laws in the same order (a chain of
+        exact Ogden, Mooney-Rivlin or neo-Hookean laws): their terms, zero padded, times
+        each chamber's own scale (the same products as the full construction); False when
+        none is kept."""
+        key = tuple(ch.law for ch in chambers)
+        try:
+            tpl = _TEMPLATES.get(key)
+        except TypeError:  # a law that is not hashable
+            return False
+        if tpl is None:
+            self._template_key = key  # kept under it once built
+            return False
+        Cu, E, lam_max = tpl
+        E = E.copy()
+        n = self.n
+        C = Cu * np.array([ch.scale for ch in chambers])  # c_k * scale_i, 0 * scale = 0
+        self.power_idx = np.arange(n)
+        self.all_power = True
+        self._builtin_power = True
+        self._C = C[:, None, :]
+        self._E = E[:, None, :]
+        self._CE = self._C * self._E
+        self._C1 = C
+        self._E1 = E
+        self._CE1 = C * E
+        self.generic = []
+        self.lam_max = lam_max.copy()
+        self._chambers = tuple(chambers)
+        self._table = _UNSET
+        self._user = _UNSET
+        return True
 
     @property
     def compiled_table(self) -> tuple[Array, Array, Array, Array] | None:
