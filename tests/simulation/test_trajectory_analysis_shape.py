@@ -150,3 +150,35 @@ def test_first_window_and_peak_pressure_are_the_limit_points(law):
             else max(abs(float(ch.pressure(np.array([2.0]))[0])) for ch in chain.chambers)
         )
     )
+
+
+def test_falling_volumes_short_chain_path_equals_the_array_path():
+    """N <= 16 builds the intervals from Python lists, longer chains by numpy indexing:
+    the same rows for the same chambers."""
+    rng = np.random.default_rng(7)
+    laws = [
+        of.Ogden(**PAPER),
+        of.NeoHookean(mu=0.3e6),
+        of.MooneyRivlin(c10=0.2e6, c01=0.02e6),
+        of.Gent(mu=0.3e6, jm=60.0),
+        of.Yeoh(c10=0.1e6, c20=-0.003e6, c30=0.00005e6),
+    ]
+    for _ in range(5):
+        chs = [
+            of.Chamber(
+                laws[rng.integers(len(laws))],
+                r0=float(rng.choice([0.01, 0.012])),
+                d0=3e-4,
+                c=float(rng.choice([0.0, 0.1])),
+            )
+            for _ in range(20)
+        ]
+        long = of.Chain(chs, tubes=of.Tube(0.4, 1.5e-3), fluid=of.Fluid(1.2, 1260.0))
+        short = of.Chain(chs[:16], tubes=of.Tube(0.4, 1.5e-3), fluid=of.Fluid(1.2, 1260.0))
+        a = falling_volumes(ChainODE(long), long.chambers, long.identical_groups)
+        b = falling_volumes(ChainODE(short), short.chambers, short.identical_groups)
+        w = b[0].shape[1]
+        for x, y in zip(a[:2], b[:2], strict=True):
+            assert x[:16, :w].tobytes() == y.tobytes()
+            assert np.isnan(x[:16, w:]).all()
+        assert a[2][:16].tobytes() == b[2].tobytes()

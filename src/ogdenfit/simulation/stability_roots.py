@@ -663,12 +663,25 @@ def falling_volumes(
                 own.append((lam, ext[i + 1][0] if i + 1 < len(ext) else math.inf))
         per_group.append((rows, own))
     w = max(1, max(len(own) for _, own in per_group))
-    lo = np.full((n, w), np.nan)
-    hi = np.full((n, w), np.nan)
-    for rows, own in per_group:
-        for j, (a, b) in enumerate(own):
-            lo[rows, j] = a
-            hi[rows, j] = b
+    if n <= 16:  # the same arrays from Python lists (a short chain: numpy's indexing costs)
+        lo_rows: list[list[float]] = [[]] * n
+        hi_rows: list[list[float]] = [[]] * n
+        pad = [math.nan] * w
+        for rows, own in per_group:
+            a_row = [a for a, _ in own] + pad[len(own) :]
+            b_row = [b for _, b in own] + pad[len(own) :]
+            for r in rows:
+                lo_rows[r] = a_row
+                hi_rows[r] = b_row
+        lo = np.array(lo_rows, dtype=float)
+        hi = np.array(hi_rows, dtype=float)
+    else:
+        lo = np.full((n, w), np.nan)
+        hi = np.full((n, w), np.nan)
+        for rows, own in per_group:
+            for j, (a, b) in enumerate(own):
+                lo[rows, j] = a
+                hi[rows, j] = b
     cube = v0[:, None]  # > 0: inf stays inf, NaN padding stays NaN (no invalid operation)
     vlo = cube * lo**3
     vhi = cube * hi**3
