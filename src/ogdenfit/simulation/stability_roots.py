@@ -524,6 +524,9 @@ def _exact_builtin(law: Any) -> bool:
     return type(law) in power or type(law) in other
 
 
+_EXTREMA_DEPS: tuple[Any, ...] | None = None
+
+
 def law_extrema(
     law: Any, lam_max: float | None = None
 ) -> tuple[tuple[float, float, bool], ...] | None:
@@ -555,11 +558,22 @@ def law_extrema(
         cannot decide alone (a grid value exactly zero or not finite): the numpy search
         then runs.
     """
-    from ogdenfit.integrate import jit
-    from ogdenfit.laws.extrema import DEFAULT_SEARCH_STRETCH, GRID_POINTS
-    from ogdenfit.simulation.chain_ode import lock_stretch
-    from ogdenfit.simulation.law_kernels import LAW_POWER, law_code
+    global _EXTREMA_DEPS
+    if _EXTREMA_DEPS is None:  # imported once (a fit searches a new law at every call)
+        from ogdenfit.integrate import jit
+        from ogdenfit.laws.extrema import DEFAULT_SEARCH_STRETCH, GRID_POINTS
+        from ogdenfit.simulation.chain_ode import lock_stretch
+        from ogdenfit.simulation.law_kernels import LAW_POWER, law_code
 
+        _EXTREMA_DEPS = (
+            jit,
+            DEFAULT_SEARCH_STRETCH,
+            GRID_POINTS,
+            lock_stretch,
+            LAW_POWER,
+            law_code,
+        )
+    jit, DEFAULT_SEARCH_STRETCH, GRID_POINTS, lock_stretch, LAW_POWER, law_code = _EXTREMA_DEPS
     power_law, other_law = _builtin_classes()
     kind = type(law)
     if not (kind in power_law or kind in other_law) or not jit.enabled():

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ogdenfit.chamber import _cacheable, _first_window
 from ogdenfit.simulation.chain import Chain, chain_memo
 from ogdenfit.simulation.protocol import Piece, Protocol
 
@@ -74,8 +75,6 @@ def _peak_pressure(chain: Chain) -> float:
 
 
 def _peak_pressure_of(chain: Chain) -> float:
-    from ogdenfit.chamber import _cacheable, _first_window
-
     chambers = chain.chambers
     if (
         "limit_points" not in chain.__dict__

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ogdenfit.chamber import _cacheable, _first_window
 from ogdenfit.core.formatting import fmt_duration
 from ogdenfit.core.warn import warn_caller
 from ogdenfit.integrate import jit
@@ -367,8 +368,6 @@ def _thresholds(
         if shape is not None and "limit_points" not in chain.__dict__:
             # the cached extrema's first window per distinct chamber (chain.limit_points'
             # lam_a and lam_b, without forming them; shape: every law cacheable, N <= 16)
-            from ogdenfit.chamber import _first_window
-
             nan = math.nan
             a_list = [nan] * chain.n
             b_list = [nan] * chain.n
@@ -414,8 +413,6 @@ def _shape_facts(chain: Chain) -> dict[str, Any] | None:
         return memo["shape"]  # type: ignore[no-any-return]
     facts: dict[str, Any] | None = None
     if chain.n <= SHAPE_CACHE_CHAMBERS:
-        from ogdenfit.chamber import _cacheable
-
         try:
             key = tuple((ch.law, ch.r0, ch.d0) for ch in chain.chambers)
             if all(_cacheable(ch.law) for ch in chain.chambers):
