@@ -70,3 +70,17 @@ def test_templates_only_for_short_builtin_power_chains():
     np.testing.assert_array_equal(
         k.pressure(np.array([1.7])), _chambers((OG,), (0.2,))[0].pressure(np.array([1.7]))
     )
+
+
+def test_lock_stretch_of_the_power_laws_is_their_max_stretch():
+    from ogdenfit.simulation.chain_ode import lock_stretch
+
+    for law in (OG, MR, NH):
+        assert lock_stretch(law) == law.max_stretch("equibiaxial") == np.inf
+
+    class Capped(of.Ogden):  # a subclass with a lock-up of its own is asked for it
+        def max_stretch(self, mode="equibiaxial"):
+            return 4.0
+
+    assert lock_stretch(Capped(**PAPER)) == 4.0
+    assert lock_stretch(of.Gent(mu=0.3e6, jm=60.0)) == of.Gent(mu=0.3e6, jm=60.0).max_stretch()

@@ -145,6 +145,21 @@ def _builtin_power_classes() -> tuple[type, ...]:
     return _POWER_CLASSES
 
 
+_NO_LOCK: tuple[type, ...] | None = None
+
+
+def _no_lock_classes() -> tuple[type, ...]:
+    """The exact power-sum classes (Ogden, Mooney-Rivlin, neo-Hookean) that keep the base
+    class's ``max_stretch`` (``inf`` for every mode that exists)."""
+    global _NO_LOCK
+    if _NO_LOCK is None:
+        from ogdenfit.laws.base import HyperelasticLaw
+
+        base = HyperelasticLaw.max_stretch
+        _NO_LOCK = tuple(k for k in _builtin_power_classes() if k.max_stretch is base)
+    return _NO_LOCK
+
+
 def _lock_stretch(ch: Chamber) -> float:
     return lock_stretch(ch.law)
 
@@ -159,6 +174,8 @@ def lock_stretch(law: Any) -> float:
     """The law's equibiaxial lock-up stretch (``max_stretch``; inf without), kept per law
     for the built-in laws (:func:`ogdenfit.chamber._cacheable`: a registered law's name may
     be registered again with another energy)."""
+    if type(law) in _no_lock_classes():  # the base class's max_stretch: no lock-up
+        return math.inf
     from ogdenfit.chamber import _cacheable
 
     keep = _cacheable(law)

@@ -379,13 +379,18 @@ def _thresholds(
                         b_list[i] = nan if w[2] is None else w[2]
             lam_a = np.array(a_list)
             lam_b = np.array(b_list)
+            v_th = tuple(  # _threshold_volumes, its test of finite values in Python floats
+                ode.volume0 * th**3 if any(map(math.isfinite, xs)) else None
+                for th, xs in ((lam_a, a_list), (lam_b, b_list))
+            )
         else:
             lps = chain.limit_points
             lam_a = np.array([lp.lam_a if lp is not None else np.nan for lp in lps])
             lam_b = np.array(
                 [lp.lam_b if (lp is not None and lp.lam_b is not None) else np.nan for lp in lps]
             )
-        hit = (lam_a, lam_b, _threshold_volumes(ode, lam_a, lam_b))
+            v_th = _threshold_volumes(ode, lam_a, lam_b)
+        hit = (lam_a, lam_b, v_th)
         if shape is not None:
             shape["thresholds"] = hit
     ode.thresholds = hit
