@@ -84,3 +84,30 @@ def test_lock_stretch_of_the_power_laws_is_their_max_stretch():
 
     assert lock_stretch(Capped(**PAPER)) == 4.0
     assert lock_stretch(of.Gent(mu=0.3e6, jm=60.0)) == of.Gent(mu=0.3e6, jm=60.0).max_stretch()
+
+
+def test_short_chain_sums_and_lock_volumes_equal_numpys():
+    """ChainODE of N <= 16: the conductance sums and lock-up volumes in Python floats are
+    numpy's arrays byte for byte (random radii, tubes, laws with and without lock-up)."""
+    from ogdenfit.simulation.chain_ode import ChainODE
+
+    rng = np.random.default_rng(3)
+    laws = (OG, of.Gent(mu=0.3e6, jm=60.0), NH)
+    for n in (1, 2, 3, 7, 16, 17):
+        chs = [
+            of.Chamber(laws[rng.integers(3)], r0=float(rng.uniform(0.005, 0.02)), d0=3e-4)
+            for _ in range(n)
+        ]
+        tubes = [
+            of.Tube(float(rng.uniform(0.1, 1)), float(rng.uniform(5e-4, 3e-3)))
+            for _ in range(n - 1)
+        ]
+        chain = of.Chain(chs, tubes=tubes, fluid=of.Fluid(1.2, 1260.0))
+        ode = ChainODE(chain)
+        g = 1.0 / chain.resistances
+        gsum = np.zeros(n)
+        gsum[:-1] += g
+        gsum[1:] += g
+        assert ode._gsum.tobytes() == gsum.tobytes()
+        vmax = np.where(np.isfinite(ode.lam_max), ode.volume0 * ode.lam_max**3, np.inf)
+        assert ode.volume_max.tobytes() == vmax.tobytes()

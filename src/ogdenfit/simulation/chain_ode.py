@@ -466,15 +466,25 @@ class ChainODE:
         self.resistances = chain.resistances.copy()
         self.conductances = 1.0 / self.resistances
         g = self.conductances
-        gsum = np.zeros(self.n)
-        gsum[:-1] += g
-        gsum[1:] += g
-        self._gsum = gsum
+        n = self.n
+        if n <= 16:  # g_i + g_(i-1) in Python floats (numpy's (0 + g_i) + g_(i-1): the same)
+            gl = g.tolist()
+            self._gsum = np.array(
+                [(gl[i] if i < n - 1 else 0.0) + (gl[i - 1] if i else 0.0) for i in range(n)]
+            )
+        else:
+            gsum = np.zeros(n)
+            gsum[:-1] += g
+            gsum[1:] += g
+            self._gsum = gsum
         self.kernel = TensionKernel(chain.chambers)
         self.lam_max = self.kernel.lam_max
-        self.volume_max = np.where(
-            np.isfinite(self.lam_max), self.volume0 * self.lam_max**3, np.inf
-        )
+        if n <= 16 and not any(map(math.isfinite, self.lam_max.tolist())):
+            self.volume_max = np.full(n, np.inf)  # no lock-up anywhere
+        else:
+            self.volume_max = np.where(
+                np.isfinite(self.lam_max), self.volume0 * self.lam_max**3, np.inf
+            )
         #: the chambers' falling intervals as volumes, once per chain (the stability screen:
         #: :func:`~ogdenfit.simulation.stability_roots.falling_volumes`)
         self.falling: tuple[Array, Array, Array] | None = None
