@@ -120,9 +120,13 @@ class Chamber:
     calibrated_stretch: tuple[float, float] | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
-        bare = all(isinstance(v, numbers.Real) for v in (self.r0, self.d0))  # no units given
-        object.__setattr__(self, "r0", positive_scalar(self.r0, "r0", "m"))
-        object.__setattr__(self, "d0", positive_scalar(self.d0, "d0", "m"))
+        r0, d0 = self.r0, self.d0
+        bare = all(type(v) is float or isinstance(v, numbers.Real) for v in (r0, d0))  # no units
+        # a finite positive float is positive_scalar's own result (a fit builds many chambers)
+        if not (type(r0) is float and 0.0 < r0 < math.inf):
+            object.__setattr__(self, "r0", positive_scalar(r0, "r0", "m"))
+        if not (type(d0) is float and 0.0 < d0 < math.inf):
+            object.__setattr__(self, "d0", positive_scalar(d0, "d0", "m"))
         unit = self.r0 == 1.0 and self.d0 == 1.0  # the unit chamber: its pressure is T(lam)
         wall = None if unit else wall_slip(self.r0, self.d0, suggest=bare)
         if wall is not None:  # a wall the thin-sphere pressure cannot describe
@@ -130,7 +134,9 @@ class Chamber:
         size = radius_slip(self.r0) if bare else None
         if size is not None:  # possible (a giant balloon), but most likely r0=10 meant as mm
             warnings.warn(f"Chamber: {size}", UserWarning, stacklevel=3)
-        c = finite_scalar(self.c, "c")
+        c = self.c
+        if not (type(c) is float and math.isfinite(c)):
+            c = finite_scalar(c, "c")
         if c <= -1.0:
             raise ValueError(
                 f"c must be > -1 (the pressure factor 1 + c must be positive); got {c!r}"

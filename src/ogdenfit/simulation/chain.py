@@ -35,6 +35,13 @@ Basis = Literal["volume", "mass"]
 
 
 # ---------------------------------------------------------------------------- fluid, tube
+
+
+def _plain_positive(value: Any) -> bool:
+    """A finite float > 0: what positive_scalar returns unchanged (the common case, cheap)."""
+    return type(value) is float and 0.0 < value < math.inf
+
+
 @dataclass(frozen=True)
 class Fluid:
     """Incompressible Newtonian fluid.
@@ -54,8 +61,12 @@ class Fluid:
     density: float = 1000.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "viscosity", positive_scalar(self.viscosity, "viscosity", "Pa s"))
-        object.__setattr__(self, "density", positive_scalar(self.density, "density", "kg/m^3"))
+        if not _plain_positive(self.viscosity):
+            object.__setattr__(
+                self, "viscosity", positive_scalar(self.viscosity, "viscosity", "Pa s")
+            )
+        if not _plain_positive(self.density):
+            object.__setattr__(self, "density", positive_scalar(self.density, "density", "kg/m^3"))
 
     @classmethod
     def glycerol(cls) -> Fluid:
@@ -83,8 +94,10 @@ class Tube:
     radius: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "length", positive_scalar(self.length, "length", "m"))
-        object.__setattr__(self, "radius", positive_scalar(self.radius, "radius", "m"))
+        if not _plain_positive(self.length):
+            object.__setattr__(self, "length", positive_scalar(self.length, "length", "m"))
+        if not _plain_positive(self.radius):
+            object.__setattr__(self, "radius", positive_scalar(self.radius, "radius", "m"))
 
     def resistance(self, fluid: Fluid) -> float:
         """Volume-flow resistance ``R = 8 eta l / (pi a**4)``, Pa s/m^3 (``q = dp / R``)."""
