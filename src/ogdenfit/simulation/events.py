@@ -123,19 +123,29 @@ class Thresholds:
     def initial_labels(self, lam0: Array) -> list[int]:
         """Labels at t0 (no history): 0 below lam_A, 1 above lam_B, in the window 1 if nearer
         lam_A than lam_B in log-stretch (it most likely came from the small branch)."""
-        lam = np.asarray(lam0, dtype=float)
-        a, b = self.lam_a, self.lam_b
-        with np.errstate(invalid="ignore"):
-            out = np.isfinite(a) & (lam > a) & (~np.isfinite(b) | (lam >= b))
-        for j in np.nonzero(self.inside(lam) & np.isfinite(b))[0]:  # the nearer threshold
-            out[j] = math.log(lam[j] / a[j]) < math.log(b[j] / lam[j])
-        return [int(x) for x in out]
+        return self.start(lam0)[0]
 
     def inside(self, lam: Array) -> NDArray[np.bool_]:
         """:meth:`in_window` of every chamber at stretches ``lam`` (shape (N,))."""
-        a, b = self.lam_a, self.lam_b
-        with np.errstate(invalid="ignore"):
-            return np.isfinite(a) & (lam > a) & (~np.isfinite(b) | (lam < b))
+        return np.array(self.start(lam)[1], dtype=bool)
+
+    def start(self, lam0: Array) -> tuple[list[int], list[bool]]:
+        """:meth:`initial_labels` and :meth:`inside` at ``lam0`` together, in one pass over
+        Python floats (numpy's per-call overhead was most of a short chain's labelling)."""
+        lam = np.asarray(lam0, dtype=float).tolist()
+        a_all = np.asarray(self.lam_a, dtype=float).tolist()
+        b_all = np.asarray(self.lam_b, dtype=float).tolist()
+        labels, inside = [], []
+        for x, a, b in zip(lam, a_all, b_all, strict=True):
+            has_a, has_b = math.isfinite(a), math.isfinite(b)
+            above_a = has_a and x > a
+            ins = above_a and (not has_b or x < b)
+            label = above_a and (not has_b or x >= b)
+            if ins and has_b:  # in the window: the nearer threshold
+                label = math.log(x / a) < math.log(b / x)
+            labels.append(int(label))
+            inside.append(bool(ins))
+        return labels, inside
 
     def in_window(self, lam: float, j: int) -> bool:
         a, b = self.lam_a[j], self.lam_b[j]
@@ -162,26 +172,6 @@ class Transition:
     stretch: float
 
 
-def _start_labels(thresholds: Thresholds, lam0: Array) -> tuple[list[int], list[bool]]:
-    """:meth:`Thresholds.initial_labels` and :meth:`Thresholds.inside` at ``lam0`` in one
-    pass over Python floats (the same comparisons and logarithms; numpy's per-call overhead
-    was most of a short chain's labelling)."""
-    lam = np.asarray(lam0, dtype=float).tolist()
-    a_all = np.asarray(thresholds.lam_a, dtype=float).tolist()
-    b_all = np.asarray(thresholds.lam_b, dtype=float).tolist()
-    labels, inside = [], []
-    for x, a, b in zip(lam, a_all, b_all, strict=True):
-        has_a, has_b = math.isfinite(a), math.isfinite(b)
-        above_a = has_a and x > a
-        label = above_a and (not has_b or x >= b)
-        ins = above_a and (not has_b or x < b)
-        if ins and has_b:  # the nearer threshold, as initial_labels
-            label = math.log(x / a) < math.log(b / x)
-        labels.append(int(label))
-        inside.append(bool(ins))
-    return labels, inside
-
-
 def label_transitions(
     thresholds: Thresholds,
     lam0: Array,
@@ -200,7 +190,7 @@ def label_transitions(
     windows : list (per chamber) of intervals spent inside the bistable window.
     """
     n = lam0.size
-    labels, inside = _start_labels(thresholds, lam0)
+    labels, inside = thresholds.start(lam0)
     labels0 = list(labels)
     entered = [0.0 if inside[j] else math.nan for j in range(n)]
     windows: list[list[tuple[float, float]]] = [[] for _ in range(n)]
