@@ -218,7 +218,7 @@ class Chain:
         cache: dict[Any, LimitPoints | None] = {}
         out = []
         for ch in self.chambers:
-            key = _chamber_key(ch)
+            key = dict_key(ch)
             if key not in cache:
                 cache[key] = ch.limit_points()
             out.append(cache[key])
@@ -229,7 +229,7 @@ class Chain:
         """Indices (0-based) of chambers that are identical (same law, r0, d0 and c)."""
         groups: dict[Any, list[int]] = {}
         for i, ch in enumerate(self.chambers):
-            groups.setdefault(_chamber_key(ch), []).append(i)
+            groups.setdefault(dict_key(ch), []).append(i)
         return tuple(tuple(g) for g in groups.values())
 
     def stretch(self, volumes: ArrayLike) -> Array:
@@ -268,12 +268,14 @@ def _law_dict(law: Any) -> Any:
     return to_dict() if callable(to_dict) else repr(law)
 
 
-def _chamber_key(ch: Chamber) -> Any:
+def dict_key(obj: Any) -> Any:
+    """A dictionary key for a chamber or law: itself when hashable, else its identity (a
+    fitted model that is not hashable is equal only to itself)."""
     try:
-        hash(ch)
-        return ch
-    except TypeError:  # a fitted model that is not hashable: identity only
-        return ("id", id(ch))
+        hash(obj)
+    except TypeError:
+        return ("id", id(obj))
+    return obj
 
 
 _MEMO: dict[int, tuple[weakref.ref[Chain], dict[str, Any]]] = {}

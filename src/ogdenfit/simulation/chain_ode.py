@@ -38,7 +38,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ogdenfit.chamber import Chamber
-from ogdenfit.simulation.chain import Chain
+from ogdenfit.simulation.chain import Chain, dict_key
 
 logger = logging.getLogger(__name__)
 
@@ -240,7 +240,7 @@ class TensionKernel:
         builtin = _builtin_power_classes()
         self._builtin_power = True  # every law an exact Ogden, Mooney-Rivlin, neo-Hookean
         for i, ch in enumerate(chambers):
-            law_key = _key(ch.law)
+            law_key = dict_key(ch.law)
             keys.append(law_key)
             if law_key not in law_terms:
                 law_terms[law_key] = _power_terms(ch.law)
@@ -416,15 +416,6 @@ def _tension_slope(law: Any, lam: Array) -> tuple[Array, Array]:
     terms, shape = law._prepare(lam, "equibiaxial")
     t, dt = law.batch_tension(terms, law._row(), (0, 1))
     return t[0].reshape(shape), dt[0].reshape(shape)
-
-
-def _key(obj: Any) -> Any:
-    """A dictionary key for a chamber or law: itself when hashable, else its identity."""
-    try:
-        hash(obj)
-    except TypeError:
-        return ("id", id(obj))
-    return obj
 
 
 class ChainODE:

@@ -43,6 +43,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ogdenfit.integrate.jit import jitable, njit
+from ogdenfit.simulation.chain import dict_key
 from ogdenfit.simulation.power_sum_kernel import pair_form, power_sum, power_sum_slope
 
 logger = logging.getLogger(__name__)
@@ -268,7 +269,7 @@ def law_table(chambers: Sequence[Any]) -> tuple[Array, Array, Array, Array] | No
     powers: list[Any] = []
     seen: dict[Any, Any] = {}
     for ch in chambers:
-        key = _key(ch.law)
+        key = dict_key(ch.law)
         if key not in seen:
             form = law_code(ch.law)
             if form is not None and not is_builtin_law(ch.law) and not _agrees(ch.law, *form):
@@ -344,7 +345,7 @@ def user_table(chambers: Sequence[Any]) -> tuple[Array, Array, Array, Array, Any
     fns: list[Any] = []
     seen: dict[Any, Any] = {}
     for ch in chambers:
-        key = _key(ch.law)
+        key = dict_key(ch.law)
         if key not in seen:
             fn = user_tension(ch.law)
             if fn is not None:
@@ -400,14 +401,6 @@ def user_pressures(tension: Any) -> tuple[Any, Any]:
         return chamber_pressure(x, code, C, E, P, i)
 
     return slope, pressure
-
-
-def _key(obj: Any) -> Any:
-    try:
-        hash(obj)
-    except TypeError:
-        return ("id", id(obj))
-    return obj
 
 
 @njit(cache=True)
