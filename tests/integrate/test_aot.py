@@ -210,11 +210,19 @@ def test_when_the_first_jit_use_starts_a_background_build(fresh_loader, monkeypa
 
 
 def test_compiler_problem_names_what_is_missing(monkeypatch, tmp_path):
+    import shutil
     import sysconfig
 
+    # a compiler is found (so that the check reaches the headers on any machine) ...
+    monkeypatch.setattr(shutil, "which", lambda name: f"/usr/bin/{name}")
+    monkeypatch.delenv("CC", raising=False)
+    # ... but no Python.h where the headers should be
     monkeypatch.setattr(sysconfig, "get_paths", lambda: {"include": str(tmp_path)})
     problem = aot.compiler_problem()
     assert problem is not None and "Python.h" in problem and str(tmp_path) in problem
+    # and without any compiler that is what is named
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    assert "no C compiler" in aot.compiler_problem()
 
 
 def test_compiler_problem_names_a_missing_setuptools(monkeypatch):
